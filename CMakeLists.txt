@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.25)
+project(clothcmp LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CLOTHCMP_WERROR "Treat warnings as errors (CI turns this on)" OFF)
+option(CLOTHCMP_BULLET_DOUBLE "Use Debian's double-precision Bullet build (bullet-float64)" ON)
+option(CLOTHCMP_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(CLOTHCMP_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# Determinism: no fused multiply-add contraction, so the same source gives the same
+# rounding whatever the optimiser decides; no -ffast-math anywhere.
+add_compile_options(-Wall -Wextra -ffp-contract=off)
+if(CLOTHCMP_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+if(CLOTHCMP_BULLET_DOUBLE)
+  pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
+else()
+  pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet)
+endif()
+
+add_subdirectory(core)
+add_subdirectory(mycloth)
+add_subdirectory(bullet_ref)
+add_subdirectory(compare)
+
+if(CLOTHCMP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(CLOTHCMP_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

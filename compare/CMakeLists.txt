@@ -1,0 +1,10 @@
+# clothcmp_compare: running solvers on scenes and writing run outputs; clothcmp: the CLI.
+add_library(clothcmp_compare STATIC
+  solvers.cpp
+  run.cpp
+  progress.cpp
+)
+target_link_libraries(clothcmp_compare PUBLIC clothcmp_core mycloth bullet_ref Threads::Threads)
+
+add_executable(clothcmp main.cpp)
+target_link_libraries(clothcmp PRIVATE clothcmp_compare CLI11::CLI11)

@@ -1,0 +1,10 @@
+# clothcmp_core: scene definition and loading, the shared Model, the Solver interface,
+# energies and run files. No solver and no Bullet header here.
+add_library(clothcmp_core STATIC
+  scene.cpp
+  model.cpp
+  energy.cpp
+  run_files.cpp
+)
+target_include_directories(clothcmp_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(clothcmp_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)

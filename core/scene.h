@@ -1,0 +1,106 @@
+#pragma once
+// A scene as the user wrote it, validated: the one definition that mycloth,
+// bullet_ref, the tests and the benchmarks all build from. CS184 ClothSim scene
+// files load unchanged; our own sections are optional and default to CS184's
+// constants (see README, "Scene format").
+#include <array>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/vec.h"
+
+namespace clothcmp {
+
+enum class Orientation { horizontal = 0, vertical = 1 };
+
+struct ClothDef {
+  double width = 1.0;   // m
+  double height = 1.0;  // m
+  int num_width_points = 50;
+  int num_height_points = 50;
+  double thickness = 0.0095;  // m; only self-collision reads it (2*thickness apart)
+  Orientation orientation = Orientation::horizontal;
+  double density = 150.0;  // kg/m^2 as CS184 uses it: point mass = w*h*density/(nw*nh)
+  double ks = 5000.0;      // N/m
+  double damping = 0.2;    // per cent of the Verlet velocity term removed per step
+  bool enable_structural = true;
+  bool enable_shearing = true;
+  bool enable_bending = true;
+  std::vector<std::array<int, 2>> pinned;  // grid coordinates [x, y]
+};
+
+struct SphereDef {
+  Vec3 origin = Vec3::Zero();  // m
+  double radius = 0.0;         // m, > 0
+  double friction = 0.0;       // [0, 1]
+};
+
+struct PlaneDef {
+  Vec3 point = Vec3::Zero();
+  Vec3 normal = Vec3::UnitY();  // unit length after loading (the loader normalises)
+  double friction = 0.0;        // [0, 1]
+};
+
+struct SimulationDef {
+  double frames_per_second = 90.0;
+  int steps_per_frame = 30;     // ignored when dt is given
+  std::optional<double> dt;     // s; must divide 1/frames_per_second
+  double duration = 3.0;        // s of simulated time
+  Vec3 gravity{0.0, -9.8, 0.0};  // m/s^2
+};
+
+enum class Integrator { verlet };
+
+struct MyClothDef {
+  Integrator integrator = Integrator::verlet;
+  bool deformation_cap = true;
+  double deformation_cap_ratio = 1.1;  // a spring may stretch to ratio * rest length
+  double bending_scale = 0.2;          // bending ks = bending_scale * ks
+  bool self_collision = true;          // CS184 runs it on every scene
+};
+
+enum class DeformableMode { explicit_, implicit };
+
+// Bullet's own settings (issue 3). Read by bullet_ref only; parsed and validated here
+// so that a bad section is rejected at load like any other bad input.
+struct BulletDef {
+  std::optional<double> dt;            // s; default: the scene's dt
+  std::optional<int> substeps_per_frame;
+  int position_iterations = 4;         // classic piterations
+  double margin = 0.005;               // m, collision margin (compensated on colliders)
+  double sdf_voxel = 0.02;             // m, sparse SDF voxel size (classic)
+  double contact_hardness = 1.0;       // kKHR / kCHR in [0, 1]
+  DeformableMode deformable_mode = DeformableMode::explicit_;
+};
+
+struct SceneDef {
+  std::string source;  // file the scene came from ("" when built in code)
+  ClothDef cloth;
+  std::vector<SphereDef> spheres;  // CS184's "sphere" plus our "spheres" list
+  std::vector<PlaneDef> planes;    // CS184's "plane" plus our "planes" list
+  SimulationDef simulation;
+  MyClothDef mycloth;
+  BulletDef bullet;
+
+  double frame_interval() const { return 1.0 / simulation.frames_per_second; }
+  double step_dt() const;       // s; dt, or 1/fps/steps_per_frame
+  int steps_per_frame() const;  // frame interval / dt (validated to be an integer)
+  int frame_count() const;      // output frames after the initial one: round(duration * fps)
+};
+
+// Bad input: a message of the form "FILE: JSON_PATH: expected ..., got ..." (one line).
+class SceneError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Loads and validates a scene file. Throws SceneError naming the file, the JSON path
+// (e.g. /cloth/ks) and what was expected; never returns a partly valid scene.
+SceneDef load_scene(const std::string& path);
+
+// The same from text already in memory; `source` names it in messages.
+SceneDef parse_scene(const std::string& json_text, const std::string& source);
+
+}  // namespace clothcmp

@@ -1,0 +1,72 @@
+#pragma once
+// mycloth: our hand-written mass-spring cloth solver. Its `verlet` integrator
+// reproduces CS184 ClothSim step for step (../shared/notes/cs184-clothsim.md):
+//   forces -> Verlet with percent damping -> self-collision -> colliders -> deformation cap.
+// Each stage is a function f(const Model&, ..., State&) in its own file.
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "core/model.h"
+#include "core/scene.h"
+#include "core/solver.h"
+#include "core/vec.h"
+
+namespace mycloth {
+
+using clothcmp::Model;
+using clothcmp::Vec3;
+
+// Run options taken from the scene's `mycloth` section (read-only during a run).
+struct Options {
+  clothcmp::Integrator integrator = clothcmp::Integrator::verlet;
+  bool deformation_cap = true;
+  double deformation_cap_ratio = 1.1;
+  bool self_collision = true;
+};
+Options options_from(const clothcmp::SceneDef& scene);
+
+// Reusable buffers of the spatial hash; sized once, never reallocated in a step.
+struct SpatialHashScratch {
+  std::vector<std::uint64_t> keys;        // per vertex: packed integer box coordinates
+  std::vector<std::int32_t> order;        // vertex indices sorted by (key, index)
+  std::vector<std::int32_t> bucket_begin;  // per vertex: first slot of its box in `order`
+  std::vector<std::int32_t> bucket_end;    // per vertex: one past the last slot
+};
+
+// The mutable state of one run. Arrays have one entry per vertex.
+struct State {
+  std::vector<Vec3> position;           // m
+  std::vector<Vec3> previous_position;  // m, position one step ago (Verlet)
+  std::vector<Vec3> force;              // N, scratch of the force stage
+  SpatialHashScratch hash;
+  double time = 0.0;  // s
+  std::int64_t step_count = 0;
+  clothcmp::Failure failure;
+};
+
+State make_state(const Model& model);
+
+// Stages of one step, in order. Each reads the model and updates the state.
+void accumulate_forces(const Model& model, State& state);                 // forces.cpp
+void integrate_verlet(const Model& model, State& state);                  // integrate.cpp
+void self_collide(const Model& model, int steps_per_frame, State& state);  // self_collision.cpp
+void collide(const Model& model, State& state);                           // collide.cpp
+void limit_deformation(const Model& model, double max_ratio, State& state);  // constraints.cpp
+bool check_finite(const Model& model, State& state);                      // check.cpp
+
+// Elastic (spring) forces alone, added into `force`: minus the gradient of
+// clothcmp::elastic_energy. Used by the force stage and by tests.
+void add_spring_forces(const Model& model, std::span<const Vec3> position,
+                       std::span<Vec3> force);
+
+// One full step of the chosen integrator (step.cpp).
+void step(const Model& model, const Options& options, State& state);
+
+// Velocity estimate of the Verlet state, (x - x_prev) / dt, in m/s.
+void verlet_velocities(const Model& model, const State& state, std::span<Vec3> out);
+
+std::unique_ptr<clothcmp::Solver> make_solver(const Model& model, const Options& options);
+
+}  // namespace mycloth
