@@ -24,6 +24,7 @@ struct Options {
   bool deformation_cap = true;
   double deformation_cap_ratio = 1.1;
   bool self_collision = true;
+  Vec3 self_collision_box = Vec3::Ones();  // m, hash box size: 3 width/nw, 3 height/nh, max of both
 };
 Options options_from(const clothcmp::SceneDef& scene);
 
@@ -46,12 +47,13 @@ struct State {
   clothcmp::Failure failure;
 };
 
-State make_state(const Model& model);
+// A state at rest in the model's initial positions; hash buffers only when used.
+State make_state(const Model& model, const Options& options);
 
 // Stages of one step, in order. Each reads the model and updates the state.
 void accumulate_forces(const Model& model, State& state);                 // forces.cpp
 void integrate_verlet(const Model& model, State& state);                  // integrate.cpp
-void self_collide(const Model& model, int steps_per_frame, State& state);  // self_collision.cpp
+void self_collide(const Model& model, const Options& options, State& state);  // self_collision.cpp
 void collide(const Model& model, State& state);                           // collide.cpp
 void limit_deformation(const Model& model, double max_ratio, State& state);  // constraints.cpp
 bool check_finite(const Model& model, State& state);                      // check.cpp

@@ -1,0 +1,83 @@
+#pragma once
+// Running one solver on one scene: stepping to every output frame time, measuring each
+// frame with the shared energy functions, and writing a run directory.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/energy.h"
+#include "core/model.h"
+#include "core/scene.h"
+#include "core/solver.h"
+
+namespace clothcmp {
+
+// Figures of one output frame.
+struct FrameSample {
+  std::int64_t frame = 0;
+  double time = 0.0;  // s
+  Energies energies;
+  StateFigures figures;
+};
+
+struct RunRecord {
+  std::string solver;
+  nlohmann::json settings;
+  std::vector<FrameSample> samples;  // frame 0 (initial state) first
+  Failure failure;                   // failed = the run stopped early
+  double wall_seconds = 0.0;         // stepping only, not measuring or writing
+  std::int64_t steps = 0;
+};
+
+// Steps of `solver` per output frame; throws SceneError (naming the scene file) when
+// its step does not divide the frame interval.
+int steps_per_output_frame(const SceneDef& scene, const Model& model, const Solver& solver);
+
+// Called at each output frame (frame 0 included) with the positions and velocities.
+using FrameObserver = std::function<void(std::int64_t frame, double time,
+                                         std::span<const Vec3> positions,
+                                         std::span<const Vec3> velocities)>;
+
+struct SimulateOptions {
+  bool progress = false;  // draw a progress bar on standard error
+  FrameObserver observer;
+};
+
+// Runs `solver` to the scene's last frame, or until it reports a failure or a
+// non-finite state.
+RunRecord simulate(const SceneDef& scene, const Model& model, Solver& solver,
+                   const SimulateOptions& options);
+
+// Which frames `clothcmp run` stores in states.bin.
+struct FrameSelection {
+  bool all = true;
+  bool last = false;
+  std::vector<std::int64_t> frames;  // explicit frame indices
+  bool contains(std::int64_t frame, std::int64_t last_frame) const;
+};
+// Parses --frames values ("all", "last" or frame numbers); throws std::invalid_argument.
+FrameSelection parse_frame_selection(const std::vector<std::string>& values,
+                                     std::int64_t last_frame);
+
+struct RunCommandOptions {
+  std::string solver = "mycloth";
+  std::filesystem::path output_dir;
+  FrameSelection frames;
+  bool obj_sequence = false;
+  bool progress = false;
+};
+
+// `clothcmp run`: simulates and writes states.bin, frames.csv, final.obj (and
+// obj/frame_NNNN.obj), summary.json into output_dir, each file atomically.
+RunRecord run_command(const SceneDef& scene, const Model& model, Solver& solver,
+                      const RunCommandOptions& options);
+
+// The frames.csv text of a run.
+std::string frames_csv(const RunRecord& run);
+
+}  // namespace clothcmp

@@ -1,0 +1,21 @@
+// One step of mycloth, top down. The `verlet` integrator is CS184's order exactly:
+// forces, Verlet, self-collision, colliders, deformation cap.
+#include "mycloth/mycloth.h"
+
+namespace mycloth {
+
+void step(const Model& model, const Options& options, State& state) {
+  if (state.failure.failed) return;
+
+  accumulate_forces(model, state);
+  integrate_verlet(model, state);
+  if (options.self_collision) self_collide(model, options, state);
+  if (!model.spheres.empty() || !model.planes.empty()) collide(model, state);
+  if (options.deformation_cap) limit_deformation(model, options.deformation_cap_ratio, state);
+
+  state.step_count += 1;
+  state.time = static_cast<double>(state.step_count) * model.dt;
+  check_finite(model, state);
+}
+
+}  // namespace mycloth
