@@ -7,6 +7,7 @@ endif()
 
 option(CLOTHCMP_WERROR "Treat warnings as errors (CI turns this on)" OFF)
 option(CLOTHCMP_BULLET_DOUBLE "Use Debian's double-precision Bullet build (bullet-float64)" ON)
+option(CLOTHCMP_NATIVE "Compile mycloth's kernels for this machine's CPU (-march=native)" ON)
 option(CLOTHCMP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CLOTHCMP_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
@@ -18,6 +19,10 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 # Determinism: no fused multiply-add contraction, so the same source gives the same
 # rounding whatever the optimiser decides; no -ffast-math anywhere.
 add_compile_options(-Wall -Wextra -ffp-contract=off)
+# GCC 12 reports false -Wrestrict positives inside std::string at -O3 (GCC bug 105329).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 if(CLOTHCMP_WERROR)
   add_compile_options(-Werror)
 endif()

@@ -1,3 +1,5 @@
 find_package(benchmark REQUIRED)
 add_executable(clothcmp_bench step_bench.cpp)
 target_link_libraries(clothcmp_bench PRIVATE clothcmp_compare benchmark::benchmark)
+target_compile_definitions(clothcmp_bench PRIVATE CLOTHCMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(clothcmp_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,1 +1,140 @@
-int main(){}
+// Cost of one full step of the CS184 sphere scene at several grid sizes, for every
+// solver in the same run: mycloth with and without self-collision, Bullet's classic and
+// deformable paths. Each case warms up for a tenth of a simulated second (the cloth is
+// falling onto the sphere when timing starts), then times single steps.
+//
+//   build/bench/clothcmp_bench            all cases, then a ratio table
+//   build/bench/clothcmp_bench --benchmark_filter=mycloth
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "compare/solvers.h"
+#include "core/model.h"
+#include "core/scene.h"
+
+namespace {
+
+using clothcmp::Model;
+using clothcmp::SceneDef;
+
+struct Case {
+  std::string solver;  // registry name
+  bool self_collision;
+  std::string label() const {
+    return solver == "mycloth" ? (self_collision ? "mycloth+self" : "mycloth") : solver;
+  }
+};
+
+SceneDef sphere_scene(int points, bool self_collision) {
+  SceneDef scene = clothcmp::load_scene(std::string(CLOTHCMP_SOURCE_DIR) + "/scenes/cs184/sphere.json");
+  scene.cloth.num_width_points = points;
+  scene.cloth.num_height_points = points;
+  scene.mycloth.self_collision = self_collision;
+  return scene;
+}
+
+// Fixture data outlives the solver that refers to its Model.
+struct Setup {
+  SceneDef scene;
+  Model model;
+  std::unique_ptr<clothcmp::Solver> solver;
+};
+
+void step_benchmark(benchmark::State& state, Case c, int points) {
+  Setup setup;
+  setup.scene = sphere_scene(points, c.self_collision);
+  setup.model = clothcmp::build_model(setup.scene);
+  try {
+    setup.solver = clothcmp::make_solver(c.solver, setup.model, setup.scene);
+  } catch (const std::exception& error) {
+    state.SkipWithError(error.what());
+    return;
+  }
+  const int warm_up_steps = static_cast<int>(0.1 / setup.solver->dt() + 0.5);
+  for (int i = 0; i < warm_up_steps; ++i) setup.solver->step();
+  for (auto _ : state) {
+    setup.solver->step();
+    benchmark::ClobberMemory();
+  }
+  if (setup.solver->failure().failed) state.SkipWithError(setup.solver->failure().reason.c_str());
+  const double springs = static_cast<double>(setup.model.springs.size());
+  // Inverted rates: elapsed seconds divided by the value, so these read as us per step
+  // and ns per spring per step.
+  const auto inverse_rate = benchmark::Counter::kIsRate | benchmark::Counter::kInvert;
+  state.counters["us_per_step"] =
+      benchmark::Counter(1e-6 * static_cast<double>(state.iterations()), inverse_rate);
+  state.counters["ns_per_spring"] =
+      benchmark::Counter(1e-9 * static_cast<double>(state.iterations()) * springs, inverse_rate);
+  state.counters["vertices"] = setup.model.vertex_count();
+}
+
+// Collects every case's time per step so the ratio table uses figures of this run.
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& run : runs) {
+      if (run.error_occurred) continue;
+      seconds_per_step_[run.run_name.function_name] =
+          run.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(run.time_unit);
+    }
+  }
+  double seconds(const std::string& name) const {
+    const auto it = seconds_per_step_.find(name);
+    return it == seconds_per_step_.end() ? 0.0 : it->second;
+  }
+
+ private:
+  std::map<std::string, double> seconds_per_step_;
+};
+
+const std::vector<int> kSizes = {32, 50, 64, 128, 256};
+const std::vector<Case> kCases = {
+    {"mycloth", false}, {"mycloth", true}, {"bullet-classic", false}, {"bullet-deformable", false}};
+
+std::string case_name(const Case& c, int points) {
+  return c.label() + "/" + std::to_string(points);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  for (const Case& c : kCases) {
+    for (int points : kSizes) {
+      // The deformable world costs ~50 ms a step at 50x50; larger grids take minutes.
+      if (c.solver == "bullet-deformable" && points > 64) continue;
+      auto* b = benchmark::RegisterBenchmark(case_name(c, points).c_str(), step_benchmark, c, points);
+      b->Unit(benchmark::kMicrosecond)->UseRealTime();
+      if (c.solver == "bullet-deformable" || points >= 128) b->MinTime(0.5);
+    }
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  RatioReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+
+  std::printf("\nPer-step time relative to mycloth (no self-collision), same run:\n");
+  std::printf("%6s %12s %14s %16s %19s\n", "grid", "mycloth us", "mycloth+self", "bullet-classic",
+              "bullet-deformable");
+  for (int points : kSizes) {
+    const double base = reporter.seconds(case_name(kCases[0], points));
+    if (base <= 0.0) continue;
+    std::printf("%4dx%-3d %10.1f", points, points, base * 1e6);
+    for (std::size_t i = 1; i < kCases.size(); ++i) {
+      const double t = reporter.seconds(case_name(kCases[i], points));
+      if (t > 0.0) {
+        std::printf(" %15.2fx", t / base);
+      } else {
+        std::printf(" %16s", "-");
+      }
+    }
+    std::printf("\n");
+  }
+  return 0;
+}

@@ -8,3 +8,5 @@ target_link_libraries(clothcmp_compare PUBLIC clothcmp_core mycloth bullet_ref T
 
 add_executable(clothcmp main.cpp)
 target_link_libraries(clothcmp PRIVATE clothcmp_compare CLI11::CLI11)
+# build/clothcmp, where the README says it is.
+set_target_properties(clothcmp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -3,6 +3,7 @@
 // reproduces CS184 ClothSim step for step (../shared/notes/cs184-clothsim.md):
 //   forces -> Verlet with percent damping -> self-collision -> colliders -> deformation cap.
 // Each stage is a function f(const Model&, ..., State&) in its own file.
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -28,6 +29,26 @@ struct Options {
 };
 Options options_from(const clothcmp::SceneDef& scene);
 
+// The enabled springs of one kind and one grid direction: every grid point (x, y) with
+// x in [x_begin, x_end) and y in [y_begin, nh) is tied to the point `offset` indices
+// before it. Rows are contiguous in memory, so the force loop vectorises.
+struct ForceBatch {
+  int offset = 1;
+  int x_begin = 0;
+  int x_end = 0;
+  int y_begin = 0;
+  double stiffness = 0.0;            // N/m
+  std::vector<double> rest_length;  // m, row-major over the batch's points
+};
+
+// Read-only data of a mycloth run, derived once from the Model and the options; any
+// number of States can share it.
+struct Setup {
+  Options options;
+  std::vector<ForceBatch> force_batches;  // enabled spring kinds only
+};
+Setup make_setup(const Model& model, const Options& options);
+
 // Reusable buffers of the spatial hash; sized once, never reallocated in a step.
 struct SpatialHashScratch {
   std::vector<std::uint64_t> keys;        // per vertex: packed integer box coordinates
@@ -40,7 +61,10 @@ struct SpatialHashScratch {
 struct State {
   std::vector<Vec3> position;           // m
   std::vector<Vec3> previous_position;  // m, position one step ago (Verlet)
-  std::vector<Vec3> force;              // N, scratch of the force stage
+  // Scratch of the force stage, structure-of-arrays so its loops vectorise.
+  std::array<std::vector<double>, 3> soa_position;  // m, x/y/z of every vertex
+  std::array<std::vector<double>, 3> force;         // N, x/y/z of every vertex
+  std::array<std::vector<double>, 3> row_force;     // N, one batch row's spring forces
   SpatialHashScratch hash;
   double time = 0.0;  // s
   std::int64_t step_count = 0;
@@ -51,7 +75,7 @@ struct State {
 State make_state(const Model& model, const Options& options);
 
 // Stages of one step, in order. Each reads the model and updates the state.
-void accumulate_forces(const Model& model, State& state);                 // forces.cpp
+void accumulate_forces(const Model& model, const Setup& setup, State& state);  // forces.cpp
 void integrate_verlet(const Model& model, State& state);                  // integrate.cpp
 void self_collide(const Model& model, const Options& options, State& state);  // self_collision.cpp
 void collide(const Model& model, State& state);                           // collide.cpp
@@ -64,7 +88,7 @@ void add_spring_forces(const Model& model, std::span<const Vec3> position,
                        std::span<Vec3> force);
 
 // One full step of the chosen integrator (step.cpp).
-void step(const Model& model, const Options& options, State& state);
+void step(const Model& model, const Setup& setup, State& state);
 
 // Velocity estimate of the Verlet state, (x - x_prev) / dt, in m/s.
 void verlet_velocities(const Model& model, const State& state, std::span<Vec3> out);

@@ -17,12 +17,51 @@ Options options_from(const clothcmp::SceneDef& scene) {
   return options;
 }
 
+Setup make_setup(const Model& model, const Options& options) {
+  Setup setup;
+  setup.options = options;
+  // CS184's six spring directions: (dx, dy) from a point back to its partner.
+  struct Direction {
+    clothcmp::SpringKind kind;
+    int dx, dy;
+  };
+  constexpr Direction kDirections[] = {
+      {clothcmp::SpringKind::structural, 1, 0}, {clothcmp::SpringKind::structural, 0, 1},
+      {clothcmp::SpringKind::shearing, 1, 1},   {clothcmp::SpringKind::shearing, -1, 1},
+      {clothcmp::SpringKind::bending, 2, 0},    {clothcmp::SpringKind::bending, 0, 2}};
+  for (const Direction& direction : kDirections) {
+    const int kind = static_cast<int>(direction.kind);
+    if (!model.kind_enabled[kind]) continue;
+    ForceBatch batch;
+    batch.offset = direction.dy * model.nw + direction.dx;
+    batch.x_begin = std::max(direction.dx, 0);
+    batch.x_end = model.nw + std::min(direction.dx, 0);
+    batch.y_begin = direction.dy;
+    batch.stiffness = model.kind_stiffness[kind];
+    if (batch.x_end <= batch.x_begin || batch.y_begin >= model.nh) continue;
+    for (int y = batch.y_begin; y < model.nh; ++y) {
+      for (int x = batch.x_begin; x < batch.x_end; ++x) {
+        const int a = model.index(x, y);
+        // Same expression as the Model's rest lengths, so the values are identical.
+        batch.rest_length.push_back(
+            (model.initial_positions[a] - model.initial_positions[a - batch.offset]).norm());
+      }
+    }
+    setup.force_batches.push_back(std::move(batch));
+  }
+  return setup;
+}
+
 State make_state(const Model& model, const Options& options) {
   State state;
   const std::size_t n = model.vertex_count();
   state.position = model.initial_positions;
   state.previous_position = model.initial_positions;  // at rest
-  state.force.assign(n, Vec3::Zero());
+  for (int axis = 0; axis < 3; ++axis) {
+    state.soa_position[axis].assign(n, 0.0);
+    state.force[axis].assign(n, 0.0);
+    state.row_force[axis].assign(model.nw, 0.0);
+  }
   if (!options.self_collision) return state;
   state.hash.keys.assign(n, 0);
   state.hash.order.assign(n, 0);
@@ -43,19 +82,19 @@ const char* integrator_name(clothcmp::Integrator integrator) {
 class MyClothSolver final : public clothcmp::Solver {
  public:
   MyClothSolver(const Model& model, const Options& options)
-      : model_(model), options_(options), state_(make_state(model, options)) {}
+      : model_(model), setup_(make_setup(model, options)), state_(make_state(model, options)) {}
 
   std::string name() const override { return "mycloth"; }
   nlohmann::json settings() const override {
-    return {{"integrator", integrator_name(options_.integrator)},
+    return {{"integrator", integrator_name(setup_.options.integrator)},
             {"dt", model_.dt},
-            {"deformation_cap", options_.deformation_cap},
-            {"deformation_cap_ratio", options_.deformation_cap_ratio},
-            {"self_collision", options_.self_collision},
+            {"deformation_cap", setup_.options.deformation_cap},
+            {"deformation_cap_ratio", setup_.options.deformation_cap_ratio},
+            {"self_collision", setup_.options.self_collision},
             {"damping_percent", model_.damping_percent}};
   }
   double dt() const override { return model_.dt; }
-  void step() override { mycloth::step(model_, options_, state_); }
+  void step() override { mycloth::step(model_, setup_, state_); }
   double time() const override { return state_.time; }
   std::span<const Vec3> positions() const override { return state_.position; }
   void velocities(std::span<Vec3> out) const override {
@@ -65,7 +104,7 @@ class MyClothSolver final : public clothcmp::Solver {
 
  private:
   const Model& model_;
-  Options options_;
+  Setup setup_;
   State state_;
 };
 

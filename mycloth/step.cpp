@@ -4,10 +4,11 @@
 
 namespace mycloth {
 
-void step(const Model& model, const Options& options, State& state) {
+void step(const Model& model, const Setup& setup, State& state) {
   if (state.failure.failed) return;
+  const Options& options = setup.options;
 
-  accumulate_forces(model, state);
+  accumulate_forces(model, setup, state);
   integrate_verlet(model, state);
   if (options.self_collision) self_collide(model, options, state);
   if (!model.spheres.empty() || !model.planes.empty()) collide(model, state);
