@@ -3,9 +3,9 @@
 //   F_a = -k (|d| - L) d/|d|,  F_b = -F_a,  d = x_a - x_b.
 // The stage sums the same terms as CS184 but grouped by grid direction instead of
 // vertex by vertex, so totals agree with CS184's to rounding, not bit for bit.
-#include "mycloth/mycloth.h"
-
 #include <cmath>
+
+#include "mycloth/mycloth.h"
 
 namespace mycloth {
 
@@ -24,55 +24,50 @@ void add_spring_forces(const Model& model, std::span<const Vec3> position,
 
 namespace {
 
-// Spring forces g = c d of `count` springs, d = a - b, in structure-of-arrays form.
-void row_spring_forces(const double* __restrict ax, const double* __restrict ay,
-                       const double* __restrict az, const double* __restrict bx,
-                       const double* __restrict by, const double* __restrict bz,
+// Forces g_j = c_j d_j of `count` springs with d_j = a_j - b_j. Points are packed xyz
+// triples (Vec3 arrays seen as doubles); the compiler vectorises these strided loads.
+void row_spring_forces(const double* __restrict a, const double* __restrict b,
                        const double* __restrict rest, double k, int count,
-                       double* __restrict gx, double* __restrict gy, double* __restrict gz) {
+                       double* __restrict g) {
   for (int j = 0; j < count; ++j) {
-    const double dx = ax[j] - bx[j], dy = ay[j] - by[j], dz = az[j] - bz[j];
+    const double dx = a[3 * j] - b[3 * j];
+    const double dy = a[3 * j + 1] - b[3 * j + 1];
+    const double dz = a[3 * j + 2] - b[3 * j + 2];
     const double length = std::sqrt(dx * dx + dy * dy + dz * dz);
     const double c = k * (length - rest[j]) / length;
-    gx[j] = c * dx;
-    gy[j] = c * dy;
-    gz[j] = c * dz;
+    g[3 * j] = c * dx;
+    g[3 * j + 1] = c * dy;
+    g[3 * j + 2] = c * dz;
   }
 }
 
-// One row of a batch: points first..first+count-1, partners `offset` before each.
-void add_row_forces(const ForceBatch& batch, const double* rest, int first, int count,
-                    State& state) {
-  const int o = batch.offset;
-  const double* x = state.soa_position[0].data() + first;
-  const double* y = state.soa_position[1].data() + first;
-  const double* z = state.soa_position[2].data() + first;
-  row_spring_forces(x, y, z, x - o, y - o, z - o, rest, batch.stiffness, count,
-                    state.row_force[0].data(), state.row_force[1].data(),
-                    state.row_force[2].data());
-  for (int axis = 0; axis < 3; ++axis) {
-    double* __restrict f = state.force[axis].data();
-    const double* __restrict g = state.row_force[axis].data();
-    for (int j = 0; j < count; ++j) f[first + j] -= g[j];
-    for (int j = 0; j < count; ++j) f[first + j - o] += g[j];
-  }
+// f[t] += sign * g[t] over n doubles.
+void subtract(double* __restrict f, const double* __restrict g, int n) {
+  for (int t = 0; t < n; ++t) f[t] -= g[t];
+}
+void add(double* __restrict f, const double* __restrict g, int n) {
+  for (int t = 0; t < n; ++t) f[t] += g[t];
 }
 
 }  // namespace
 
 void accumulate_forces(const Model& model, const Setup& setup, State& state) {
   const std::size_t n = state.position.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    for (int axis = 0; axis < 3; ++axis) {
-      state.soa_position[axis][i] = state.position[i][axis];
-      state.force[axis][i] = model.mass[i] * model.gravity[axis];
-    }
-  }
+  for (std::size_t i = 0; i < n; ++i) state.force[i] = model.mass[i] * model.gravity;
+
+  const double* x = state.position.data()->data();
+  double* f = state.force.data()->data();
+  double* g = state.row_force.data()->data();
   for (const ForceBatch& batch : setup.force_batches) {
     const int count = batch.x_end - batch.x_begin;
     const double* rest = batch.rest_length.data();
     for (int y = batch.y_begin; y < model.nh; ++y, rest += count) {
-      add_row_forces(batch, rest, model.index(batch.x_begin, y), count, state);
+      // The row's points start at vertex `first`; their partners `offset` before.
+      const int first = model.index(batch.x_begin, y);
+      row_spring_forces(x + 3 * first, x + 3 * (first - batch.offset), rest,
+                        batch.stiffness, count, g);
+      subtract(f + 3 * first, g, 3 * count);
+      add(f + 3 * (first - batch.offset), g, 3 * count);
     }
   }
 }

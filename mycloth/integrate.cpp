@@ -12,8 +12,7 @@ void integrate_verlet(const Model& model, State& state) {
   for (std::size_t i = 0; i < n; ++i) {
     if (model.pinned[i]) continue;
     const Vec3 x = state.position[i];
-    const Vec3 force(state.force[0][i], state.force[1][i], state.force[2][i]);
-    const Vec3 acceleration = force / model.mass[i];
+    const Vec3 acceleration = state.force[i] / model.mass[i];
     state.position[i] = x + keep * (x - state.previous_position[i]) + acceleration * dt2;
     state.previous_position[i] = x;
   }

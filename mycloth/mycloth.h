@@ -61,10 +61,8 @@ struct SpatialHashScratch {
 struct State {
   std::vector<Vec3> position;           // m
   std::vector<Vec3> previous_position;  // m, position one step ago (Verlet)
-  // Scratch of the force stage, structure-of-arrays so its loops vectorise.
-  std::array<std::vector<double>, 3> soa_position;  // m, x/y/z of every vertex
-  std::array<std::vector<double>, 3> force;         // N, x/y/z of every vertex
-  std::array<std::vector<double>, 3> row_force;     // N, one batch row's spring forces
+  std::vector<Vec3> force;              // N, scratch of the force stage
+  std::vector<Vec3> row_force;          // N, scratch: one batch row's spring forces (nw)
   SpatialHashScratch hash;
   double time = 0.0;  // s
   std::int64_t step_count = 0;

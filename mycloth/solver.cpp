@@ -57,11 +57,8 @@ State make_state(const Model& model, const Options& options) {
   const std::size_t n = model.vertex_count();
   state.position = model.initial_positions;
   state.previous_position = model.initial_positions;  // at rest
-  for (int axis = 0; axis < 3; ++axis) {
-    state.soa_position[axis].assign(n, 0.0);
-    state.force[axis].assign(n, 0.0);
-    state.row_force[axis].assign(model.nw, 0.0);
-  }
+  state.force.assign(n, Vec3::Zero());
+  state.row_force.assign(model.nw, Vec3::Zero());
   if (!options.self_collision) return state;
   state.hash.keys.assign(n, 0);
   state.hash.order.assign(n, 0);

@@ -1,0 +1,543 @@
+// Scene loading: the CS184 starter scenes load with CS184's meaning, our sections
+// default to CS184's constants, and every bad input is one SceneError line naming the
+// file, the JSON path and what was expected, from the library and from the CLI.
+#include "core/scene.h"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace clothcmp {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string scene_path(const std::string& name) {
+  return std::string(CLOTHCMP_SOURCE_DIR) + "/scenes/" + name;
+}
+
+fs::path bad_scene_dir() { return fs::path(CLOTHCMP_SOURCE_DIR) / "tests/data/bad_scenes"; }
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// The message of the SceneError that parsing `text` throws ("" if it does not throw).
+std::string parse_error(const std::string& text, const std::string& source = "test.json") {
+  try {
+    parse_scene(text, source);
+  } catch (const SceneError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+void expect_cs184_cloth(const ClothDef& cloth, Orientation orientation) {
+  EXPECT_EQ(cloth.width, 1.0);
+  EXPECT_EQ(cloth.height, 1.0);
+  EXPECT_EQ(cloth.num_width_points, 50);
+  EXPECT_EQ(cloth.num_height_points, 50);
+  EXPECT_EQ(cloth.thickness, 0.0095);
+  EXPECT_EQ(cloth.orientation, orientation);
+  EXPECT_EQ(cloth.density, 150.0);
+  EXPECT_EQ(cloth.ks, 5000.0);
+  EXPECT_EQ(cloth.damping, 0.2);
+  EXPECT_TRUE(cloth.enable_structural);
+  EXPECT_TRUE(cloth.enable_shearing);
+  EXPECT_TRUE(cloth.enable_bending);
+}
+
+void expect_cs184_simulation(const SceneDef& scene) {
+  EXPECT_EQ(scene.simulation.frames_per_second, 90.0);
+  EXPECT_EQ(scene.steps_per_frame(), 30);
+  EXPECT_DOUBLE_EQ(scene.step_dt(), 1.0 / 2700.0);
+  EXPECT_EQ(scene.frame_count(), 270);
+  EXPECT_EQ(scene.simulation.gravity, Vec3(0.0, -9.8, 0.0));
+}
+
+void expect_vec(const Vec3& actual, const Vec3& expected) {
+  EXPECT_EQ(actual.x(), expected.x());
+  EXPECT_EQ(actual.y(), expected.y());
+  EXPECT_EQ(actual.z(), expected.z());
+}
+
+TEST(SceneCs184, SphereHasOneSphereAndNoPins) {
+  const SceneDef scene = load_scene(scene_path("cs184/sphere.json"));
+  expect_cs184_cloth(scene.cloth, Orientation::horizontal);
+  EXPECT_TRUE(scene.cloth.pinned.empty());
+  ASSERT_EQ(scene.spheres.size(), 1u);
+  expect_vec(scene.spheres[0].origin, Vec3(0.5, 0.2, 0.5));
+  EXPECT_EQ(scene.spheres[0].radius, 0.2);
+  EXPECT_EQ(scene.spheres[0].friction, 0.3);
+  EXPECT_TRUE(scene.planes.empty());
+  expect_cs184_simulation(scene);
+  EXPECT_TRUE(scene.mycloth.self_collision);  // CS184 runs it on every scene
+  EXPECT_EQ(scene.source, scene_path("cs184/sphere.json"));
+}
+
+TEST(SceneCs184, PlaneHasOnePlane) {
+  const SceneDef scene = load_scene(scene_path("cs184/plane.json"));
+  expect_cs184_cloth(scene.cloth, Orientation::horizontal);
+  EXPECT_TRUE(scene.spheres.empty());
+  ASSERT_EQ(scene.planes.size(), 1u);
+  expect_vec(scene.planes[0].point, Vec3::Zero());
+  expect_vec(scene.planes[0].normal, Vec3::UnitY());
+  EXPECT_EQ(scene.planes[0].friction, 0.5);
+}
+
+TEST(SceneCs184, PinnedScenesPinTheirCorners) {
+  const SceneDef two = load_scene(scene_path("cs184/pinned2.json"));
+  expect_cs184_cloth(two.cloth, Orientation::horizontal);
+  const std::vector<std::array<int, 2>> two_pins{{0, 0}, {49, 0}};
+  EXPECT_EQ(two.cloth.pinned, two_pins);
+  EXPECT_TRUE(two.spheres.empty());
+  EXPECT_TRUE(two.planes.empty());
+
+  const SceneDef four = load_scene(scene_path("cs184/pinned4.json"));
+  expect_cs184_cloth(four.cloth, Orientation::horizontal);
+  const std::vector<std::array<int, 2>> four_pins{{0, 0}, {49, 0}, {0, 49}, {49, 49}};
+  EXPECT_EQ(four.cloth.pinned, four_pins);
+}
+
+TEST(SceneCs184, SelfCollisionIsVerticalOnThePlane) {
+  const SceneDef scene = load_scene(scene_path("cs184/selfCollision.json"));
+  expect_cs184_cloth(scene.cloth, Orientation::vertical);
+  ASSERT_EQ(scene.planes.size(), 1u);
+  expect_vec(scene.planes[0].normal, Vec3::UnitY());
+  EXPECT_EQ(scene.planes[0].friction, 0.5);
+  EXPECT_TRUE(scene.mycloth.self_collision);
+}
+
+TEST(SceneDrape, SphereAndPlaneDrapesAreTheCs184ScenesWithoutSelfCollision) {
+  for (const char* name : {"sphere", "plane"}) {
+    SCOPED_TRACE(name);
+    const SceneDef cs184 = load_scene(scene_path(std::string("cs184/") + name + ".json"));
+    const SceneDef drape = load_scene(scene_path(std::string("drape_") + name + ".json"));
+    expect_cs184_cloth(drape.cloth, Orientation::horizontal);
+    expect_cs184_simulation(drape);
+    EXPECT_EQ(drape.simulation.duration, 3.0);
+    EXPECT_FALSE(drape.mycloth.self_collision);
+    ASSERT_EQ(drape.spheres.size(), cs184.spheres.size());
+    ASSERT_EQ(drape.planes.size(), cs184.planes.size());
+    for (std::size_t i = 0; i < drape.spheres.size(); ++i) {
+      expect_vec(drape.spheres[i].origin, cs184.spheres[i].origin);
+      EXPECT_EQ(drape.spheres[i].radius, cs184.spheres[i].radius);
+      EXPECT_EQ(drape.spheres[i].friction, cs184.spheres[i].friction);
+    }
+    for (std::size_t i = 0; i < drape.planes.size(); ++i) {
+      expect_vec(drape.planes[i].point, cs184.planes[i].point);
+      expect_vec(drape.planes[i].normal, cs184.planes[i].normal);
+      EXPECT_EQ(drape.planes[i].friction, cs184.planes[i].friction);
+    }
+  }
+}
+
+TEST(SceneDefaults, EmptyClothGetsEveryCs184Default) {
+  const SceneDef scene = parse_scene(R"({"cloth": {}})", "defaults.json");
+  expect_cs184_cloth(scene.cloth, Orientation::horizontal);
+  EXPECT_TRUE(scene.cloth.pinned.empty());
+  EXPECT_TRUE(scene.spheres.empty());
+  EXPECT_TRUE(scene.planes.empty());
+  expect_cs184_simulation(scene);
+  EXPECT_FALSE(scene.simulation.dt.has_value());
+  EXPECT_EQ(scene.simulation.duration, 3.0);
+  EXPECT_EQ(scene.mycloth.integrator, Integrator::verlet);
+  EXPECT_TRUE(scene.mycloth.deformation_cap);
+  EXPECT_EQ(scene.mycloth.deformation_cap_ratio, 1.1);
+  EXPECT_EQ(scene.mycloth.bending_scale, 0.2);
+  EXPECT_TRUE(scene.mycloth.self_collision);
+  EXPECT_FALSE(scene.bullet.dt.has_value());
+  EXPECT_FALSE(scene.bullet.substeps_per_frame.has_value());
+  EXPECT_EQ(scene.bullet.deformable_mode, DeformableMode::explicit_);
+  EXPECT_EQ(scene.source, "defaults.json");
+}
+
+TEST(SceneExtensions, OurSectionsAreRead) {
+  const SceneDef scene = parse_scene(R"({
+    "cloth": {"num_width_points": 8, "num_height_points": 4, "orientation": 1,
+              "enable_bending": false, "pinned": [[7, 3]]},
+    "simulation": {"frames_per_second": 60, "steps_per_frame": 10, "duration": 0.5,
+                   "gravity": [0, 0, -1]},
+    "mycloth": {"integrator": "verlet", "deformation_cap": false,
+                "deformation_cap_ratio": 1.5, "bending_scale": 0, "self_collision": false},
+    "bullet": {"position_iterations": 10, "margin": 0, "sdf_voxel": 0.05,
+               "contact_hardness": 0.5, "deformable_mode": "implicit"},
+    "compare": {"frames": [0, 30]}
+  })",
+                                     "ext.json");
+  EXPECT_EQ(scene.cloth.num_width_points, 8);
+  EXPECT_EQ(scene.cloth.num_height_points, 4);
+  EXPECT_EQ(scene.cloth.orientation, Orientation::vertical);
+  EXPECT_FALSE(scene.cloth.enable_bending);
+  EXPECT_EQ(scene.cloth.pinned, (std::vector<std::array<int, 2>>{{7, 3}}));
+  EXPECT_EQ(scene.steps_per_frame(), 10);
+  EXPECT_DOUBLE_EQ(scene.step_dt(), 1.0 / 600.0);
+  EXPECT_EQ(scene.frame_count(), 30);
+  EXPECT_EQ(scene.simulation.gravity, Vec3(0, 0, -1));
+  EXPECT_FALSE(scene.mycloth.deformation_cap);
+  EXPECT_EQ(scene.mycloth.deformation_cap_ratio, 1.5);
+  EXPECT_EQ(scene.mycloth.bending_scale, 0.0);
+  EXPECT_FALSE(scene.mycloth.self_collision);
+  EXPECT_EQ(scene.bullet.position_iterations, 10);
+  EXPECT_EQ(scene.bullet.margin, 0.0);
+  EXPECT_EQ(scene.bullet.sdf_voxel, 0.05);
+  EXPECT_EQ(scene.bullet.contact_hardness, 0.5);
+  EXPECT_EQ(scene.bullet.deformable_mode, DeformableMode::implicit);
+}
+
+TEST(SceneExtensions, ExplicitDtSetsTheStepsPerFrame) {
+  const SceneDef scene =
+      parse_scene(R"({"cloth": {}, "simulation": {"dt": 0.0005555555555555556}})", "dt.json");
+  ASSERT_TRUE(scene.simulation.dt.has_value());
+  EXPECT_EQ(scene.step_dt(), 0.0005555555555555556);
+  EXPECT_EQ(scene.steps_per_frame(), 20);
+  EXPECT_EQ(scene.simulation.steps_per_frame, 20);
+
+  // Both given and consistent is fine.
+  const SceneDef both = parse_scene(
+      R"({"cloth": {}, "simulation": {"dt": 0.0005555555555555556, "steps_per_frame": 20}})",
+      "both.json");
+  EXPECT_EQ(both.steps_per_frame(), 20);
+}
+
+TEST(SceneExtensions, BulletDtAndSubstepsFillEachOther) {
+  const SceneDef from_substeps =
+      parse_scene(R"({"cloth": {}, "bullet": {"substeps_per_frame": 9}})", "b.json");
+  ASSERT_TRUE(from_substeps.bullet.dt.has_value());
+  EXPECT_DOUBLE_EQ(*from_substeps.bullet.dt, 1.0 / 810.0);
+  EXPECT_EQ(from_substeps.bullet.substeps_per_frame, 9);
+
+  const SceneDef from_dt =
+      parse_scene(R"({"cloth": {}, "bullet": {"dt": 0.0012345679012345679}})", "b.json");
+  EXPECT_EQ(from_dt.bullet.substeps_per_frame, 9);
+
+  EXPECT_NE(parse_error(R"({"cloth": {}, "bullet": {"dt": 0.0012345679012345679,
+                                                    "substeps_per_frame": 10}})")
+                .find("test.json: /bullet/dt: expected"),
+            std::string::npos);
+}
+
+TEST(SceneExtensions, CollidersListCs184sOneFirstAndNormalisePlanes) {
+  const SceneDef scene = parse_scene(R"({
+    "cloth": {},
+    "spheres": [{"origin": [1, 2, 3], "radius": 0.5, "friction": 0},
+                {"origin": [4, 5, 6], "radius": 0.25, "friction": 1}],
+    "sphere": {"origin": [0.5, 0.2, 0.5], "radius": 0.2, "friction": 0.3},
+    "planes": [{"point": [0, -1, 0], "normal": [0, 0, 1e-200], "friction": 0.1}],
+    "plane": {"point": [0, 0, 0], "normal": [3, 4, 0], "friction": 0.5}
+  })",
+                                     "colliders.json");
+  ASSERT_EQ(scene.spheres.size(), 3u);
+  EXPECT_EQ(scene.spheres[0].radius, 0.2);
+  EXPECT_EQ(scene.spheres[1].radius, 0.5);
+  EXPECT_EQ(scene.spheres[2].radius, 0.25);
+  ASSERT_EQ(scene.planes.size(), 2u);
+  EXPECT_NEAR(scene.planes[0].normal.x(), 0.6, 1e-15);
+  EXPECT_NEAR(scene.planes[0].normal.y(), 0.8, 1e-15);
+  EXPECT_EQ(scene.planes[1].normal, Vec3::UnitZ());  // tiny but not zero
+  for (const PlaneDef& plane : scene.planes) EXPECT_NEAR(plane.normal.norm(), 1.0, 1e-15);
+}
+
+TEST(SceneExtensions, IntegralFloatsCountAsIntegers) {
+  const SceneDef scene =
+      parse_scene(R"({"cloth": {"num_width_points": 50.0, "pinned": [[1e1, 0]]}})", "i.json");
+  EXPECT_EQ(scene.cloth.num_width_points, 50);
+  EXPECT_EQ(scene.cloth.pinned[0][0], 10);
+}
+
+// One malformed scene file: the JSON path its message must name and a fragment of what
+// it must say was expected.
+struct BadScene {
+  const char* file;
+  const char* path;
+  const char* expectation;
+};
+
+const BadScene kBadScenes[] = {
+    {"ks_string.json", "/cloth/ks", "expected a number > 0, got \"5000\""},
+    {"ks_zero.json", "/cloth/ks", "expected a number > 0, got 0"},
+    {"fractional_points.json", "/cloth/num_width_points",
+     "expected an integer in [1, 16777216], got 50.5"},
+    {"one_point.json", "/cloth", "expected at least 2 grid points, got 1 x 1"},
+    {"zero_normal.json", "/plane/normal", "expected a non-zero vector, got [0, 0, 0]"},
+    {"friction_above_one.json", "/sphere/friction", "expected a number in [0, 1], got 1.5"},
+    {"pin_outside_grid.json", "/cloth/pinned/2/0", "expected an integer in [0, 49], got 50"},
+    {"pin_not_pair.json", "/cloth/pinned/0", "expected an [x, y] pair"},
+    {"damping_above_100.json", "/cloth/damping", "expected a number in [0, 100], got 150"},
+    {"overflow_to_inf.json", "/cloth/ks", "expected a finite number, got 1e400"},
+    {"nan_literal.json", "/", "expected valid JSON, got an error at line 1, column 18 (byte 17)"},
+    {"grid_too_large.json", "/cloth", "expected at most 16777216 grid points, got 5000 x 5000"},
+    {"unknown_key.json", "/cloth/kss", "unknown key; did you mean \"ks\"?"},
+    {"misspelt_section.json", "/spehre", "unknown key; did you mean \"sphere\"?"},
+    {"compare_unknown_key.json", "/compare/metric", "unknown key; expected \"frames\""},
+    {"missing_cloth.json", "/cloth", "expected a \"cloth\" object"},
+    {"malformed.json", "/", "expected valid JSON, got an error at line 4, column 3 (byte 33)"},
+    {"empty.json", "/", "expected valid JSON, got an error at line 1, column 1"},
+    {"top_level_array.json", "/", "expected an object, got an array"},
+    {"duplicate_key.json", "/cloth/ks", "expected each key once"},
+    {"bool_as_number.json", "/cloth/enable_bending", "expected true or false, got 1"},
+    {"orientation_two.json", "/cloth/orientation", "expected an integer in [0, 1], got 2"},
+    {"second_sphere_radius.json", "/spheres/1/radius", "expected a number > 0, got -1"},
+    {"sphere_missing_radius.json", "/sphere/radius", "expected a number > 0, got nothing"},
+    {"gravity_two_numbers.json", "/simulation/gravity", "expected an array of 3 numbers"},
+    {"dt_not_dividing.json", "/simulation/dt", "expected a step dividing the frame interval"},
+    {"dt_steps_conflict.json", "/simulation/dt",
+     "expected the frame interval divided by steps_per_frame (30)"},
+    {"duration_under_a_frame.json", "/simulation/duration", "expected a duration of between 1 and"},
+    {"unknown_integrator.json", "/mycloth/integrator", "expected \"verlet\", got \"rk4\""},
+    {"cap_ratio_one.json", "/mycloth/deformation_cap_ratio", "expected a number > 1, got 1"},
+    {"contact_hardness.json", "/bullet/contact_hardness", "expected a number in [0, 1], got 2"},
+    {"deformable_mode.json", "/bullet/deformable_mode",
+     "expected one of \"explicit\", \"implicit\""},
+    {"bullet_substeps_zero.json", "/bullet/substeps_per_frame", "expected an integer >= 1, got 0"},
+    {"compare_negative_frame.json", "/compare/frames/1", "expected an integer >= 0, got -1"},
+};
+
+void PrintTo(const BadScene& bad, std::ostream* out) { *out << bad.file; }
+
+std::string test_name(const testing::TestParamInfo<BadScene>& info) {
+  std::string name = fs::path(info.param.file).stem().string();
+  for (char& c : name) {
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  }
+  return name;
+}
+
+class SceneBadFile : public testing::TestWithParam<BadScene> {};
+
+TEST_P(SceneBadFile, IsRejectedWithItsPathAndExpectation) {
+  const BadScene& bad = GetParam();
+  const std::string file = (bad_scene_dir() / bad.file).string();
+  try {
+    load_scene(file);
+    FAIL() << file << " loaded";
+  } catch (const SceneError& error) {
+    const std::string message = error.what();
+    EXPECT_EQ(message.rfind(file + ": " + bad.path + ": ", 0), 0u) << message;
+    EXPECT_NE(message.find(bad.expectation), std::string::npos) << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Files, SceneBadFile, testing::ValuesIn(kBadScenes), test_name);
+
+TEST(SceneBadFiles, EveryFileIsInTheTable) {
+  std::set<std::string> listed;
+  for (const BadScene& bad : kBadScenes) listed.insert(bad.file);
+  std::set<std::string> present;
+  for (const auto& entry : fs::directory_iterator(bad_scene_dir())) {
+    present.insert(entry.path().filename().string());
+  }
+  EXPECT_EQ(listed, present);
+  EXPECT_GE(present.size(), 14u);
+}
+
+TEST(SceneBadFiles, MissingFileAndDirectoryAreOneLine) {
+  const std::string missing = (bad_scene_dir() / "no_such_scene.json").string();
+  try {
+    load_scene(missing);
+    FAIL();
+  } catch (const SceneError& error) {
+    EXPECT_EQ(std::string(error.what()), missing + ": cannot open: No such file or directory");
+  }
+  try {
+    load_scene(bad_scene_dir().string());
+    FAIL();
+  } catch (const SceneError& error) {
+    EXPECT_EQ(std::string(error.what()).rfind(bad_scene_dir().string() + ": cannot ", 0), 0u);
+  }
+}
+
+TEST(SceneMessages, FarOffKeyListsTheKnownOnes) {
+  const std::string message = parse_error(R"({"cloth": {}, "wind": [1, 0, 0]})");
+  EXPECT_NE(message.find("test.json: /wind: unknown key; expected one of \"cloth\", \"sphere\""),
+            std::string::npos)
+      << message;
+  EXPECT_NE(parse_error(R"({"cloth": {"KS": 1}})").find("did you mean \"ks\"?"), std::string::npos);
+}
+
+TEST(SceneMessages, KeysNeedingEscapesStayOnOneLineAsPointers) {
+  const std::string message = parse_error("{\"cloth\": {\"a/b~c\\nd\": 1}}");
+  EXPECT_NE(message.find("/cloth/a~1b~0c\\nd: unknown key"), std::string::npos) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos);
+}
+
+TEST(SceneMessages, LongStringsAreShortened) {
+  const std::string message =
+      parse_error(R"({"cloth": {"ks": ")" + std::string(10000, 'x') + "\"}}");
+  EXPECT_LT(message.size(), 200u) << message;
+  EXPECT_NE(message.find("/cloth/ks: expected a number > 0, got \"xxx"), std::string::npos);
+}
+
+TEST(SceneMessages, DerivedPointMassMustBeFinite) {
+  const std::string message =
+      parse_error(R"({"cloth": {"width": 1e200, "height": 1e200, "density": 1e200}})");
+  EXPECT_NE(message.find("/cloth/density: expected width*height*density/points"), std::string::npos)
+      << message;
+}
+
+TEST(SceneMessages, HugeIntegersAreOutOfRangeNotWrapped) {
+  for (const char* value : {"4294967346", "18446744073709551615", "1e20", "-9223372036854775808"}) {
+    const std::string message =
+        parse_error(std::string(R"({"cloth": {"num_width_points": )") + value + "}}");
+    EXPECT_NE(message.find("/cloth/num_width_points: expected an integer in [1, 16777216]"),
+              std::string::npos)
+        << value << ": " << message;
+  }
+}
+
+// Invariants every scene that loads must satisfy, whatever the text was.
+void expect_valid(const SceneDef& scene) {
+  const long long points =
+      static_cast<long long>(scene.cloth.num_width_points) * scene.cloth.num_height_points;
+  EXPECT_GE(points, 2);
+  EXPECT_LE(points, 1LL << 24);
+  EXPECT_GT(scene.cloth.ks, 0.0);
+  EXPECT_GE(scene.steps_per_frame(), 1);
+  EXPECT_GE(scene.frame_count(), 1);
+  EXPECT_TRUE(std::isfinite(scene.step_dt()) && scene.step_dt() > 0.0);
+  for (const PlaneDef& plane : scene.planes) EXPECT_NEAR(plane.normal.norm(), 1.0, 1e-12);
+  for (const SphereDef& sphere : scene.spheres) EXPECT_GT(sphere.radius, 0.0);
+  for (const auto& pin : scene.cloth.pinned) {
+    EXPECT_TRUE(pin[0] >= 0 && pin[0] < scene.cloth.num_width_points);
+    EXPECT_TRUE(pin[1] >= 0 && pin[1] < scene.cloth.num_height_points);
+  }
+}
+
+// Parses `text` and requires either a valid scene or a one-line SceneError.
+void expect_clean(const std::string& text) {
+  try {
+    expect_valid(parse_scene(text, "fuzz.json"));
+  } catch (const SceneError& error) {
+    const std::string message = error.what();
+    EXPECT_EQ(message.rfind("fuzz.json: ", 0), 0u) << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  } catch (...) {
+    ADD_FAILURE() << "not a SceneError for: " << text;
+  }
+}
+
+TEST(SceneRobustness, EveryPrefixIsRejectedCleanly) {
+  const std::string text = read_text(scene_path("drape_sphere.json"));
+  for (std::size_t n = 0; n < text.size(); ++n) {
+    const std::string message = parse_error(text.substr(0, n), "fuzz.json");
+    // Cut anywhere before the last closing brace, the document is incomplete.
+    if (n <= text.rfind('}')) {
+      EXPECT_FALSE(message.empty()) << n;
+    }
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  }
+}
+
+TEST(SceneRobustness, MutatedScenesLoadOrFailCleanly) {
+  const std::string base = read_text(scene_path("drape_sphere.json"));
+  const std::string alphabet = "{}[],:\"0123456789.-+eE \\/~tfnul\x01\xff\xc3";
+  std::mt19937 random(12345);
+  for (int trial = 0; trial < 3000; ++trial) {
+    std::string text = base;
+    const int edits = 1 + static_cast<int>(random() % 4);
+    for (int e = 0; e < edits; ++e) {
+      const std::size_t at = random() % text.size();
+      const char c = alphabet[random() % alphabet.size()];
+      switch (random() % 3) {
+        case 0:
+          text[at] = c;
+          break;
+        case 1:
+          text.insert(text.begin() + static_cast<std::ptrdiff_t>(at), c);
+          break;
+        default:
+          text.erase(at, 1 + random() % 8);
+          break;
+      }
+      if (text.empty()) text = "{";
+    }
+    expect_clean(text);
+  }
+}
+
+TEST(SceneRobustness, WeirdDocumentsFailCleanly) {
+  expect_clean(std::string(100000, '['));
+  expect_clean("{\"compare\": {\"frames\": " + std::string(100000, '[') + "}}");
+  expect_clean(R"({"cloth": {}, "sphere": null, "plane": []})");
+  expect_clean(R"({"cloth": {"pinned": [[0, 0], [1e308, 1e308], [-0.0, 0]]}})");
+  expect_clean(R"({"cloth": {}, "simulation": {"frames_per_second": 1e-310, "duration": 1e308}})");
+  expect_clean(R"({"cloth": {}, "simulation": {"frames_per_second": 1e308, "dt": 1e-308}})");
+  expect_clean(R"({"cloth": {}, "simulation": {"dt": 5e-324}})");
+  expect_clean(R"({"cloth": {}, "simulation": {"steps_per_frame": 2147483647}})");
+  expect_clean(R"({"cloth": {"num_width_points": 16777216, "num_height_points": 1}})");
+  expect_clean(R"({"cloth": {"num_width_points": 4096, "num_height_points": 4097}})");
+  EXPECT_NE(parse_error(std::string("{\"cloth\": {}}\0garbage", 22))
+                .find("test.json: /: expected valid JSON, got a NUL byte at line 1, column 14"),
+            std::string::npos);
+  expect_clean("\xef\xbb\xbf{\"cloth\": {}}");
+  expect_clean(R"({"cloth": {"ks": "\ud800"}})");
+}
+
+// The real CLI on every bad scene: exit 2, one line on stderr naming the file and the
+// JSON path, and no output directory.
+class SceneCliRun : public testing::Test {
+ protected:
+  void SetUp() override {
+    std::string pattern = (fs::temp_directory_path() / "scene_cli_XXXXXX").string();
+    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
+    dir_ = pattern;
+  }
+  void TearDown() override {
+    std::error_code ignored;
+    fs::remove_all(dir_, ignored);
+  }
+
+  // Runs `clothcmp run FILE -o DIR/out --quiet`; returns the exit code, stderr in `err`.
+  int run(const std::string& file, std::string& err) const {
+    const std::string command = std::string("'") + CLOTHCMP_BINARY + "' run '" + file + "' -o '" +
+                                (dir_ / "out").string() + "' --quiet >/dev/null 2>'" +
+                                (dir_ / "stderr").string() + "'";
+    const int status = std::system(command.c_str());
+    err = read_text(dir_ / "stderr");
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  fs::path dir_;
+};
+
+class SceneCli : public SceneCliRun, public testing::WithParamInterface<BadScene> {};
+
+TEST_P(SceneCli, ExitsTwoWithOneLineAndWritesNothing) {
+  const BadScene& bad = GetParam();
+  const std::string file = (bad_scene_dir() / bad.file).string();
+  std::string err;
+  EXPECT_EQ(run(file, err), 2) << err;
+  ASSERT_FALSE(err.empty());
+  EXPECT_EQ(err.find('\n'), err.size() - 1) << err;
+  EXPECT_NE(err.find(file + ": " + bad.path + ": "), std::string::npos) << err;
+  EXPECT_NE(err.find(bad.expectation), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+}
+
+INSTANTIATE_TEST_SUITE_P(Files, SceneCli, testing::ValuesIn(kBadScenes), test_name);
+
+TEST_F(SceneCliRun, MissingFileExitsTwo) {
+  const std::string file = (dir_ / "no_such_scene.json").string();
+  std::string err;
+  EXPECT_EQ(run(file, err), 2) << err;
+  EXPECT_EQ(err.find('\n'), err.size() - 1) << err;
+  EXPECT_NE(err.find(file + ": cannot open: "), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+}
+
+}  // namespace
+}  // namespace clothcmp
