@@ -33,15 +33,18 @@ void collide_plane(const clothcmp::PlaneDef& plane, const Vec3& previous, Vec3& 
 
 }  // namespace
 
+// Points do not interact here, so looping collider by collider gives each point the
+// same sequence as CS184's point-by-point loop (spheres, then planes).
 void collide(const Model& model, State& state) {
   const std::size_t n = state.position.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (model.pinned[i]) continue;
-    for (const auto& sphere : model.spheres) {
-      collide_sphere(sphere, state.previous_position[i], state.position[i]);
+  for (const auto& sphere : model.spheres) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!model.pinned[i]) collide_sphere(sphere, state.previous_position[i], state.position[i]);
     }
-    for (const auto& plane : model.planes) {
-      collide_plane(plane, state.previous_position[i], state.position[i]);
+  }
+  for (const auto& plane : model.planes) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!model.pinned[i]) collide_plane(plane, state.previous_position[i], state.position[i]);
     }
   }
 }

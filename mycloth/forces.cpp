@@ -41,7 +41,7 @@ void row_spring_forces(const double* __restrict a, const double* __restrict b,
   }
 }
 
-// f[t] += sign * g[t] over n doubles.
+// f[t] -= g[t] and f[t] += g[t] over n doubles.
 void subtract(double* __restrict f, const double* __restrict g, int n) {
   for (int t = 0; t < n; ++t) f[t] -= g[t];
 }
