@@ -3,6 +3,7 @@ add_library(clothcmp_compare STATIC
   solvers.cpp
   run.cpp
   progress.cpp
+  compare.cpp
 )
 target_link_libraries(clothcmp_compare PUBLIC clothcmp_core mycloth bullet_ref Threads::Threads)
 

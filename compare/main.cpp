@@ -6,14 +6,17 @@
 #include <filesystem>
 #include <iostream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include "compare/compare.h"
 #include "compare/progress.h"
 #include "compare/run.h"
 #include "compare/solvers.h"
 #include "core/model.h"
+#include "core/run_files.h"
 #include "core/scene.h"
 
 namespace {
@@ -93,6 +96,62 @@ int run(const RunArguments& args, bool quiet) {
   return 0;
 }
 
+struct CompareArguments {
+  std::string scene;
+  std::string output_dir;
+  std::vector<std::string> solvers = {"mycloth", "bullet-classic", "bullet-deformable"};
+  std::vector<std::string> runs;
+  int threads = 0;
+};
+
+int compare(const CompareArguments& args, bool quiet) {
+  using namespace clothcmp;
+  SceneDef scene;
+  Model model;
+  std::vector<SampledRun> runs;
+  const bool progress = !quiet && ProgressBar::terminal();
+  std::filesystem::path output_dir =
+      args.output_dir.empty() ? default_output_dir(args.scene, "compare")
+                              : std::filesystem::path(args.output_dir);
+  try {
+    scene = load_scene(args.scene);
+    model = build_model(scene);
+    if (args.runs.empty()) {
+      if (args.solvers.size() < 2) throw std::invalid_argument("--solvers: expected at least two solvers");
+      const int threads = args.threads > 0 ? args.threads
+                                            : static_cast<int>(std::thread::hardware_concurrency());
+      runs = run_solvers(scene, model, args.solvers, threads, progress);
+    } else {
+      if (args.runs.size() < 2) throw std::invalid_argument("--runs: expected at least two run directories");
+      for (const std::string& dir : args.runs) runs.push_back(load_run(dir, model));
+    }
+  } catch (const std::exception& error) {
+    return bad_input(error.what());
+  }
+
+  std::vector<PairSeries> pairs;
+  for (std::size_t k = 1; k < runs.size(); ++k) pairs.push_back(compare_pair(model, runs[0], runs[k]));
+  try {
+    std::filesystem::create_directories(output_dir);
+    write_file_atomically(output_dir / "metrics.csv", metrics_csv(model, pairs));
+    write_file_atomically(output_dir / "summary.json",
+                          compare_summary(scene, model, runs, pairs).dump(2) + "\n");
+  } catch (const std::exception& failure) {
+    std::cerr << "clothcmp: error: " << failure.what() << '\n';
+    return 1;
+  }
+  if (!quiet) std::printf("%s\nwrote %s\n", summary_table(runs, pairs).c_str(), output_dir.string().c_str());
+  int status = 0;
+  for (const SampledRun& run : runs) {
+    const Failure& f = run.record.failure;
+    if (!f.failed) continue;
+    std::fprintf(stderr, "clothcmp: %s stopped at t = %.6f s: vertex %d: %s\n",
+                 run.record.solver.c_str(), f.time, f.vertex, f.reason.c_str());
+    status = kRunFailed;
+  }
+  return status;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -114,6 +173,24 @@ int main(int argc, char** argv) {
   run_cmd->add_flag("--obj-sequence", run_args.obj_sequence, "Also write obj/frame_NNNN.obj for every frame");
   run_cmd->add_flag("-q,--quiet", quiet, "No progress bar or summary");
 
+  CompareArguments compare_args;
+  CLI::App* compare_cmd =
+      app.add_subcommand("compare", "Run several solvers on a scene (or read saved runs) and compare them");
+  compare_cmd->add_option("scene", compare_args.scene, "Scene JSON file")->required();
+  compare_cmd->add_option("-o,--output", compare_args.output_dir,
+                          "Output directory (default out/<scene>/compare)");
+  compare_cmd->add_option("--solvers", compare_args.solvers,
+                          "Solvers to run, the first is the one the others are compared with")
+      ->delimiter(',')
+      ->capture_default_str();
+  compare_cmd->add_option("--runs", compare_args.runs,
+                          "Compare run directories written by `clothcmp run` instead of simulating")
+      ->delimiter(',');
+  compare_cmd->add_option("--threads", compare_args.threads,
+                          "Solvers run at once (default: one per core)")
+      ->check(CLI::PositiveNumber);
+  compare_cmd->add_flag("-q,--quiet", quiet, "No progress bar or table");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& help) {
@@ -124,5 +201,6 @@ int main(int argc, char** argv) {
     return bad_input(error.what());
   }
   if (run_cmd->parsed()) return run(run_args, quiet);
+  if (compare_cmd->parsed()) return compare(compare_args, quiet);
   return bad_input("expected a subcommand");
 }

@@ -1,0 +1,288 @@
+#include "compare/compare.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <fstream>
+#include <functional>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include "compare/progress.h"
+#include "compare/solvers.h"
+#include "core/run_files.h"
+
+namespace clothcmp {
+
+std::vector<SampledRun> run_solvers(const SceneDef& scene, const Model& model,
+                                    const std::vector<std::string>& solvers, int threads,
+                                    bool progress) {
+  // Build every solver first, so a bad name or step is refused before anything runs.
+  std::vector<std::unique_ptr<Solver>> built;
+  for (const std::string& name : solvers) {
+    built.push_back(make_solver(name, model, scene));
+    steps_per_output_frame(scene, model, *built.back());
+  }
+
+  std::vector<SampledRun> runs(solvers.size());
+  std::atomic<std::int64_t> frames_done{0};
+  std::vector<std::exception_ptr> errors(solvers.size());
+  const auto run_one = [&](std::size_t k) {
+    try {
+      SampledRun& run = runs[k];
+      SimulateOptions options;
+      options.observer = [&](std::int64_t, double, std::span<const Vec3> x,
+                             std::span<const Vec3> v) {
+        run.positions.emplace_back(x.begin(), x.end());
+        run.velocities.emplace_back(v.begin(), v.end());
+        frames_done.fetch_add(1, std::memory_order_relaxed);
+      };
+      run.record = simulate(scene, model, *built[k], options);
+      built[k].reset();  // free Bullet's world as soon as it is done
+    } catch (...) {
+      errors[k] = std::current_exception();
+    }
+  };
+
+  // Runs are handed to workers in order; each run is one thread's work from start to end.
+  std::atomic<std::size_t> next{0};
+  const auto worker = [&] {
+    for (std::size_t k = next++; k < solvers.size(); k = next++) run_one(k);
+  };
+  const int workers = std::clamp<int>(threads, 1, static_cast<int>(solvers.size()));
+  std::vector<std::thread> pool;
+  for (int w = 0; w < workers; ++w) pool.emplace_back(worker);
+
+  ProgressBar bar("simulating", static_cast<std::int64_t>(solvers.size()) * (model.frame_count + 1),
+                  progress);
+  std::atomic<bool> finished{false};
+  std::thread drawer([&] {
+    while (!finished.load()) {
+      bar.update(frames_done.load());
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  });
+  for (std::thread& t : pool) t.join();
+  finished = true;
+  drawer.join();
+  bar.finish();
+  for (const std::exception_ptr& error : errors) {
+    if (error) std::rethrow_exception(error);
+  }
+  return runs;
+}
+
+SampledRun load_run(const std::filesystem::path& run_dir, const Model& model) {
+  const std::filesystem::path summary_path = run_dir / "summary.json";
+  std::ifstream summary_file(summary_path);
+  if (!summary_file) throw std::runtime_error(summary_path.string() + ": cannot open");
+  const nlohmann::json summary = nlohmann::json::parse(summary_file, nullptr, false);
+  if (summary.is_discarded() || !summary.is_object() || !summary.contains("solver")) {
+    throw std::runtime_error(summary_path.string() + ": expected a clothcmp run summary");
+  }
+  SampledRun run;
+  run.record.solver = summary.value("solver", std::string());
+  run.record.settings = summary.value("settings", nlohmann::json::object());
+  run.record.wall_seconds = summary.value("wall_seconds", 0.0);
+  run.record.steps = summary.value("steps", std::int64_t{0});
+  const std::vector<StoredFrame> frames = read_states(run_dir / "states.bin");
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const StoredFrame& frame = frames[k];
+    if (frame.frame != static_cast<std::int64_t>(k) || frame.velocities.empty() ||
+        frame.positions.size() != static_cast<std::size_t>(model.vertex_count())) {
+      throw std::runtime_error((run_dir / "states.bin").string() +
+                               ": expected every frame from 0 with velocities, for " +
+                               std::to_string(model.vertex_count()) +
+                               " vertices (run it with --frames all)");
+    }
+    run.record.samples.push_back({frame.frame, frame.time,
+                                  energies(model, frame.positions, frame.velocities),
+                                  state_figures(model, frame.positions)});
+    run.positions.push_back(frame.positions);
+    run.velocities.push_back(frame.velocities);
+  }
+  return run;
+}
+
+PairSeries compare_pair(const Model& model, const SampledRun& a, const SampledRun& b) {
+  PairSeries series;
+  series.a = a.record.solver;
+  series.b = b.record.solver;
+  const std::size_t frames = std::min(a.positions.size(), b.positions.size());
+  for (std::size_t k = 0; k < frames; ++k) {
+    series.frames.push_back(a.record.samples[k].frame);
+    series.times.push_back(a.record.samples[k].time);
+    series.metrics.push_back(pair_metrics(model, {a.positions[k], a.velocities[k]},
+                                          {b.positions[k], b.velocities[k]}));
+  }
+  return series;
+}
+
+namespace {
+
+// The figures of one frame of a pair as named columns; metrics.csv and the summary's
+// maxima both come from this one list.
+using Columns = std::vector<std::pair<std::string, double>>;
+
+void add_state_columns(const Model& model, const StateMetrics& s, double initial_total,
+                       const std::string& suffix, Columns& columns) {
+  columns.emplace_back("kinetic_" + suffix, s.energies.kinetic);
+  columns.emplace_back("gravitational_" + suffix, s.energies.gravitational);
+  columns.emplace_back("elastic_" + suffix, s.energies.elastic);
+  columns.emplace_back("total_" + suffix, s.energies.total());
+  columns.emplace_back("dissipated_" + suffix, initial_total - s.energies.total());
+  for (std::size_t i = 0; i < s.penetration.spheres.size(); ++i) {
+    columns.emplace_back("penetration_sphere" + std::to_string(i) + "_" + suffix,
+                         s.penetration.spheres[i].depth);
+  }
+  for (std::size_t i = 0; i < s.penetration.planes.size(); ++i) {
+    columns.emplace_back("penetration_plane" + std::to_string(i) + "_" + suffix,
+                         s.penetration.planes[i].depth);
+  }
+  for (int kind = 0; kind < kSpringKindCount; ++kind) {
+    if (!s.strain[kind].enabled) continue;
+    const std::string name = spring_kind_name(static_cast<SpringKind>(kind));
+    columns.emplace_back("strain_max_" + name + "_" + suffix, s.strain[kind].max);
+    columns.emplace_back("strain_mean_" + name + "_" + suffix, s.strain[kind].mean);
+  }
+  (void)model;
+}
+
+Columns pair_columns(const Model& model, const PairSeries& series, std::size_t k) {
+  const PairMetrics& m = series.metrics[k];
+  const double initial_a = series.metrics.front().a.energies.total();
+  const double initial_b = series.metrics.front().b.energies.total();
+  Columns columns = {
+      {"rms", m.vertex.rms},
+      {"mean", m.vertex.mean},
+      {"max", m.vertex.max},
+      {"max_vertex", m.vertex.max_vertex},
+      {"chamfer", m.surface.chamfer},
+      {"hausdorff", m.surface.hausdorff},
+      {"centre_offset", m.centre_offset},
+  };
+  add_state_columns(model, m.a, initial_a, "a", columns);
+  add_state_columns(model, m.b, initial_b, "b", columns);
+  const double dk = m.b.energies.kinetic - m.a.energies.kinetic;
+  const double dg = m.b.energies.gravitational - m.a.energies.gravitational;
+  const double de = m.b.energies.elastic - m.a.energies.elastic;
+  const double dt = m.b.energies.total() - m.a.energies.total();
+  columns.insert(columns.end(), {{"kinetic_diff", dk},
+                                 {"gravitational_diff", dg},
+                                 {"elastic_diff", de},
+                                 {"total_diff", dt},
+                                 {"total_diff_relative", initial_a != 0.0 ? dt / initial_a : 0.0}});
+  return columns;
+}
+
+}  // namespace
+
+std::string metrics_csv(const Model& model, const std::vector<PairSeries>& pairs) {
+  std::string text;
+  for (const PairSeries& series : pairs) {
+    for (std::size_t k = 0; k < series.metrics.size(); ++k) {
+      const Columns columns = pair_columns(model, series, k);
+      if (text.empty()) {
+        text = "frame,time,a,b";
+        for (const auto& [name, value] : columns) text += ',' + name;
+        text += '\n';
+      }
+      text += std::to_string(series.frames[k]) + ',' + format_double(series.times[k]) + ',' +
+              series.a + ',' + series.b;
+      for (const auto& [name, value] : columns) {
+        text += ',';
+        text += name == "max_vertex" ? std::to_string(static_cast<int>(value)) : format_double(value);
+      }
+      text += '\n';
+    }
+  }
+  return text;
+}
+
+nlohmann::json compare_summary(const SceneDef& scene, const Model& model,
+                               const std::vector<SampledRun>& runs,
+                               const std::vector<PairSeries>& pairs) {
+  nlohmann::json summary;
+  summary["scene"] = scene.source;
+  summary["vertices"] = model.vertex_count();
+  summary["frames"] = model.frame_count;
+  summary["frames_per_second"] = 1.0 / model.frame_interval;
+  for (const SampledRun& run : runs) {
+    const Failure& f = run.record.failure;
+    summary["runs"].push_back(
+        {{"solver", run.record.solver},
+         {"settings", run.record.settings},
+         {"steps", run.record.steps},
+         {"wall_seconds", run.record.wall_seconds},
+         {"status", f.failed ? "failed" : "ok"},
+         {"failure", f.failed ? nlohmann::json{{"time", f.time}, {"vertex", f.vertex}, {"reason", f.reason}}
+                              : nlohmann::json(nullptr)}});
+  }
+  for (const PairSeries& series : pairs) {
+    nlohmann::json pair = {{"a", series.a}, {"b", series.b}};
+    if (series.metrics.empty()) {
+      summary["pairs"].push_back(pair);
+      continue;
+    }
+    const std::size_t last = series.metrics.size() - 1;
+    Columns maxima = pair_columns(model, series, 0);
+    std::vector<std::int64_t> max_frames(maxima.size(), series.frames[0]);
+    for (std::size_t k = 1; k < series.metrics.size(); ++k) {
+      const Columns columns = pair_columns(model, series, k);
+      for (std::size_t c = 0; c < columns.size(); ++c) {
+        if (columns[c].second > maxima[c].second) {
+          maxima[c].second = columns[c].second;
+          max_frames[c] = series.frames[k];
+        }
+      }
+    }
+    const Columns final_columns = pair_columns(model, series, last);
+    pair["last_frame"] = series.frames[last];
+    for (std::size_t c = 0; c < final_columns.size(); ++c) {
+      if (final_columns[c].first == "max_vertex") continue;
+      pair["figures"][final_columns[c].first] = {{"last", final_columns[c].second},
+                                                 {"max", maxima[c].second},
+                                                 {"max_frame", max_frames[c]}};
+    }
+    pair["last_max_vertex"] = series.metrics[last].vertex.max_vertex;
+    summary["pairs"].push_back(pair);
+  }
+  return summary;
+}
+
+std::string summary_table(const std::vector<SampledRun>& runs,
+                          const std::vector<PairSeries>& pairs) {
+  std::string text;
+  char line[256];
+  std::snprintf(line, sizeof line, "%-18s %8s %10s %12s %12s %12s\n", "solver", "status",
+                "wall s", "kinetic J", "total J", "max pen mm");
+  text += line;
+  for (const SampledRun& run : runs) {
+    const FrameSample& last = run.record.samples.back();
+    std::snprintf(line, sizeof line, "%-18s %8s %10.2f %12.4g %12.6g %12.3f\n",
+                  run.record.solver.c_str(), run.record.failure.failed ? "failed" : "ok",
+                  run.record.wall_seconds, last.energies.kinetic, last.energies.total(),
+                  1e3 * last.figures.max_penetration);
+    text += line;
+  }
+  text += '\n';
+  std::snprintf(line, sizeof line, "%-36s %9s %9s %9s %9s %9s\n", "pair (last frame)", "rms mm",
+                "max mm", "chamfer", "hausdorff", "com mm");
+  text += line;
+  for (const PairSeries& series : pairs) {
+    if (series.metrics.empty()) continue;
+    const PairMetrics& m = series.metrics.back();
+    const std::string name = series.a + " vs " + series.b;
+    std::snprintf(line, sizeof line, "%-36s %9.2f %9.2f %9.2f %9.2f %9.2f\n", name.c_str(),
+                  1e3 * m.vertex.rms, 1e3 * m.vertex.max, 1e3 * m.surface.chamfer,
+                  1e3 * m.surface.hausdorff, 1e3 * m.centre_offset);
+    text += line;
+  }
+  return text;
+}
+
+}  // namespace clothcmp

@@ -1,0 +1,58 @@
+#pragma once
+// `clothcmp compare`: several solvers on one scene, sampled at the same frame times,
+// every figure of ../shared/notes/comparison-method.md per frame and pair, written as
+// metrics.csv and summary.json.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "compare/run.h"
+#include "core/metrics.h"
+#include "core/model.h"
+#include "core/scene.h"
+
+namespace clothcmp {
+
+// One solver's run kept in memory: the record and the state at every output frame.
+struct SampledRun {
+  RunRecord record;
+  std::vector<std::vector<Vec3>> positions;   // [frame][vertex], m
+  std::vector<std::vector<Vec3>> velocities;  // [frame][vertex], m/s
+};
+
+// Runs every named solver on the scene, in parallel on up to `threads` threads (each run
+// is single-threaded and deterministic, so the result does not depend on `threads`).
+// Throws SceneError/std::invalid_argument before anything runs for a bad solver or step.
+std::vector<SampledRun> run_solvers(const SceneDef& scene, const Model& model,
+                                    const std::vector<std::string>& solvers, int threads,
+                                    bool progress);
+
+// A run saved by `clothcmp run` (all frames, velocities present), read back.
+SampledRun load_run(const std::filesystem::path& run_dir, const Model& model);
+
+// Figures of run `b` against run `a` at every frame both reached.
+struct PairSeries {
+  std::string a, b;                   // solver names
+  std::vector<std::int64_t> frames;   // frame indices
+  std::vector<double> times;          // s
+  std::vector<PairMetrics> metrics;   // one per frame
+};
+PairSeries compare_pair(const Model& model, const SampledRun& a, const SampledRun& b);
+
+// metrics.csv: one row per frame and pair.
+std::string metrics_csv(const Model& model, const std::vector<PairSeries>& pairs);
+
+// summary.json: per pair the last frame's figures and each figure's maximum over time
+// with its frame; per run its solver, settings, wall time and status.
+nlohmann::json compare_summary(const SceneDef& scene, const Model& model,
+                               const std::vector<SampledRun>& runs,
+                               const std::vector<PairSeries>& pairs);
+
+// The short table printed at the end of `clothcmp compare`.
+std::string summary_table(const std::vector<SampledRun>& runs,
+                          const std::vector<PairSeries>& pairs);
+
+}  // namespace clothcmp
