@@ -727,18 +727,20 @@ BulletDef read_bullet(const Section& bullet, double frame_interval) {
   return out;
 }
 
-// The comparison settings belong to issue 4, which will define them and store them in
-// SceneDef; for now only the frame list is known, and it is checked, not kept.
-void check_compare(const Section& compare) {
+// The comparison's settings: the frames pictured.
+CompareDef read_compare(const Section& compare) {
+  CompareDef out;
   const json* frames = compare.find("frames");
-  if (frames == nullptr) return;
+  if (frames == nullptr) return out;
   const std::string path = compare.path_of("frames");
   if (!frames->is_array()) {
     compare.reader().fail(path, "an array of frame numbers", describe(*frames));
   }
   for (std::size_t i = 0; i < frames->size(); ++i) {
-    compare.reader().integer((*frames)[i], path + "/" + std::to_string(i), 0, INT_MAX);
+    out.picture_frames.push_back(
+        compare.reader().integer((*frames)[i], path + "/" + std::to_string(i), 0, INT_MAX));
   }
+  return out;
 }
 
 SceneDef read_scene(const Reader& reader, const json& document) {
@@ -773,7 +775,7 @@ SceneDef read_scene(const Reader& reader, const json& document) {
         read_bullet(Section(reader, *bullet, "/bullet", kBulletKeys), scene.frame_interval());
   }
   if (const json* compare = top.find("compare")) {
-    check_compare(Section(reader, *compare, "/compare", kCompareKeys));
+    scene.compare = read_compare(Section(reader, *compare, "/compare", kCompareKeys));
   }
   return scene;
 }

@@ -4,6 +4,7 @@
 // files load unchanged; our own sections are optional and default to CS184's
 // constants (see README, "Scene format").
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -45,7 +46,7 @@ struct PlaneDef {
 
 struct SimulationDef {
   double frames_per_second = 90.0;
-  int steps_per_frame = 30;     // ignored when dt is given
+  int steps_per_frame = 30;     // derived from dt when dt is given
   std::optional<double> dt;     // s; must divide 1/frames_per_second
   double duration = 3.0;        // s of simulated time
   Vec3 gravity{0.0, -9.8, 0.0};  // m/s^2
@@ -66,13 +67,19 @@ enum class DeformableMode { explicit_, implicit };
 // Bullet's own settings (issue 3). Read by bullet_ref only; parsed and validated here
 // so that a bad section is rejected at load like any other bad input.
 struct BulletDef {
-  std::optional<double> dt;            // s; default: the scene's dt
+  // The loader fills both when either is given; neither given: the scene's dt.
+  std::optional<double> dt;            // s
   std::optional<int> substeps_per_frame;
   int position_iterations = 4;         // classic piterations
   double margin = 0.005;               // m, collision margin (compensated on colliders)
   double sdf_voxel = 0.02;             // m, sparse SDF voxel size (classic)
   double contact_hardness = 1.0;       // kKHR / kCHR in [0, 1]
   DeformableMode deformable_mode = DeformableMode::explicit_;
+};
+
+// Settings of `clothcmp compare`.
+struct CompareDef {
+  std::vector<std::int64_t> picture_frames;  // frames drawn side by side; empty = first, middle, last
 };
 
 struct SceneDef {
@@ -83,6 +90,7 @@ struct SceneDef {
   SimulationDef simulation;
   MyClothDef mycloth;
   BulletDef bullet;
+  CompareDef compare;
 
   double frame_interval() const { return 1.0 / simulation.frames_per_second; }
   double step_dt() const;       // s; dt, or 1/fps/steps_per_frame
