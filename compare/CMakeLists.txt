@@ -4,8 +4,15 @@ add_library(clothcmp_compare STATIC
   run.cpp
   progress.cpp
   compare.cpp
+  render.cpp
+  report.cpp
+  pictures.cpp
 )
-target_link_libraries(clothcmp_compare PUBLIC clothcmp_core mycloth bullet_ref Threads::Threads)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)
+pkg_check_modules(LIBPNG REQUIRED IMPORTED_TARGET libpng)
+target_link_libraries(clothcmp_compare PUBLIC clothcmp_core mycloth bullet_ref Threads::Threads
+  PkgConfig::OSMESA PkgConfig::FREETYPE PkgConfig::LIBPNG)
 
 add_executable(clothcmp main.cpp)
 target_link_libraries(clothcmp PRIVATE clothcmp_compare CLI11::CLI11)

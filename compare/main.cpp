@@ -2,6 +2,7 @@
 //
 // Exit codes: 0 success; 2 bad input (flags, scene file, paths), nothing written;
 // 3 a run stopped on numerical trouble (its outputs up to that point are written).
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -12,6 +13,9 @@
 #include <CLI/CLI.hpp>
 
 #include "compare/compare.h"
+#include "compare/pictures.h"
+#include "compare/render.h"
+#include "compare/report.h"
 #include "compare/progress.h"
 #include "compare/run.h"
 #include "compare/solvers.h"
@@ -96,12 +100,51 @@ int run(const RunArguments& args, bool quiet) {
   return 0;
 }
 
+// Flags shared by `compare` and `render`: what the pictures look like.
+struct PictureArguments {
+  std::vector<std::int64_t> frames;
+  std::string shading = "phong";
+  std::string texture;
+  bool heatmap = false;
+  bool animation = false;
+  bool no_pictures = false;
+  std::array<int, 2> panel_size = {640, 480};
+
+  void add_to(CLI::App* command) {
+    command->add_option("--frames", frames, "Frames drawn side by side (default: first, middle, last)");
+    command->add_option("--shading", shading, "normals, phong, texture or wireframe")
+        ->capture_default_str();
+    command->add_option("--texture", texture, "PNG for --shading texture (default: a checker)")
+        ->check(CLI::ExistingFile);
+    command->add_flag("--heatmap", heatmap, "Colour vertices by their distance to the other run (mm scale)");
+    command->add_flag("--animation", animation, "Also animation.mp4 of every frame (PNG frames without ffmpeg)");
+    command->add_option("--panel-size", panel_size, "Panel width and height in pixels")
+        ->check(CLI::Range(16, 4096))
+        ->capture_default_str();
+  }
+
+  // Throws std::invalid_argument for a bad shading name.
+  clothcmp::PictureOptions options(bool progress) const {
+    clothcmp::PictureOptions out;
+    out.render.shading = clothcmp::render::parse_shading(shading);
+    out.render.texture = texture;
+    out.render.panel_width = panel_size[0];
+    out.render.panel_height = panel_size[1];
+    out.frames = frames;
+    out.heatmap = heatmap;
+    out.animation = animation;
+    out.progress = progress;
+    return out;
+  }
+};
+
 struct CompareArguments {
   std::string scene;
   std::string output_dir;
   std::vector<std::string> solvers = {"mycloth", "bullet-classic", "bullet-deformable"};
   std::vector<std::string> runs;
   int threads = 0;
+  PictureArguments pictures;
 };
 
 int compare(const CompareArguments& args, bool quiet) {
@@ -113,8 +156,11 @@ int compare(const CompareArguments& args, bool quiet) {
   std::filesystem::path output_dir =
       args.output_dir.empty() ? default_output_dir(args.scene, "compare")
                               : std::filesystem::path(args.output_dir);
+  PictureOptions picture_options;
   try {
+    picture_options = args.pictures.options(progress);
     scene = load_scene(args.scene);
+    if (picture_options.frames.empty()) picture_options.frames = scene.compare.picture_frames;
     model = build_model(scene);
     if (args.runs.empty()) {
       if (args.solvers.size() < 2) throw std::invalid_argument("--solvers: expected at least two solvers");
@@ -136,6 +182,9 @@ int compare(const CompareArguments& args, bool quiet) {
     write_file_atomically(output_dir / "metrics.csv", metrics_csv(model, pairs));
     write_file_atomically(output_dir / "summary.json",
                           compare_summary(scene, model, runs, pairs).dump(2) + "\n");
+    std::vector<ReportImage> images;
+    if (!args.pictures.no_pictures) images = draw_pictures(model, runs, picture_options, output_dir);
+    write_file_atomically(output_dir / "report.html", report_html(scene, model, runs, pairs, images));
   } catch (const std::exception& failure) {
     std::cerr << "clothcmp: error: " << failure.what() << '\n';
     return 1;
@@ -189,6 +238,8 @@ int main(int argc, char** argv) {
   compare_cmd->add_option("--threads", compare_args.threads,
                           "Solvers run at once (default: one per core)")
       ->check(CLI::PositiveNumber);
+  compare_args.pictures.add_to(compare_cmd);
+  compare_cmd->add_flag("--no-pictures", compare_args.pictures.no_pictures, "Skip the pictures");
   compare_cmd->add_flag("-q,--quiet", quiet, "No progress bar or table");
 
   try {

@@ -4,6 +4,7 @@ add_library(clothcmp_core STATIC
   scene.cpp
   model.cpp
   energy.cpp
+  metrics.cpp
   run_files.cpp
 )
 target_include_directories(clothcmp_core PUBLIC ${PROJECT_SOURCE_DIR})

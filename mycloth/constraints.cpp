@@ -10,15 +10,17 @@
 namespace mycloth {
 
 void limit_deformation(const Model& model, double max_ratio, State& state) {
+  // Squared lengths below the squared limit by more than rounding cannot be over the
+  // limit, so most springs skip the square root; CS184's test |d| > max decides the rest.
+  constexpr double kSafelyInside = 1.0 - 1e-12;
   std::vector<Vec3>& x = state.position;
   for (const clothcmp::Spring& s : model.springs) {
     const Vec3 d = x[s.a] - x[s.b];
     const double max_length = max_ratio * s.rest_length;
     const double length2 = d.squaredNorm();
-    // Compare squares first: most springs are within the limit and need no sqrt.
-    if (length2 <= max_length * max_length) continue;
+    if (length2 < kSafelyInside * (max_length * max_length)) continue;
     const double length = std::sqrt(length2);
-    if (length <= max_length) continue;
+    if (!(length > max_length)) continue;
     const bool a_pinned = model.pinned[s.a], b_pinned = model.pinned[s.b];
     if (a_pinned && b_pinned) continue;
     const Vec3 correction = (length - max_length) * (d / length);

@@ -1,0 +1,34 @@
+#pragma once
+// The pictures of a comparison: side_by_side_<frame>.png for chosen frames and an
+// animation of every frame, one panel per run, drawn by compare/render.h.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "compare/compare.h"
+#include "compare/render.h"
+#include "compare/report.h"
+#include "core/model.h"
+
+namespace clothcmp {
+
+struct PictureOptions {
+  render::RenderOptions render;
+  std::vector<std::int64_t> frames;  // frames to draw; empty = first, middle, last
+  bool heatmap = false;              // colour vertices by their distance to the other run
+  bool animation = false;            // also animation.mp4 (ffmpeg) or animation/*.png
+  bool progress = false;
+};
+
+// The frames drawn: the chosen ones that every run reached, or first, middle and last.
+std::vector<std::int64_t> picture_frames(const std::vector<SampledRun>& runs,
+                                         const std::vector<std::int64_t>& chosen);
+
+// Writes side_by_side_<frame>.png (and the animation) into `dir`; returns the pictures
+// for the report. Every panel of every picture uses one camera, fitted to all frames.
+std::vector<ReportImage> draw_pictures(const Model& model, const std::vector<SampledRun>& runs,
+                                       const PictureOptions& options,
+                                       const std::filesystem::path& dir);
+
+}  // namespace clothcmp

@@ -1,0 +1,808 @@
+#include "compare/report.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <span>
+#include <tuple>
+
+#include "core/metrics.h"
+
+namespace clothcmp {
+
+std::string html_escape(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string base64_encode(std::string_view bytes) {
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 3 <= bytes.size(); i += 3) {
+    const std::uint32_t v = static_cast<std::uint8_t>(bytes[i]) << 16 |
+                            static_cast<std::uint8_t>(bytes[i + 1]) << 8 |
+                            static_cast<std::uint8_t>(bytes[i + 2]);
+    out += kAlphabet[v >> 18 & 63];
+    out += kAlphabet[v >> 12 & 63];
+    out += kAlphabet[v >> 6 & 63];
+    out += kAlphabet[v & 63];
+  }
+  const std::size_t rest = bytes.size() - i;
+  if (rest > 0) {
+    std::uint32_t v = static_cast<std::uint8_t>(bytes[i]) << 16;
+    if (rest == 2) v |= static_cast<std::uint8_t>(bytes[i + 1]) << 8;
+    out += kAlphabet[v >> 18 & 63];
+    out += kAlphabet[v >> 12 & 63];
+    out += rest == 2 ? kAlphabet[v >> 6 & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+namespace {
+
+// snprintf into a std::string; the C locale's formatting, so the bytes never vary.
+template <class... Args>
+std::string printf_string(const char* format, Args... args) {
+  const int n = std::snprintf(nullptr, 0, format, args...);
+  if (n <= 0) return {};
+  std::string out(static_cast<std::size_t>(n) + 1, '\0');
+  std::snprintf(out.data(), out.size(), format, args...);
+  out.resize(static_cast<std::size_t>(n));
+  return out;
+}
+
+// Six significant digits, and "0" rather than "-0".
+std::string number(double value) {
+  if (value == 0.0) value = 0.0;
+  return printf_string("%.6g", value);
+}
+
+std::string vec_text(const Vec3& v) {
+  return "(" + number(v.x()) + ", " + number(v.y()) + ", " + number(v.z()) + ")";
+}
+
+// Distinct colours, readable on white; solver k gets colour k.
+constexpr std::array<const char*, 10> kPalette = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
+                                                  "#9467bd", "#8c564b", "#e377c2", "#17becf",
+                                                  "#7f7f7f", "#bcbd22"};
+
+// Names made unique by appending their position where they repeat (two saved runs of the
+// same solver must still be told apart in a legend).
+std::vector<std::string> unique_labels(const std::vector<std::string>& names) {
+  std::vector<std::string> labels = names;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (std::count(names.begin(), names.end(), names[i]) > 1) {
+      labels[i] += " (#" + std::to_string(i + 1) + ")";
+    }
+  }
+  return labels;
+}
+
+// ---- plots ---------------------------------------------------------------------------
+
+struct Line {
+  std::string name;
+  std::string colour;
+  std::vector<double> x;  // s
+  std::vector<double> y;  // in the plot's unit
+  bool failed = false;    // the run stopped early: its end is marked with a cross
+};
+
+struct Plot {
+  std::string title;
+  std::string y_label;  // quantity and unit
+  std::vector<Line> lines;
+};
+
+// Heckbert's "nice numbers" (Graphics Gems, 1990): 1, 2 or 5 times a power of ten.
+double nice_number(double x, bool round) {
+  const double exponent = std::floor(std::log10(x));
+  const double fraction = x / std::pow(10.0, exponent);
+  double nice;
+  if (round) {
+    nice = fraction < 1.5 ? 1.0 : fraction < 3.0 ? 2.0 : fraction < 7.0 ? 5.0 : 10.0;
+  } else {
+    nice = fraction <= 1.0 ? 1.0 : fraction <= 2.0 ? 2.0 : fraction <= 5.0 ? 5.0 : 10.0;
+  }
+  return nice * std::pow(10.0, exponent);
+}
+
+struct Axis {
+  double lo = 0.0;
+  double hi = 1.0;
+  double step = 0.2;
+
+  std::vector<double> ticks() const {
+    std::vector<double> values;
+    const int n = static_cast<int>(std::lround((hi - lo) / step));
+    for (int i = 0; i <= n; ++i) {
+      const double v = lo + i * step;
+      values.push_back(std::abs(v) < 1e-9 * step ? 0.0 : v);
+    }
+    return values;
+  }
+
+  // Tick labels with as many decimals as the step needs, or %g for extreme scales.
+  std::string label(double v) const {
+    const double magnitude = std::max(std::abs(lo), std::abs(hi));
+    if (step < 1e-4 || magnitude >= 1e6) return printf_string("%.3g", v);
+    const int decimals = std::max(0, -static_cast<int>(std::floor(std::log10(step) + 1e-9)));
+    return printf_string("%.*f", decimals, v);
+  }
+};
+
+Axis nice_axis(double lo, double hi) {
+  // A constant (or constant to rounding) series gets a band around its value.
+  if (!(hi - lo > 1e-9 * std::max(std::abs(lo), std::abs(hi)))) {
+    const double pad = lo == 0.0 ? 1.0 : 0.1 * std::abs(lo);
+    lo -= pad;
+    hi += pad;
+  }
+  const double step = nice_number(nice_number(hi - lo, false) / 4.0, true);
+  return {std::floor(lo / step) * step, std::ceil(hi / step) * step, step};
+}
+
+// Rough width of text in px at the plots' 12 px font, enough to lay out a legend.
+double text_width(const std::string& text) { return 6.8 * static_cast<double>(text.size()); }
+
+std::string svg_plot(const Plot& plot) {
+  constexpr double kWidth = 560.0;
+  constexpr double kLeft = 72.0, kRight = 16.0, kPlotHeight = 220.0, kBottom = 46.0;
+  constexpr double kLegendRow = 18.0;
+
+  // Legend entries flow left to right, wrapping at the plot's width.
+  struct Entry {
+    double x, y;
+    const Line* line;
+  };
+  std::vector<Entry> entries;
+  double cursor = kLeft, row_y = 38.0;
+  for (const Line& line : plot.lines) {
+    const std::string name = line.failed ? line.name + " (failed)" : line.name;
+    const double w = 30.0 + text_width(name);
+    if (cursor > kLeft && cursor + w > kWidth - kRight) {
+      cursor = kLeft;
+      row_y += kLegendRow;
+    }
+    entries.push_back({cursor, row_y, &line});
+    cursor += w + 12.0;
+  }
+  const double top = (entries.empty() ? 30.0 : row_y + 12.0) + 6.0;
+  const double height = top + kPlotHeight + kBottom;
+  const double plot_width = kWidth - kLeft - kRight;
+
+  double x_lo = INFINITY, x_hi = -INFINITY, y_lo = INFINITY, y_hi = -INFINITY;
+  for (const Line& line : plot.lines) {
+    for (std::size_t i = 0; i < std::min(line.x.size(), line.y.size()); ++i) {
+      if (!std::isfinite(line.x[i]) || !std::isfinite(line.y[i])) continue;
+      x_lo = std::min(x_lo, line.x[i]);
+      x_hi = std::max(x_hi, line.x[i]);
+      y_lo = std::min(y_lo, line.y[i]);
+      y_hi = std::max(y_hi, line.y[i]);
+    }
+  }
+  const bool has_data = x_lo <= x_hi;
+  if (!has_data) x_lo = x_hi = y_lo = y_hi = 0.0;
+  // Time starts at 0 and ends at the last frame, not at a rounded-up tick.
+  Axis x_axis = nice_axis(std::min(x_lo, 0.0), x_hi);
+  x_axis.lo = std::min(x_lo, 0.0);
+  x_axis.hi = x_hi > x_axis.lo ? x_hi : x_axis.lo + 1.0;
+  const Axis y_axis = nice_axis(y_lo, y_hi);
+  const auto px = [&](double x) {
+    return kLeft + (x - x_axis.lo) / (x_axis.hi - x_axis.lo) * plot_width;
+  };
+  const auto py = [&](double y) {
+    return top + (y_axis.hi - y) / (y_axis.hi - y_axis.lo) * kPlotHeight;
+  };
+
+  std::string svg = printf_string(
+      "<svg class=\"plot\" viewBox=\"0 0 %.0f %.0f\" width=\"%.0f\" height=\"%.0f\" role=\"img\" "
+      "aria-label=\"%s\">\n",
+      kWidth, height, kWidth, height, html_escape(plot.title).c_str());
+  svg += printf_string("<text class=\"title\" x=\"%.1f\" y=\"20\">%s</text>\n", kLeft,
+                       html_escape(plot.title).c_str());
+
+  // Grid and tick labels.
+  for (const double t : y_axis.ticks()) {
+    const double y = py(t);
+    svg += printf_string("<line class=\"grid\" x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\"/>",
+                         kLeft, y, kLeft + plot_width, y);
+    svg +=
+        printf_string("<text class=\"tick\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\">%s</text>\n",
+                      kLeft - 6.0, y + 4.0, y_axis.label(t).c_str());
+  }
+  for (const double t : x_axis.ticks()) {
+    if (t > x_axis.hi + 1e-9 * x_axis.step) break;
+    const double x = px(t);
+    svg += printf_string("<line class=\"grid\" x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\"/>",
+                         x, top, x, top + kPlotHeight);
+    svg += printf_string(
+        "<text class=\"tick\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%s</text>\n", x,
+        top + kPlotHeight + 16.0, x_axis.label(t).c_str());
+  }
+  svg += printf_string(
+      "<rect class=\"frame\" x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\"/>\n", kLeft, top,
+      plot_width, kPlotHeight);
+  svg += printf_string(
+      "<text class=\"label\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">time (s)</text>\n",
+      kLeft + plot_width / 2.0, top + kPlotHeight + 36.0);
+  svg += printf_string(
+      "<text class=\"label\" x=\"16\" y=\"%.1f\" text-anchor=\"middle\" "
+      "transform=\"rotate(-90 16 %.1f)\">%s</text>\n",
+      top + kPlotHeight / 2.0, top + kPlotHeight / 2.0, html_escape(plot.y_label).c_str());
+  if (!has_data) {
+    svg += printf_string(
+        "<text class=\"label\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">no data</text>\n",
+        kLeft + plot_width / 2.0, top + kPlotHeight / 2.0);
+  }
+
+  // Lines, broken where a value is not finite.
+  for (const Line& line : plot.lines) {
+    const std::string name = html_escape(line.name);
+    std::string points;
+    int count = 0;
+    double last_x = NAN, last_y = NAN;
+    const auto flush = [&] {
+      if (count == 1) {
+        svg += printf_string(
+            "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"2.5\" fill=\"%s\"><title>%s</title></circle>\n",
+            last_x, last_y, line.colour.c_str(), name.c_str());
+      } else if (count > 1) {
+        svg += printf_string(
+            "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.8\" stroke-opacity=\"0.9\" "
+            "points=\"%s\"><title>%s</title></polyline>\n",
+            line.colour.c_str(), points.c_str(), name.c_str());
+      }
+      points.clear();
+      count = 0;
+    };
+    for (std::size_t i = 0; i < std::min(line.x.size(), line.y.size()); ++i) {
+      if (!std::isfinite(line.x[i]) || !std::isfinite(line.y[i])) {
+        flush();
+        continue;
+      }
+      last_x = px(line.x[i]);
+      last_y = py(line.y[i]);
+      if (count > 0) points += ' ';
+      points += printf_string("%.1f,%.1f", last_x, last_y);
+      ++count;
+    }
+    flush();
+    if (line.failed && std::isfinite(last_x)) {
+      svg += printf_string(
+          "<path d=\"M%.1f %.1fl8 8m0 -8l-8 8\" stroke=\"%s\" stroke-width=\"2\"><title>%s stopped "
+          "here</title></path>\n",
+          last_x - 4.0, last_y - 4.0, line.colour.c_str(), name.c_str());
+    }
+  }
+
+  for (const Entry& e : entries) {
+    const std::string name = e.line->failed ? e.line->name + " (failed)" : e.line->name;
+    svg += printf_string(
+        "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" stroke-width=\"3\"/>"
+        "<text class=\"legend\" x=\"%.1f\" y=\"%.1f\">%s</text>\n",
+        e.x, e.y - 4.0, e.x + 22.0, e.y - 4.0, e.line->colour.c_str(), e.x + 28.0, e.y,
+        html_escape(name).c_str());
+  }
+  svg += "</svg>\n";
+  return svg;
+}
+
+// ---- data ----------------------------------------------------------------------------
+
+// Every figure of one run at every frame it reached.
+struct RunSeries {
+  std::vector<double> times;  // s
+  std::vector<StateMetrics> states;
+};
+
+RunSeries run_series(const Model& model, const SampledRun& run) {
+  RunSeries series;
+  const std::size_t frames = std::min(run.positions.size(), run.record.samples.size());
+  for (std::size_t k = 0; k < frames; ++k) {
+    const std::span<const Vec3> v = k < run.velocities.size()
+                                        ? std::span<const Vec3>(run.velocities[k])
+                                        : std::span<const Vec3>();
+    series.times.push_back(run.record.samples[k].time);
+    series.states.push_back(state_metrics(model, {run.positions[k], v}));
+  }
+  return series;
+}
+
+// One line per run of a per-state figure.
+template <class Figure>
+Plot run_plot(std::string title, std::string y_label, const std::vector<RunSeries>& series,
+              const std::vector<std::string>& labels, const std::vector<SampledRun>& runs,
+              Figure figure) {
+  Plot plot{std::move(title), std::move(y_label), {}};
+  for (std::size_t r = 0; r < series.size(); ++r) {
+    Line line{labels[r],
+              kPalette[r % kPalette.size()],
+              series[r].times,
+              {},
+              runs[r].record.failure.failed};
+    for (const StateMetrics& s : series[r].states) line.y.push_back(figure(s));
+    plot.lines.push_back(std::move(line));
+  }
+  return plot;
+}
+
+// A pair is drawn in the colour of the run it compares against the first.
+std::string pair_colour(const PairSeries& pair, std::size_t index,
+                        const std::vector<SampledRun>& runs) {
+  for (std::size_t r = 1; r < runs.size(); ++r) {
+    if (runs[r].record.solver == pair.b) return kPalette[r % kPalette.size()];
+  }
+  return kPalette[(index + 1) % kPalette.size()];
+}
+
+// How the summary table names, scales and orders one summary.json figure.
+struct FigureInfo {
+  int group = 99;
+  std::string stem;  // the name without its _a / _b / _diff suffix
+  int who = -1;      // 0 = run a, 1 = run b, 2 = b - a, -1 = the pair
+  std::string label;
+  std::string unit;
+  double scale = 1.0;
+};
+
+bool ends_with(const std::string& s, std::string_view suffix) {
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+bool starts_with(const std::string& s, std::string_view prefix) { return s.rfind(prefix, 0) == 0; }
+
+FigureInfo figure_info(const std::string& name) {
+  FigureInfo info;
+  info.stem = name;
+  if (name == "total_diff_relative") {
+    return {9, "total", 3, "total energy difference / initial total energy of a", "%", 100.0};
+  }
+  for (const auto& [suffix, who] :
+       {std::pair<std::string_view, int>{"_diff", 2}, {"_a", 0}, {"_b", 1}}) {
+    if (ends_with(name, suffix)) {
+      info.stem = name.substr(0, name.size() - suffix.size());
+      info.who = who;
+      break;
+    }
+  }
+  static const std::array<std::tuple<const char*, const char*, const char*, double>, 11> kNames = {{
+      {"rms", "RMS vertex distance", "mm", 1e3},
+      {"mean", "mean vertex distance", "mm", 1e3},
+      {"max", "max vertex distance", "mm", 1e3},
+      {"chamfer", "Chamfer distance", "mm", 1e3},
+      {"hausdorff", "Hausdorff distance", "mm", 1e3},
+      {"centre_offset", "centre-of-mass offset", "mm", 1e3},
+      {"kinetic", "kinetic energy", "J", 1.0},
+      {"gravitational", "gravitational energy", "J", 1.0},
+      {"elastic", "elastic energy", "J", 1.0},
+      {"total", "total energy", "J", 1.0},
+      {"dissipated", "dissipated energy (initial total - total)", "J", 1.0},
+  }};
+  for (std::size_t g = 0; g < kNames.size(); ++g) {
+    if (info.stem == std::get<0>(kNames[g])) {
+      info.group = static_cast<int>(g);
+      info.label = std::get<1>(kNames[g]);
+      info.unit = std::get<2>(kNames[g]);
+      info.scale = std::get<3>(kNames[g]);
+      return info;
+    }
+  }
+  if (starts_with(info.stem, "penetration_")) {
+    info.group = 20;
+    // "penetration_sphere0" -> "penetration, sphere 0"
+    std::string collider = info.stem.substr(12);
+    const std::size_t digit = collider.find_first_of("0123456789");
+    if (digit != std::string::npos) collider.insert(digit, " ");
+    info.label = "penetration, " + collider;
+    info.unit = "mm";
+    info.scale = 1e3;
+  } else if (starts_with(info.stem, "strain_max_") || starts_with(info.stem, "strain_mean_")) {
+    const bool max = starts_with(info.stem, "strain_max_");
+    info.group = max ? 21 : 22;
+    info.label = std::string(max ? "max" : "mean") + " strain, " + info.stem.substr(max ? 11 : 12);
+    info.unit = "%";
+    info.scale = 100.0;
+  } else {
+    info.label = info.stem;
+  }
+  return info;
+}
+
+// ---- sections ------------------------------------------------------------------------
+
+void row(std::string& html, const std::string& name, const std::string& value) {
+  html += "<tr><th>" + html_escape(name) + "</th><td>" + html_escape(value) + "</td></tr>\n";
+}
+
+std::string scene_section(const SceneDef& scene, const Model& model) {
+  const ClothDef& c = scene.cloth;
+  std::string html = "<section id=\"scene\"><h2>Scene</h2>\n<table class=\"keys\">\n";
+  row(html, "source", scene.source.empty() ? "(built in code)" : scene.source);
+  row(html, "grid",
+      std::to_string(c.num_width_points) + " x " + std::to_string(c.num_height_points) +
+          " points, " + number(c.width) + " m x " + number(c.height) + " m, " +
+          (c.orientation == Orientation::horizontal ? "horizontal" : "vertical"));
+  row(html, "vertices / springs / triangles",
+      std::to_string(model.vertex_count()) + " / " + std::to_string(model.springs.size()) + " / " +
+          std::to_string(model.triangles.size()));
+  std::string kinds;
+  for (int k = 0; k < kSpringKindCount; ++k) {
+    if (!model.kind_enabled[k]) continue;
+    if (!kinds.empty()) kinds += ", ";
+    kinds += std::string(spring_kind_name(static_cast<SpringKind>(k))) + " " +
+             number(model.kind_stiffness[k]) + " N/m";
+  }
+  row(html, "ks", number(c.ks) + " N/m");
+  row(html, "enabled springs", kinds.empty() ? "none" : kinds);
+  row(html, "damping", number(c.damping) + " % per step");
+  row(html, "density", number(c.density) + " kg/m^2");
+  row(html, "thickness", number(c.thickness) + " m");
+  row(html, "pinned vertices", std::to_string(model.pinned_indices.size()));
+  row(html, "dt",
+      number(scene.step_dt()) + " s (" + std::to_string(scene.steps_per_frame()) +
+          " steps per frame)");
+  row(html, "frames",
+      std::to_string(scene.frame_count()) + " at " + number(scene.simulation.frames_per_second) +
+          " per s, " + number(scene.simulation.duration) + " s");
+  row(html, "gravity", vec_text(scene.simulation.gravity) + " m/s^2");
+  for (std::size_t i = 0; i < scene.spheres.size(); ++i) {
+    const SphereDef& s = scene.spheres[i];
+    row(html, "sphere " + std::to_string(i),
+        "centre " + vec_text(s.origin) + " m, radius " + number(s.radius) + " m, friction " +
+            number(s.friction));
+  }
+  for (std::size_t i = 0; i < scene.planes.size(); ++i) {
+    const PlaneDef& p = scene.planes[i];
+    row(html, "plane " + std::to_string(i),
+        "point " + vec_text(p.point) + " m, normal " + vec_text(p.normal) + ", friction " +
+            number(p.friction));
+  }
+  if (scene.spheres.empty() && scene.planes.empty()) row(html, "colliders", "none");
+  row(html, "mycloth",
+      std::string("deformation cap ") +
+          (scene.mycloth.deformation_cap ? number(scene.mycloth.deformation_cap_ratio) : "off") +
+          ", bending scale " + number(scene.mycloth.bending_scale) + ", self-collision " +
+          (scene.mycloth.self_collision ? "on" : "off"));
+  html += "</table></section>\n";
+  return html;
+}
+
+// Indented JSON with arrays of scalars on one line, so a run's settings stay short.
+void settings_text(const nlohmann::json& j, int indent, std::string& out) {
+  const auto scalar = [](const nlohmann::json& v) {
+    return v.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  };
+  const std::string pad(static_cast<std::size_t>(indent) + 2, ' ');
+  if (j.is_object() && !j.empty()) {
+    out += "{\n";
+    bool first = true;
+    for (const auto& [key, value] : j.items()) {
+      out += first ? "" : ",\n";
+      first = false;
+      out += pad + scalar(key) + ": ";
+      settings_text(value, indent + 2, out);
+    }
+    out += "\n" + std::string(static_cast<std::size_t>(indent), ' ') + "}";
+  } else if (j.is_array() && !j.empty()) {
+    const bool flat =
+        std::none_of(j.begin(), j.end(), [](const nlohmann::json& v) { return v.is_structured(); });
+    out += flat ? "[" : "[\n";
+    for (std::size_t i = 0; i < j.size(); ++i) {
+      if (i > 0) out += flat ? ", " : ",\n";
+      if (flat) {
+        out += scalar(j[i]);
+      } else {
+        out += pad;
+        settings_text(j[i], indent + 2, out);
+      }
+    }
+    out += flat ? "]" : "\n" + std::string(static_cast<std::size_t>(indent), ' ') + "]";
+  } else {
+    out += scalar(j);
+  }
+}
+
+std::string runs_section(const std::vector<SampledRun>& runs, const std::vector<RunSeries>& series,
+                         const std::vector<std::string>& labels) {
+  std::string html =
+      "<section id=\"runs\"><h2>Solvers</h2>\n<table class=\"data\">\n<tr><th>solver</th>"
+      "<th>status</th><th>wall time (s)</th><th>steps</th><th>frames</th></tr>\n";
+  std::string cards = "<div class=\"cards\">\n";
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const RunRecord& record = runs[r].record;
+    std::string status = "ok";
+    if (record.failure.failed) {
+      status = "failed at t = " + number(record.failure.time) + " s";
+      if (record.failure.vertex >= 0) status += ", vertex " + std::to_string(record.failure.vertex);
+      if (!record.failure.reason.empty()) status += ": " + record.failure.reason;
+    }
+    const std::string swatch = printf_string(
+        "<span class=\"swatch\" style=\"background:%s\"></span>", kPalette[r % kPalette.size()]);
+    html += printf_string(
+        "<tr><td>%s%s</td><td class=\"%s\">%s</td><td class=\"num\">%.3f</td><td "
+        "class=\"num\">%lld</td>"
+        "<td class=\"num\">%zu</td></tr>\n",
+        swatch.c_str(), html_escape(labels[r]).c_str(), record.failure.failed ? "failed" : "ok",
+        html_escape(status).c_str(), record.wall_seconds, static_cast<long long>(record.steps),
+        series[r].states.size());
+    std::string settings;
+    settings_text(record.settings.is_null() ? nlohmann::json::object() : record.settings, 0,
+                  settings);
+    cards += "<div class=\"card\"><h3>" + swatch + html_escape(labels[r]) + " settings</h3><pre>" +
+             html_escape(settings) + "</pre></div>\n";
+  }
+  html += "</table>\n" + cards + "</div></section>\n";
+  return html;
+}
+
+std::string pictures_section(const std::vector<ReportImage>& images) {
+  std::string html = "<section id=\"pictures\"><h2>Pictures</h2>\n";
+  if (images.empty()) html += "<p>No pictures were drawn.</p>\n";
+  for (const ReportImage& image : images) {
+    const std::string caption = html_escape(image.caption);
+    html += "<figure><img src=\"data:image/png;base64," + base64_encode(image.png_bytes) +
+            "\" alt=\"" + caption + "\"><figcaption>" + caption + "</figcaption></figure>\n";
+  }
+  html += "</section>\n";
+  return html;
+}
+
+std::string plots_section(const Model& model, const std::vector<SampledRun>& runs,
+                          const std::vector<PairSeries>& pairs,
+                          const std::vector<RunSeries>& series,
+                          const std::vector<std::string>& labels) {
+  std::string html = "<section id=\"energy\"><h2>Energy</h2>\n<div class=\"plots\">\n";
+  html += svg_plot(run_plot("Kinetic energy", "energy (J)", series, labels, runs,
+                            [](const StateMetrics& s) { return s.energies.kinetic; }));
+  html += svg_plot(run_plot("Gravitational energy", "energy (J)", series, labels, runs,
+                            [](const StateMetrics& s) { return s.energies.gravitational; }));
+  html += svg_plot(run_plot("Elastic energy", "energy (J)", series, labels, runs,
+                            [](const StateMetrics& s) { return s.energies.elastic; }));
+  html += svg_plot(run_plot("Total energy", "energy (J)", series, labels, runs,
+                            [](const StateMetrics& s) { return s.energies.total(); }));
+  html += "</div></section>\n";
+
+  html += "<section id=\"differences\"><h2>Position differences</h2>\n";
+  if (pairs.empty()) {
+    html += "<p>No pair of runs to compare.</p>\n";
+  } else {
+    std::vector<std::string> names;
+    for (const PairSeries& p : pairs) names.push_back(p.b + " vs " + p.a);
+    const std::vector<std::string> pair_labels = unique_labels(names);
+    const auto pair_plot = [&](const char* title, auto figure) {
+      Plot plot{title, "distance (mm)", {}};
+      for (std::size_t p = 0; p < pairs.size(); ++p) {
+        Line line{pair_labels[p], pair_colour(pairs[p], p, runs), pairs[p].times, {}, false};
+        for (const PairMetrics& m : pairs[p].metrics) line.y.push_back(1e3 * figure(m));
+        plot.lines.push_back(std::move(line));
+      }
+      return svg_plot(plot);
+    };
+    html += "<div class=\"plots\">\n";
+    html += pair_plot("RMS vertex distance", [](const PairMetrics& m) { return m.vertex.rms; });
+    html += pair_plot("Max vertex distance", [](const PairMetrics& m) { return m.vertex.max; });
+    html += pair_plot("Chamfer distance", [](const PairMetrics& m) { return m.surface.chamfer; });
+    html +=
+        pair_plot("Hausdorff distance", [](const PairMetrics& m) { return m.surface.hausdorff; });
+    html +=
+        pair_plot("Centre-of-mass offset", [](const PairMetrics& m) { return m.centre_offset; });
+    html += "</div>\n";
+  }
+  html += "</section>\n";
+
+  html += "<section id=\"penetration\"><h2>Penetration</h2>\n";
+  if (model.spheres.empty() && model.planes.empty()) html += "<p>The scene has no collider.</p>\n";
+  html += "<div class=\"plots\">\n";
+  for (std::size_t i = 0; i < model.spheres.size(); ++i) {
+    html += svg_plot(run_plot("Deepest vertex inside sphere " + std::to_string(i), "depth (mm)",
+                              series, labels, runs, [i](const StateMetrics& s) {
+                                return i < s.penetration.spheres.size()
+                                           ? 1e3 * s.penetration.spheres[i].depth
+                                           : NAN;
+                              }));
+  }
+  for (std::size_t i = 0; i < model.planes.size(); ++i) {
+    html += svg_plot(run_plot("Deepest vertex below plane " + std::to_string(i), "depth (mm)",
+                              series, labels, runs, [i](const StateMetrics& s) {
+                                return i < s.penetration.planes.size()
+                                           ? 1e3 * s.penetration.planes[i].depth
+                                           : NAN;
+                              }));
+  }
+  html += "</div></section>\n";
+
+  html += "<section id=\"strain\"><h2>Strain</h2>\n<div class=\"plots\">\n";
+  for (int k = 0; k < kSpringKindCount; ++k) {
+    if (!model.kind_enabled[k]) continue;
+    const std::string kind = spring_kind_name(static_cast<SpringKind>(k));
+    html += svg_plot(run_plot("Max strain |x_a - x_b| / L - 1 of " + kind + " springs",
+                              "strain (%)", series, labels, runs, [k](const StateMetrics& s) {
+                                return s.strain[k].enabled ? 100.0 * s.strain[k].max : NAN;
+                              }));
+  }
+  html += "</div></section>\n";
+  return html;
+}
+
+std::string summary_section(const SceneDef& scene, const Model& model,
+                            const std::vector<SampledRun>& runs,
+                            const std::vector<PairSeries>& pairs,
+                            const std::vector<RunSeries>& series,
+                            const std::vector<std::string>& labels) {
+  std::string html =
+      "<section id=\"summary\"><h2>Summary</h2>\n<h3>Runs at their last frame</h3>\n<table "
+      "class=\"data\">\n"
+      "<tr><th>solver</th><th>last frame</th><th>time (s)</th><th>kinetic (J)</th><th>total "
+      "(J)</th>"
+      "<th>max penetration (mm)</th><th>max strain (%)</th></tr>\n";
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    if (series[r].states.empty()) {
+      html += "<tr><td>" + html_escape(labels[r]) + "</td><td colspan=\"6\">no frame</td></tr>\n";
+      continue;
+    }
+    const StateMetrics& s = series[r].states.back();
+    double strain = -INFINITY;
+    for (const KindStrain& k : s.strain) {
+      if (k.enabled) strain = std::max(strain, k.max);
+    }
+    html += "<tr><td>" + html_escape(labels[r]) + "</td><td class=\"num\">" +
+            std::to_string(runs[r].record.samples[series[r].states.size() - 1].frame) +
+            "</td><td class=\"num\">" + number(series[r].times.back()) + "</td><td class=\"num\">" +
+            number(s.energies.kinetic) + "</td><td class=\"num\">" + number(s.energies.total()) +
+            "</td><td class=\"num\">" + number(1e3 * s.penetration.max()) +
+            "</td><td class=\"num\">" +
+            (std::isfinite(strain) ? number(100.0 * strain) : std::string("-")) + "</td></tr>\n";
+  }
+  html += "</table>\n";
+
+  // The pairs' figures exactly as summary.json has them, so the page and the file agree.
+  const nlohmann::json summary = compare_summary(scene, model, runs, pairs);
+  if (summary.contains("pairs")) {
+    for (const nlohmann::json& pair : summary["pairs"]) {
+      const std::string a = pair.value("a", std::string());
+      const std::string b = pair.value("b", std::string());
+      html += "<h3>" + html_escape(b) + " against " + html_escape(a) + "</h3>\n";
+      if (!pair.contains("figures")) {
+        html += "<p>No common frame.</p>\n";
+        continue;
+      }
+      struct Row {
+        FigureInfo info;
+        const nlohmann::json* values;
+      };
+      std::vector<Row> rows;
+      for (const auto& [name, values] : pair["figures"].items())
+        rows.push_back({figure_info(name), &values});
+      std::stable_sort(rows.begin(), rows.end(), [](const Row& x, const Row& y) {
+        return std::tie(x.info.group, x.info.stem, x.info.who) <
+               std::tie(y.info.group, y.info.stem, y.info.who);
+      });
+      html += printf_string(
+          "<table class=\"data\">\n<tr><th>figure</th><th>of</th><th>unit</th><th>last frame "
+          "(%lld)</th>"
+          "<th>max over time</th><th>at frame</th><th>at time (s)</th></tr>\n",
+          static_cast<long long>(pair.value("last_frame", std::int64_t{0})));
+      for (const Row& r : rows) {
+        const std::string who = r.info.who == 0   ? a
+                                : r.info.who == 1 ? b
+                                : r.info.who == 2 ? "b - a"
+                                                  : "";
+        const std::int64_t frame = r.values->value("max_frame", std::int64_t{0});
+        html += "<tr><td>" + html_escape(r.info.label) + "</td><td>" + html_escape(who) +
+                "</td><td>" + html_escape(r.info.unit) + "</td><td class=\"num\">" +
+                number(r.info.scale * r.values->value("last", 0.0)) + "</td><td class=\"num\">" +
+                number(r.info.scale * r.values->value("max", 0.0)) + "</td><td class=\"num\">" +
+                std::to_string(frame) + "</td><td class=\"num\">" +
+                number(static_cast<double>(frame) * model.frame_interval) + "</td></tr>\n";
+      }
+      html += "</table>\n";
+    }
+  }
+  html += "</section>\n";
+  return html;
+}
+
+constexpr const char* kStyle = R"(<style>
+body{font-family:system-ui,"DejaVu Sans",sans-serif;margin:24px auto;max-width:1180px;
+  padding:0 16px;color:#222;background:#fff}
+h1{font-size:1.5em;margin-bottom:4px}
+h2{border-bottom:1px solid #ccc;padding-bottom:4px;margin-top:32px}
+h3{font-size:1.05em;margin-top:20px}
+table{border-collapse:collapse;font-size:14px;margin:8px 0}
+th,td{border:1px solid #ddd;padding:3px 8px;text-align:left;vertical-align:top}
+table.keys th{background:#f6f6f6;white-space:nowrap}
+table.data tr:first-child th{background:#f0f0f0}
+td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
+td.failed{color:#b00020;font-weight:600}
+td.ok{color:#1b7d1b}
+pre{margin:0;font-size:12px;white-space:pre-wrap}
+.cards{display:flex;flex-wrap:wrap;gap:12px;align-items:flex-start}
+.card{border:1px solid #ddd;padding:6px 10px;flex:1 1 320px;max-width:560px}
+.card h3{font-size:1em;margin:4px 0 6px}
+.swatch{display:inline-block;width:12px;height:12px;margin-right:6px;border-radius:2px;
+  vertical-align:-1px}
+figure{margin:12px 0}
+figure img{max-width:100%;height:auto;border:1px solid #ddd}
+figcaption{font-size:14px;color:#444}
+.plots{display:flex;flex-wrap:wrap;gap:12px}
+svg.plot{max-width:100%;height:auto;font-size:12px;fill:#222}
+svg.plot .title{font-size:14px;font-weight:600}
+svg.plot .grid{stroke:#e4e4e4;stroke-width:1}
+svg.plot .frame{fill:none;stroke:#888;stroke-width:1}
+svg.plot .tick{fill:#444}
+</style>
+)";
+
+}  // namespace
+
+std::string report_html(const SceneDef& scene, const Model& model,
+                        const std::vector<SampledRun>& runs, const std::vector<PairSeries>& pairs,
+                        const std::vector<ReportImage>& images) {
+  std::vector<std::string> names;
+  std::vector<RunSeries> series;
+  for (const SampledRun& run : runs) {
+    names.push_back(run.record.solver);
+    series.push_back(run_series(model, run));
+  }
+  const std::vector<std::string> labels = unique_labels(names);
+  const std::string title =
+      "clothcmp comparison" + (scene.source.empty() ? std::string() : ": " + scene.source);
+
+  std::string html =
+      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+      "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
+      "<title>" +
+      html_escape(title) + "</title>\n";
+  html += kStyle;
+  html += "</head>\n<body>\n<h1>" + html_escape(title) + "</h1>\n";
+  std::string solver_list;
+  for (const std::string& label : labels) solver_list += (solver_list.empty() ? "" : ", ") + label;
+  html += "<p>" + std::to_string(runs.size()) + " runs (" + html_escape(solver_list) + "), " +
+          std::to_string(pairs.size()) + " pairs; " + std::to_string(model.vertex_count()) +
+          " vertices, frames every " + number(model.frame_interval) + " s.</p>\n";
+  html +=
+      "<nav><a href=\"#scene\">scene</a> | <a href=\"#runs\">solvers</a> | <a "
+      "href=\"#pictures\">pictures</a>"
+      " | <a href=\"#energy\">energy</a> | <a href=\"#differences\">differences</a> | "
+      "<a href=\"#penetration\">penetration</a> | <a href=\"#strain\">strain</a> | "
+      "<a href=\"#summary\">summary</a></nav>\n";
+  html += scene_section(scene, model);
+  html += runs_section(runs, series, labels);
+  html += pictures_section(images);
+  html += plots_section(model, runs, pairs, series, labels);
+  html += summary_section(scene, model, runs, pairs, series, labels);
+  html += "</body>\n</html>\n";
+  return html;
+}
+
+}  // namespace clothcmp
