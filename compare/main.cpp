@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <string>
 #include <thread>
@@ -201,6 +202,54 @@ int compare(const CompareArguments& args, bool quiet) {
   return status;
 }
 
+struct RenderArguments {
+  std::vector<std::string> runs;
+  std::string scene;
+  std::string output_dir;
+  PictureArguments pictures;
+};
+
+// The scene a saved run came from, as its summary.json names it.
+std::string scene_of_run(const std::filesystem::path& run_dir) {
+  std::ifstream file(run_dir / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(file, nullptr, false);
+  if (summary.is_discarded() || !summary.is_object() || !summary.contains("scene") ||
+      !summary["scene"].is_string()) {
+    throw std::invalid_argument((run_dir / "summary.json").string() +
+                                ": expected a clothcmp run summary naming its scene");
+  }
+  return summary["scene"].get<std::string>();
+}
+
+int render(const RenderArguments& args, bool quiet) {
+  using namespace clothcmp;
+  const bool progress = !quiet && ProgressBar::terminal();
+  std::vector<SampledRun> runs;
+  Model model;
+  PictureOptions picture_options;
+  std::filesystem::path output_dir = args.output_dir.empty()
+                                         ? std::filesystem::path(args.runs.front()) / "render"
+                                         : std::filesystem::path(args.output_dir);
+  try {
+    picture_options = args.pictures.options(progress);
+    const SceneDef scene = load_scene(args.scene.empty() ? scene_of_run(args.runs.front()) : args.scene);
+    model = build_model(scene);
+    if (picture_options.frames.empty()) picture_options.frames = scene.compare.picture_frames;
+    for (const std::string& dir : args.runs) runs.push_back(load_run(dir, model));
+  } catch (const std::exception& error) {
+    return bad_input(error.what());
+  }
+  try {
+    std::filesystem::create_directories(output_dir);
+    const std::vector<ReportImage> images = draw_pictures(model, runs, picture_options, output_dir);
+    if (!quiet) std::printf("drew %zu pictures into %s\n", images.size(), output_dir.string().c_str());
+  } catch (const std::exception& failure) {
+    std::cerr << "clothcmp: error: " << failure.what() << '\n';
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -242,6 +291,14 @@ int main(int argc, char** argv) {
   compare_cmd->add_flag("--no-pictures", compare_args.pictures.no_pictures, "Skip the pictures");
   compare_cmd->add_flag("-q,--quiet", quiet, "No progress bar or table");
 
+  RenderArguments render_args;
+  CLI::App* render_cmd = app.add_subcommand("render", "Draw saved runs side by side again, without simulating");
+  render_cmd->add_option("runs", render_args.runs, "Run directories written by `clothcmp run`")->required();
+  render_cmd->add_option("--scene", render_args.scene, "Scene file (default: the one the first run names)");
+  render_cmd->add_option("-o,--output", render_args.output_dir, "Output directory (default RUN_DIR/render)");
+  render_args.pictures.add_to(render_cmd);
+  render_cmd->add_flag("-q,--quiet", quiet, "No progress bar");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& help) {
@@ -253,5 +310,6 @@ int main(int argc, char** argv) {
   }
   if (run_cmd->parsed()) return run(run_args, quiet);
   if (compare_cmd->parsed()) return compare(compare_args, quiet);
+  if (render_cmd->parsed()) return render(render_args, quiet);
   return bad_input("expected a subcommand");
 }
