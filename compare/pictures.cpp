@@ -58,7 +58,7 @@ render::Image frame_picture(render::Renderer& renderer, const Model& model,
   return renderer.side_by_side(model, panels, camera);
 }
 
-// One camera for every picture: fitted to the union of all runs' frames.
+// A camera fitted to the given frames of every run.
 render::Camera common_camera(const Model& model, const std::vector<SampledRun>& runs,
                              const std::vector<std::size_t>& frames,
                              const render::RenderOptions& options) {
@@ -121,15 +121,11 @@ std::vector<ReportImage> draw_pictures(const Model& model, const std::vector<Sam
   std::vector<ReportImage> images;
   const std::vector<std::int64_t> frames = picture_frames(runs, options.frames);
   if (frames.empty()) return images;
-  std::vector<std::size_t> all_frames;
-  std::size_t reached = runs.front().positions.size();
-  for (const SampledRun& run : runs) reached = std::min(reached, run.positions.size());
-  for (std::size_t k = 0; k < reached; ++k) all_frames.push_back(k);
-  const render::Camera camera = common_camera(model, runs, all_frames, options.render);
-
   render::Renderer renderer(options.render);
   for (std::int64_t frame : frames) {
+    // One camera for the panels of a picture, fitted to that frame of every run.
     const auto k = static_cast<std::size_t>(frame);
+    const render::Camera camera = common_camera(model, runs, {k}, options.render);
     const render::Image image = frame_picture(renderer, model, runs, k, options.heatmap, camera);
     const std::string png = render::encode_png(image);
     char name[48];
@@ -140,7 +136,15 @@ std::vector<ReportImage> draw_pictures(const Model& model, const std::vector<Sam
                   runs.front().record.samples[k].time);
     images.push_back({caption, png});
   }
-  if (options.animation) write_animation(renderer, model, runs, options, camera, dir);
+  if (options.animation) {
+    // The animation keeps one camera, fitted to every frame.
+    std::vector<std::size_t> all_frames;
+    std::size_t reached = runs.front().positions.size();
+    for (const SampledRun& run : runs) reached = std::min(reached, run.positions.size());
+    for (std::size_t k = 0; k < reached; ++k) all_frames.push_back(k);
+    write_animation(renderer, model, runs, options,
+                    common_camera(model, runs, all_frames, options.render), dir);
+  }
   return images;
 }
 

@@ -1,11 +1,10 @@
 #include "compare/render.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
-
-#include <Eigen/Geometry>
 // glGenerateMipmap is GL 3.0; Mesa exports it, the header declares it only on request.
 #define GL_GLEXT_PROTOTYPES
 #include <GL/osmesa.h>
@@ -35,14 +34,19 @@ std::vector<char32_t> decode_utf8(std::string_view text) {
   std::vector<char32_t> out;
   for (std::size_t i = 0; i < text.size();) {
     const auto byte = static_cast<unsigned char>(text[i]);
-    int length = byte < 0x80 ? 1 : (byte >> 5) == 6 ? 2 : (byte >> 4) == 14 ? 3 : (byte >> 3) == 30 ? 4 : 0;
+    int length = byte < 0x80         ? 1
+                 : (byte >> 5) == 6  ? 2
+                 : (byte >> 4) == 14 ? 3
+                 : (byte >> 3) == 30 ? 4
+                                     : 0;
     if (length == 0 || i + length > text.size()) {
       out.push_back(U'\uFFFD');
       ++i;
       continue;
     }
     char32_t code = length == 1 ? byte : byte & (0x7F >> length);
-    for (int k = 1; k < length; ++k) code = (code << 6) | (static_cast<unsigned char>(text[i + k]) & 0x3F);
+    for (int k = 1; k < length; ++k)
+      code = (code << 6) | (static_cast<unsigned char>(text[i + k]) & 0x3F);
     out.push_back(code);
     i += length;
   }
@@ -93,7 +97,9 @@ class Font {
       previous = glyph;
       if (FT_Load_Glyph(face_, glyph, image ? FT_LOAD_RENDER : FT_LOAD_DEFAULT) != 0) continue;
       const FT_GlyphSlot slot = face_->glyph;
-      if (image) blend_bitmap(*image, slot->bitmap, pen + slot->bitmap_left, baseline - slot->bitmap_top, colour);
+      if (image)
+        blend_bitmap(*image, slot->bitmap, pen + slot->bitmap_left, baseline - slot->bitmap_top,
+                     colour);
       pen += static_cast<int>(slot->advance.x >> 6);
     }
     return pen - x;
@@ -113,7 +119,9 @@ class Font {
         if (x < 0 || x >= image.width) continue;
         const int coverage = bitmap.buffer[row * bitmap.pitch + column];
         std::uint8_t* p = image.pixel(x, y);
-        for (int c = 0; c < 3; ++c) p[c] = static_cast<std::uint8_t>((p[c] * (255 - coverage) + colour[c] * coverage + 127) / 255);
+        for (int c = 0; c < 3; ++c)
+          p[c] = static_cast<std::uint8_t>((p[c] * (255 - coverage) + colour[c] * coverage + 127) /
+                                           255);
       }
     }
   }
@@ -266,10 +274,14 @@ Shading parse_shading(std::string_view name) {
 
 const char* shading_name(Shading shading) {
   switch (shading) {
-    case Shading::normals: return "normals";
-    case Shading::phong: return "phong";
-    case Shading::texture: return "texture";
-    case Shading::wireframe: return "wireframe";
+    case Shading::normals:
+      return "normals";
+    case Shading::phong:
+      return "phong";
+    case Shading::texture:
+      return "texture";
+    case Shading::wireframe:
+      return "wireframe";
   }
   return "unknown";
 }
@@ -302,8 +314,7 @@ Camera camera_for(const Box& box, double aspect) {
   return camera;
 }
 
-std::array<double, 2> project_to_pixel(const Camera& camera, int width, int height,
-                                       const Vec3& p) {
+std::array<double, 2> project_to_pixel(const Camera& camera, int width, int height, const Vec3& p) {
   const Eigen::Vector4d clip =
       perspective(camera.fov_y_degrees, static_cast<double>(width) / height, camera.near,
                   camera.far) *
@@ -337,7 +348,8 @@ std::array<std::uint8_t, 3> heat_colour(double t) {
   const double f = t - static_cast<double>(i);
   Rgb out;
   for (int c = 0; c < 3; ++c) {
-    out[c] = static_cast<std::uint8_t>(std::lround(kStops[i][c] + f * (kStops[i + 1][c] - kStops[i][c])));
+    out[c] = static_cast<std::uint8_t>(
+        std::lround(kStops[i][c] + f * (kStops[i + 1][c] - kStops[i][c])));
   }
   return out;
 }
@@ -391,8 +403,13 @@ struct Renderer::Impl {
         buffer(4 * static_cast<std::size_t>(width) * height),
         font(o.font),
         sphere(unit_sphere(48, 96)) {
-    const int attributes[] = {OSMESA_FORMAT,  OSMESA_RGBA, OSMESA_DEPTH_BITS,    24,
-                              OSMESA_PROFILE, OSMESA_COMPAT_PROFILE, 0};
+    const int attributes[] = {OSMESA_FORMAT,
+                              OSMESA_RGBA,
+                              OSMESA_DEPTH_BITS,
+                              24,
+                              OSMESA_PROFILE,
+                              OSMESA_COMPAT_PROFILE,
+                              0};
     // The texture is read before the context exists, so a bad file leaks nothing.
     const Image picture = options.texture.empty() ? checker_texture() : read_png(options.texture);
     context = OSMesaCreateContextAttribs(attributes, nullptr);
@@ -426,8 +443,9 @@ struct Renderer::Impl {
     glDisable(GL_CULL_FACE);
     glShadeModel(GL_SMOOTH);
     glEnable(GL_NORMALIZE);
-    load_matrix(GL_PROJECTION, perspective(camera.fov_y_degrees, static_cast<double>(width) / height,
-                                           camera.near, camera.far));
+    load_matrix(GL_PROJECTION,
+                perspective(camera.fov_y_degrees, static_cast<double>(width) / height, camera.near,
+                            camera.far));
     load_matrix(GL_MODELVIEW, look_at(camera));
 
     // The light is given in world coordinates, so it is set after the view matrix.
@@ -484,7 +502,8 @@ struct Renderer::Impl {
       const Vec3 t1 = (std::abs(n.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY()).cross(n).normalized();
       const Vec3 t2 = n.cross(t1);
       const auto corner = [&](int i, int j) {
-        const Vec3 q = centre + half * ((2.0 * i / kTiles - 1.0) * t1 + (2.0 * j / kTiles - 1.0) * t2);
+        const Vec3 q =
+            centre + half * ((2.0 * i / kTiles - 1.0) * t1 + (2.0 * j / kTiles - 1.0) * t2);
         glVertex3d(q.x(), q.y(), q.z());
       };
       glBegin(GL_QUADS);
@@ -520,7 +539,8 @@ struct Renderer::Impl {
         const Rgb colour = heat_colour(panel.heat[i] / heat_max);
         for (int c = 0; c < 3; ++c) colours[3 * i + c] = colour[c] / 255.0f;
       } else {
-        for (int c = 0; c < 3; ++c) colours[3 * i + c] = static_cast<float>(0.5 * (normals[i][c] + 1.0));
+        for (int c = 0; c < 3; ++c)
+          colours[3 * i + c] = static_cast<float>(0.5 * (normals[i][c] + 1.0));
       }
       const int gx = static_cast<int>(i) % model.nw, gy = static_cast<int>(i) / model.nw;
       uvs[2 * i] = model.nw > 1 ? static_cast<float>(gx) / (model.nw - 1) : 0.0f;
@@ -541,14 +561,16 @@ struct Renderer::Impl {
     const bool textured = shading == Shading::texture && !heat;
     const bool coloured = heat || shading == Shading::normals || shading == Shading::wireframe;
     glPolygonMode(GL_FRONT_AND_BACK, shading == Shading::wireframe ? GL_LINE : GL_FILL);
-    glLineWidth(std::max(1.0f, 0.5f * options.supersample));  // about half a pixel: 50x50 grids stay legible
+    glLineWidth(std::max(
+        1.0f, 0.5f * options.supersample));  // about half a pixel: 50x50 grids stay legible
     if (lit) {
       glEnable(GL_LIGHTING);
     } else {
       glDisable(GL_LIGHTING);
     }
-    set_material(textured ? std::array{1.0f, 1.0f, 1.0f, 1.0f} : std::array{0.55f, 0.68f, 0.92f, 1.0f},
-                 0.3f, 40.0f);
+    set_material(
+        textured ? std::array{1.0f, 1.0f, 1.0f, 1.0f} : std::array{0.55f, 0.68f, 0.92f, 1.0f}, 0.3f,
+        40.0f);
     if (coloured && lit) {
       glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE);
       glEnable(GL_COLOR_MATERIAL);
@@ -593,12 +615,14 @@ struct Renderer::Impl {
         for (int j = 0; j < s; ++j) {
           const int row = height - 1 - (y * s + j);
           for (int i = 0; i < s; ++i) {
-            const std::uint8_t* p = &buffer[4 * (static_cast<std::size_t>(row) * width + x * s + i)];
+            const std::uint8_t* p =
+                &buffer[4 * (static_cast<std::size_t>(row) * width + x * s + i)];
             for (int c = 0; c < 3; ++c) sum[c] += p[c];
           }
         }
         std::uint8_t* out = image.pixel(x, y);
-        for (int c = 0; c < 3; ++c) out[c] = static_cast<std::uint8_t>((sum[c] + s * s / 2) / (s * s));
+        for (int c = 0; c < 3; ++c)
+          out[c] = static_cast<std::uint8_t>((sum[c] + s * s / 2) / (s * s));
       }
     }
     return image;
@@ -639,8 +663,8 @@ struct Renderer::Impl {
   }
 
   RenderOptions options;
-  int width;   // GL buffer, px
-  int height;  // GL buffer, px
+  int width;                         // GL buffer, px
+  int height;                        // GL buffer, px
   std::vector<std::uint8_t> buffer;  // RGBA, rows bottom to top (OSMesa's default)
   Font font;
   Mesh sphere;
@@ -693,7 +717,8 @@ Image Renderer::side_by_side(const Model& model, std::span<const Panel> panels,
   const int w = impl_->options.panel_width, h = impl_->options.panel_height;
   const int count = static_cast<int>(panels.size());
   Image bar = any_heat ? impl_->colour_bar(h, heat_max) : Image();
-  Image out(count * w + (count - 1) * kSeparatorWidth + (any_heat ? kSeparatorWidth + bar.width : 0), h);
+  Image out(
+      count * w + (count - 1) * kSeparatorWidth + (any_heat ? kSeparatorWidth + bar.width : 0), h);
   fill_rect(out, 0, 0, out.width, out.height, kSeparator);
   for (int i = 0; i < count; ++i) {
     blit(out, render_panel(model, panels[i], camera, heat_max), i * (w + kSeparatorWidth), 0);

@@ -84,7 +84,7 @@ struct RenderOptions {
   Shading shading = Shading::phong;
   std::filesystem::path texture;  // PNG for Shading::texture; empty = built-in checker
   std::filesystem::path font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
-  int supersample = 2;  // drawn at this multiple of the size and averaged down (anti-aliasing)
+  int supersample = 2;    // drawn at this multiple of the size and averaged down (anti-aliasing)
   double heat_max = 0.0;  // m, top of the heatmap scale; 0 = the largest value shown
 };
 
@@ -102,8 +102,7 @@ class Renderer {
 
   // One labelled panel, panel_width x panel_height. `heat_max` is the top of the colour
   // scale, m (used only when the panel has heat values).
-  Image render_panel(const Model& model, const Panel& panel, const Camera& camera,
-                     double heat_max);
+  Image render_panel(const Model& model, const Panel& panel, const Camera& camera, double heat_max);
 
   // Panels left to right, the same camera for all; when any panel has heat values, a
   // colour bar with its scale in millimetres on the right, shared by all panels.

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
 #include <nanoflann.hpp>
 
 namespace clothcmp {
@@ -29,8 +28,9 @@ struct CentroidCloud {
   }
 };
 
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<
-    nanoflann::L2_Simple_Adaptor<double, CentroidCloud>, CentroidCloud, 3, std::uint32_t>;
+using KdTree =
+    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CentroidCloud>,
+                                        CentroidCloud, 3, std::uint32_t>;
 
 // A nanoflann result set that keeps the exact nearest triangle. A triangle lies within
 // radius r_t of its centroid c_t, so its distance is at least |p - c_t| - r_t: the tree
@@ -44,8 +44,12 @@ class NearestTriangle {
   NearestTriangle(const Vec3& p, std::span<const std::array<std::int32_t, 3>> triangles,
                   std::span<const Vec3> positions, const std::vector<double>& radii,
                   double max_radius, double upper_bound)
-      : p_(p), triangles_(triangles), positions_(positions), radii_(radii),
-        max_radius_(max_radius), best_(upper_bound) {}
+      : p_(p),
+        triangles_(triangles),
+        positions_(positions),
+        radii_(radii),
+        max_radius_(max_radius),
+        best_(upper_bound) {}
 
   double worstDist() const {
     if (best_ == kInfinity) return kInfinity;
@@ -53,6 +57,7 @@ class NearestTriangle {
     return bound * bound;
   }
   bool addPoint(double centroid_distance_squared, std::uint32_t t) {
+    if (best_ == 0.0) return false;  // on the surface: nothing can be closer, stop
     const double reach = best_ + radii_[t];
     if (centroid_distance_squared >= reach * reach) return true;
     const auto& tri = triangles_[t];
@@ -167,8 +172,8 @@ SurfaceIndex::SurfaceIndex(const Model& model, std::span<const Vec3> positions)
     const Vec3& x2 = positions[tri[2]];
     for (int k = 0; k < 3; ++k) on_surface_[tri[k]] = 1;
     const Vec3 centroid = (x0 + x1 + x2) / 3.0;
-    const double radius = std::max(
-        {(x0 - centroid).norm(), (x1 - centroid).norm(), (x2 - centroid).norm()});
+    const double radius =
+        std::max({(x0 - centroid).norm(), (x1 - centroid).norm(), (x2 - centroid).norm()});
     centroids_.push_back(centroid);
     // Rounding in the centroid could put a vertex a hair outside the radius.
     radii_.push_back(radius * (1.0 + 1e-12));
@@ -296,8 +301,8 @@ StrainFigures strain_figures(const Model& model, std::span<const Vec3> positions
 
 StateMetrics state_metrics(const Model& model, const StateView& state) {
   return {energies(model, state.positions, state.velocities),
-          centre_of_mass(model, state.positions),
-          collider_penetrations(model, state.positions), strain_figures(model, state.positions)};
+          centre_of_mass(model, state.positions), collider_penetrations(model, state.positions),
+          strain_figures(model, state.positions)};
 }
 
 PairMetrics pair_metrics(const Model& model, const StateView& a, const StateView& b) {

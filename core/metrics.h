@@ -18,9 +18,9 @@ namespace clothcmp {
 
 // |x_i^A - x_i^B| over vertices.
 struct VertexDistance {
-  double rms = 0.0;   // m
-  double mean = 0.0;  // m
-  double max = 0.0;   // m
+  double rms = 0.0;     // m
+  double mean = 0.0;    // m
+  double max = 0.0;     // m
   int max_vertex = -1;  // vertex with the largest distance (the first of ties), -1 if none
 };
 VertexDistance vertex_distance(std::span<const Vec3> a, std::span<const Vec3> b);
@@ -57,14 +57,16 @@ class SurfaceIndex {
                   double upper_bound = std::numeric_limits<double>::infinity()) const;
   std::span<const Vec3> positions() const { return positions_; }
   // Whether vertex i is a corner of some triangle (a point of the surface).
-  bool on_surface(int i) const { return i >= 0 && i < static_cast<int>(on_surface_.size()) && on_surface_[i]; }
+  bool on_surface(int i) const {
+    return i >= 0 && i < static_cast<int>(on_surface_.size()) && on_surface_[i];
+  }
 
  private:
   struct Tree;  // nanoflann's kd-tree over the triangle centroids
   std::span<const std::array<std::int32_t, 3>> triangles_;
   std::span<const Vec3> positions_;
   std::vector<Vec3> centroids_;
-  std::vector<double> radii_;  // per triangle: largest centroid-to-vertex distance, m
+  std::vector<double> radii_;             // per triangle: largest centroid-to-vertex distance, m
   std::vector<std::uint8_t> on_surface_;  // per vertex
   double max_radius_ = 0.0;
   std::unique_ptr<Tree> tree_;
