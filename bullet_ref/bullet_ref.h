@@ -3,12 +3,11 @@
 // vertex i in every run. This header is Bullet-free; only bullet_ref/*.cpp include
 // Bullet's headers. The whole parameter mapping is map_parameters() (mapping.cpp);
 // docs/bullet-mapping.md explains it.
+#include <Eigen/Geometry>
 #include <array>
 #include <memory>
-#include <vector>
-
-#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "core/model.h"
 #include "core/scene.h"
@@ -24,6 +23,9 @@ enum class Path {
   deformable,  // btDeformableMultiBodyDynamicsWorld + btDeformableMassSpringForce (N/m)
 };
 const char* path_name(Path path);  // "bullet-classic" / "bullet-deformable"
+
+// True for the bullet-float64 build (the default), false for the float build.
+bool uses_double_precision();
 
 // One classic-path link material: every enabled spring of one kind whose two ends have
 // the same combined inverse mass shares it, because kLST depends on that mass.
@@ -42,9 +44,9 @@ struct SphereCollider {
 
 // A scene plane as a static box whose top face (local +y) lies `margin` below the plane.
 struct BoxCollider {
-  Vec3 centre = Vec3::Zero();                              // m
+  Vec3 centre = Vec3::Zero();                                    // m
   Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();  // local +y -> plane normal
-  Vec3 half_extents = Vec3::Zero();                        // m
+  Vec3 half_extents = Vec3::Zero();                              // m
   double friction = 0.0;
 };
 
@@ -63,11 +65,11 @@ struct BulletParameters {
   std::vector<LinkMaterial> materials;
 
   // Collisions (both paths).
-  double margin = 0.0;      // m, soft body collision margin
-  double sdf_voxel = 0.0;   // m, sparse SDF voxel size
-  double kDF = 1.0;         // dynamic friction factor
-  double kKHR = 1.0;        // contact hardness against static bodies
-  double kCHR = 1.0;        // contact hardness against dynamic bodies
+  double margin = 0.0;     // m, soft body collision margin
+  double sdf_voxel = 0.0;  // m, sparse SDF voxel size
+  double kDF = 1.0;        // dynamic friction factor
+  double kKHR = 1.0;       // contact hardness against static bodies
+  double kCHR = 1.0;       // contact hardness against dynamic bodies
   std::vector<SphereCollider> spheres;
   std::vector<BoxCollider> boxes;
 
@@ -76,14 +78,14 @@ struct BulletParameters {
   double kDP = 0.0;     // velocity damping per step
 
   // Deformable path.
-  double spring_k = 0.0;          // N/m, structural and shearing links
-  double bending_k = 0.0;         // N/m, links flagged m_bbending
-  double spring_damping = 0.0;    // N s/m along each link
-  double drag = 0.0;              // m_cfg.drag: velocity scale 1 - drag per step
-  bool implicit = false;          // setImplicit
-  bool use_projection = false;    // setUseProjection
-  bool face_contacts = false;     // SDF_RDF in addition to node contacts
-  int contact_iterations = 0;     // btContactSolverInfo::m_numIterations
+  double spring_k = 0.0;        // N/m, structural and shearing links
+  double bending_k = 0.0;       // N/m, links flagged m_bbending
+  double spring_damping = 0.0;  // N s/m along each link
+  double drag = 0.0;            // m_cfg.drag: velocity scale 1 - drag per step
+  bool implicit = false;        // setImplicit
+  bool use_projection = false;  // setUseProjection
+  bool face_contacts = false;   // SDF_RDF in addition to node contacts
+  int contact_iterations = 0;   // btContactSolverInfo::m_numIterations
 };
 
 // The mapping from our scene to Bullet. Throws clothcmp::SceneError when the `bullet`

@@ -63,8 +63,8 @@ double per_step_damping(double damping_percent, double h, double scene_dt) {
   return 1.0 - std::pow(1.0 - damping_percent / 100.0, h / scene_dt);
 }
 
-int material_for(std::vector<LinkMaterial>& materials, SpringKind kind, double w,
-                 double ks, double h, int n) {
+int material_for(std::vector<LinkMaterial>& materials, SpringKind kind, double w, double ks,
+                 double h, int n) {
   for (std::size_t i = 0; i < materials.size(); ++i) {
     if (materials[i].kind == kind && materials[i].inverse_mass_sum == w) {
       return static_cast<int>(i);
@@ -106,15 +106,16 @@ BulletParameters map_parameters(Path path, const Model& model, const SceneDef& s
   for (std::size_t i = 0; i < model.spheres.size(); ++i) {
     const clothcmp::SphereDef& s = model.spheres[i];
     if (!(s.radius > def.margin)) {
-      throw SceneError(where(scene) + "/margin: expected less than sphere " +
-                       std::to_string(i) + "'s radius " + std::to_string(s.radius) +
-                       ", got " + std::to_string(def.margin));
+      throw SceneError(where(scene) + "/margin: expected less than sphere " + std::to_string(i) +
+                       "'s radius " + std::to_string(s.radius) + ", got " +
+                       std::to_string(def.margin));
     }
     p.spheres.push_back({s.origin, s.radius - def.margin, s.friction});
   }
   // A plane becomes a box far wider than the cloth and thick enough that a node never
-  // crosses it in a step; its top face is the plane moved down by the margin. (Bullet's
-  // btStaticPlaneShape is not convex, so its sparse SDF is 0 everywhere: unusable.)
+  // crosses it in a step; its top face is the plane moved down by the margin. (Bullet
+  // meets a btStaticPlaneShape as two huge triangles of its concave-shape path; the
+  // cloth bounces and rests about 0.1 m above it.)
   const double lateral = 10.0 * std::max({1.0, scene.cloth.width, scene.cloth.height});
   const double half_thickness = 0.5;
   for (const clothcmp::PlaneDef& plane : model.planes) {
@@ -161,8 +162,10 @@ BulletParameters map_parameters(Path path, const Model& model, const SceneDef& s
   }
   p.spring_k = model.kind_enabled[st] ? model.kind_stiffness[st] : model.kind_stiffness[sh];
   p.bending_k = model.kind_stiffness[be];
+  // Implicit mode goes with velocity projection, as in Bullet's own deformable demos;
+  // neither setting drapes the CS184 scenes (see the doc), explicit is the default.
   p.implicit = def.deformable_mode == clothcmp::DeformableMode::implicit;
-  p.use_projection = false;
+  p.use_projection = p.implicit;
   p.face_contacts = false;
   p.contact_iterations = 10;  // btContactSolverInfo's default, kept
   return p;

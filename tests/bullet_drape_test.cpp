@@ -5,12 +5,12 @@
 // The suite runs the scenes at 25x25 (same cloth: 1 m, 150 kg/m^2, ks 5000, 3 s) to keep
 // it fast; the full 50x50 scenes run as DISABLED_ tests:
 //   bullet_drape_test --gtest_also_run_disabled_tests --gtest_filter='*FullSize*'
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "bullet_ref/bullet_ref.h"
 #include "core/energy.h"

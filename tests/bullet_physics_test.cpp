@@ -1,12 +1,12 @@
 // Small systems with known answers, for both Bullet paths: a hanging spring's static
 // stretch (classic through the kLST mapping), free fall, damped free fall against
 // CS184's Verlet recurrence, and pins.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "bullet_ref/bullet_ref.h"
 #include "core/model.h"

@@ -4,12 +4,12 @@
 // sides are the same springs and nothing else. docs/bullet-mapping.md quotes the
 // full-size figures, printed by
 //   bullet_sag_test --gtest_also_run_disabled_tests --gtest_filter='*FullSize*'
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "bullet_ref/bullet_ref.h"
 #include "core/energy.h"
@@ -88,9 +88,8 @@ Comparison compare(int grid, double ks) {
 
 void print(const char* what, const Comparison& c) {
   const auto line = [&](const char* name, const Sag& s) {
-    std::printf("%s %-18s sag %.4f m (%+.2f %%)  rms %.4f m  max %.4f m  elastic %.2f J\n",
-                what, name, s.sag, 100.0 * (s.sag / c.mycloth.sag - 1.0), s.rms, s.max,
-                s.elastic);
+    std::printf("%s %-18s sag %.4f m (%+.2f %%)  rms %.4f m  max %.4f m  elastic %.2f J\n", what,
+                name, s.sag, 100.0 * (s.sag / c.mycloth.sag - 1.0), s.rms, s.max, s.elastic);
   };
   line("mycloth", c.mycloth);
   line("bullet-classic", c.classic);

@@ -1,9 +1,9 @@
 // The Bullet body is our mesh: same nodes in the same order, same springs (kind, rest
 // length), same masses and pins, for every CS184 scene and both Bullet paths. Read back
 // from btSoftBody after a few steps, so Bullet's own rest-length reset would show.
-#include <string>
-
 #include <gtest/gtest.h>
+
+#include <string>
 
 #include "bullet_ref/bullet_ref.h"
 #include "core/model.h"
@@ -18,8 +18,7 @@ using clothcmp::SceneDef;
 const char* const kScenes[] = {"pinned2", "pinned4", "plane", "selfCollision", "sphere"};
 
 SceneDef cs184_scene(const std::string& name) {
-  return clothcmp::load_scene(std::string(CLOTHCMP_SOURCE_DIR) + "/scenes/cs184/" + name +
-                              ".json");
+  return clothcmp::load_scene(std::string(CLOTHCMP_SOURCE_DIR) + "/scenes/cs184/" + name + ".json");
 }
 
 void expect_same_body(const Model& model, const bullet_ref::Topology& body,
