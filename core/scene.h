@@ -72,7 +72,7 @@ struct BulletDef {
   std::optional<int> substeps_per_frame;
   int position_iterations = 4;         // classic piterations
   double margin = 0.005;               // m, collision margin (compensated on colliders)
-  double sdf_voxel = 0.02;             // m, sparse SDF voxel size (classic)
+  double sdf_voxel = 0.01;             // m, sparse SDF voxel size (both paths)
   double contact_hardness = 1.0;       // kKHR / kCHR in [0, 1]
   DeformableMode deformable_mode = DeformableMode::explicit_;
 };

@@ -3,6 +3,7 @@
 // from btSoftBody after a few steps, so Bullet's own rest-length reset would show.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 #include "bullet_ref/bullet_ref.h"
@@ -14,6 +15,7 @@ namespace {
 using bullet_ref::Path;
 using clothcmp::Model;
 using clothcmp::SceneDef;
+using clothcmp::Vec3;
 
 const char* const kScenes[] = {"pinned2", "pinned4", "plane", "selfCollision", "sphere"};
 
@@ -21,12 +23,18 @@ SceneDef cs184_scene(const std::string& name) {
   return clothcmp::load_scene(std::string(CLOTHCMP_SOURCE_DIR) + "/scenes/cs184/" + name + ".json");
 }
 
+// Bit-equal in the double build; the float build rounds every value to float.
+double tolerance(double value) {
+  return bullet_ref::uses_double_precision() ? 0.0 : 1e-6 * std::abs(value);
+}
+
 void expect_same_body(const Model& model, const bullet_ref::Topology& body,
                       const std::string& what) {
   SCOPED_TRACE(what);
   ASSERT_EQ(body.node_mass.size(), static_cast<std::size_t>(model.vertex_count()));
   for (int i = 0; i < model.vertex_count(); ++i) {
-    EXPECT_EQ(body.node_mass[i], model.pinned[i] ? 0.0 : model.mass[i]) << "node " << i;
+    const double mass = model.pinned[i] ? 0.0 : model.mass[i];
+    EXPECT_NEAR(body.node_mass[i], mass, tolerance(mass)) << "node " << i;
   }
 
   std::size_t j = 0;
@@ -36,7 +44,7 @@ void expect_same_body(const Model& model, const bullet_ref::Topology& body,
     const bullet_ref::Topology::Link& l = body.links[j];
     EXPECT_EQ(l.a, s.a) << "link " << j;
     EXPECT_EQ(l.b, s.b) << "link " << j;
-    EXPECT_EQ(l.rest_length, s.rest_length) << "link " << j;
+    EXPECT_NEAR(l.rest_length, s.rest_length, tolerance(s.rest_length)) << "link " << j;
     EXPECT_EQ(l.bending, s.kind == clothcmp::SpringKind::bending) << "link " << j;
     ++j;
   }
@@ -67,7 +75,8 @@ TEST_P(BulletTopology, NodesStartAtTheModelsPositions) {
   const bullet_ref::Topology body = bullet_ref::inspect(Path::classic, model, scene, 0);
   ASSERT_EQ(body.node_position.size(), model.initial_positions.size());
   for (int i = 0; i < model.vertex_count(); ++i) {
-    EXPECT_EQ(body.node_position[i], model.initial_positions[i]) << "node " << i;
+    const Vec3& x = model.initial_positions[i];
+    EXPECT_LE((body.node_position[i] - x).norm(), tolerance(x.norm())) << "node " << i;
   }
 }
 
