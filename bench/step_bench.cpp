@@ -1,7 +1,8 @@
 // Cost of one full step of the CS184 sphere scene at several grid sizes, for every
 // solver in the same run: mycloth with and without self-collision, Bullet's classic and
-// deformable paths. Each case warms up for a tenth of a simulated second (the cloth is
-// falling onto the sphere when timing starts), then times single steps.
+// deformable paths. Each case simulates to 0.3 s (the cloth about to meet the sphere),
+// then times a fixed number of steps, so every run times the same stretch of the
+// simulation (the cost per step changes as the cloth meets the sphere and settles).
 //
 //   build/bench/clothcmp_bench            all cases, then a ratio table
 //   build/bench/clothcmp_bench --benchmark_filter=mycloth
@@ -55,7 +56,7 @@ void step_benchmark(benchmark::State& state, Case c, int points) {
     state.SkipWithError(error.what());
     return;
   }
-  const int warm_up_steps = static_cast<int>(0.1 / setup.solver->dt() + 0.5);
+  const int warm_up_steps = static_cast<int>(0.3 / setup.solver->dt() + 0.5);
   for (int i = 0; i < warm_up_steps; ++i) setup.solver->step();
   for (auto _ : state) {
     setup.solver->step();
@@ -111,8 +112,8 @@ int main(int argc, char** argv) {
       // The deformable world costs ~50 ms a step at 50x50; larger grids take minutes.
       if (c.solver == "bullet-deformable" && points > 64) continue;
       auto* b = benchmark::RegisterBenchmark(case_name(c, points).c_str(), step_benchmark, c, points);
-      b->Unit(benchmark::kMicrosecond)->UseRealTime();
-      if (c.solver == "bullet-deformable" || points >= 128) b->MinTime(0.5);
+      // 0.2 s of simulated time at CS184's step (540 steps), 0.05 s on the large grids.
+      b->Unit(benchmark::kMicrosecond)->UseRealTime()->Iterations(points >= 128 ? 135 : 540);
     }
   }
   benchmark::Initialize(&argc, argv);

@@ -41,11 +41,26 @@ struct ForceBatch {
   std::vector<double> rest_length;  // m, row-major over the batch's points
 };
 
+// The deformation cap's view of the springs, for skipping blocks of vertices whose
+// springs are all within their limits. CS184 gives every vertex up to six springs, one
+// per direction, to the partner `offset[d]` indices before it.
+struct CapLayout {
+  static constexpr int kDirections = 6;
+  static constexpr int kBlock = 16;  // vertices checked together
+  std::array<int, kDirections> offset{};
+  // Per direction and vertex: squared length a spring may safely have (m^2), +inf where
+  // the vertex has no spring in that direction.
+  std::array<std::vector<double>, kDirections> limit_squared;
+  std::vector<std::size_t> first_spring;  // per vertex (and one past): its springs in Model::springs
+};
+CapLayout make_cap_layout(const Model& model, double max_ratio);
+
 // Read-only data of a mycloth run, derived once from the Model and the options; any
 // number of States can share it.
 struct Setup {
   Options options;
   std::vector<ForceBatch> force_batches;  // enabled spring kinds only
+  CapLayout cap;                          // when the deformation cap is on
 };
 Setup make_setup(const Model& model, const Options& options);
 
@@ -77,13 +92,17 @@ void accumulate_forces(const Model& model, const Setup& setup, State& state);  /
 void integrate_verlet(const Model& model, State& state);                  // integrate.cpp
 void self_collide(const Model& model, const Options& options, State& state);  // self_collision.cpp
 void collide(const Model& model, State& state);                           // collide.cpp
-void limit_deformation(const Model& model, double max_ratio, State& state);  // constraints.cpp
+void limit_deformation(const Model& model, const Setup& setup, State& state);  // constraints.cpp
 bool check_finite(const Model& model, State& state);                      // check.cpp
 
 // Elastic (spring) forces alone, added into `force`: minus the gradient of
 // clothcmp::elastic_energy. Used by the force stage and by tests.
 void add_spring_forces(const Model& model, std::span<const Vec3> position,
                        std::span<Vec3> force);
+
+// CS184's deformation cap as a plain loop over every spring; the stage above gives the
+// same result faster. Used by tests and as its definition.
+void limit_deformation(const Model& model, double max_ratio, State& state);
 
 // One full step of the chosen integrator (step.cpp).
 void step(const Model& model, const Setup& setup, State& state);

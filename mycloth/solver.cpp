@@ -49,6 +49,7 @@ Setup make_setup(const Model& model, const Options& options) {
     }
     setup.force_batches.push_back(std::move(batch));
   }
+  if (options.deformation_cap) setup.cap = make_cap_layout(model, options.deformation_cap_ratio);
   return setup;
 }
 

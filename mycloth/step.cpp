@@ -12,7 +12,7 @@ void step(const Model& model, const Setup& setup, State& state) {
   integrate_verlet(model, state);
   if (options.self_collision) self_collide(model, options, state);
   if (!model.spheres.empty() || !model.planes.empty()) collide(model, state);
-  if (options.deformation_cap) limit_deformation(model, options.deformation_cap_ratio, state);
+  if (options.deformation_cap) limit_deformation(model, setup, state);
 
   state.step_count += 1;
   state.time = static_cast<double>(state.step_count) * model.dt;
