@@ -63,15 +63,7 @@ void step_benchmark(benchmark::State& state, Case c, int points) {
     benchmark::ClobberMemory();
   }
   if (setup.solver->failure().failed) state.SkipWithError(setup.solver->failure().reason.c_str());
-  const double springs = static_cast<double>(setup.model.springs.size());
-  // Inverted rates: elapsed seconds divided by the value, so these read as us per step
-  // and ns per spring per step.
-  const auto inverse_rate = benchmark::Counter::kIsRate | benchmark::Counter::kInvert;
-  state.counters["us_per_step"] =
-      benchmark::Counter(1e-6 * static_cast<double>(state.iterations()), inverse_rate);
-  state.counters["ns_per_spring"] =
-      benchmark::Counter(1e-9 * static_cast<double>(state.iterations()) * springs, inverse_rate);
-  state.counters["vertices"] = setup.model.vertex_count();
+  state.counters["springs"] = static_cast<double>(setup.model.springs.size());
 }
 
 // Collects every case's time per step so the ratio table uses figures of this run.
@@ -83,17 +75,24 @@ class RatioReporter : public benchmark::ConsoleReporter {
       // With --benchmark_repetitions, take the median; otherwise the single run.
       if (run.error_occurred) continue;
       if (run.run_type == Run::RT_Aggregate && run.aggregate_name != "median") continue;
-      seconds_per_step_[run.run_name.function_name] =
+      const std::string& name = run.run_name.function_name;
+      seconds_per_step_[name] =
           run.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(run.time_unit);
+      springs_[name] = run.counters.at("springs");
     }
   }
   double seconds(const std::string& name) const {
     const auto it = seconds_per_step_.find(name);
     return it == seconds_per_step_.end() ? 0.0 : it->second;
   }
+  double springs(const std::string& name) const {
+    const auto it = springs_.find(name);
+    return it == springs_.end() ? 0.0 : it->second;
+  }
 
  private:
   std::map<std::string, double> seconds_per_step_;
+  std::map<std::string, double> springs_;
 };
 
 const std::vector<int> kSizes = {32, 50, 64, 128, 256};
@@ -109,8 +108,6 @@ std::string case_name(const Case& c, int points) {
 int main(int argc, char** argv) {
   for (const Case& c : kCases) {
     for (int points : kSizes) {
-      // The deformable world costs ~50 ms a step at 50x50; larger grids take minutes.
-      if (c.solver == "bullet-deformable" && points > 64) continue;
       auto* b = benchmark::RegisterBenchmark(case_name(c, points).c_str(), step_benchmark, c, points);
       // 0.2 s of simulated time at CS184's step (540 steps), 0.05 s on the large grids.
       b->Unit(benchmark::kMicrosecond)->UseRealTime()->Iterations(points >= 128 ? 135 : 540);
@@ -122,19 +119,24 @@ int main(int argc, char** argv) {
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
 
-  std::printf("\nPer-step time relative to mycloth (no self-collision), same run:\n");
-  std::printf("%6s %12s %14s %16s %19s\n", "grid", "mycloth us", "mycloth+self", "bullet-classic",
-              "bullet-deformable");
+  std::printf("\nPer step, measured in this run: us per step and ns per spring, then each other\n"
+              "case's time per step divided by mycloth's (no self-collision):\n");
+  std::printf("%-8s %10s %10s %14s %16s %19s\n", "grid", "mycloth us", "ns/spring", "mycloth+self",
+              "bullet-classic", "bullet-deformable");
   for (int points : kSizes) {
-    const double base = reporter.seconds(case_name(kCases[0], points));
+    const std::string base_name = case_name(kCases[0], points);
+    const double base = reporter.seconds(base_name);
     if (base <= 0.0) continue;
-    std::printf("%4dx%-3d %10.1f", points, points, base * 1e6);
+    const std::string grid = std::to_string(points) + "x" + std::to_string(points);
+    std::printf("%-8s %10.1f %10.2f", grid.c_str(), base * 1e6,
+                base * 1e9 / reporter.springs(base_name));
+    const int widths[] = {14, 16, 19};
     for (std::size_t i = 1; i < kCases.size(); ++i) {
       const double t = reporter.seconds(case_name(kCases[i], points));
       if (t > 0.0) {
-        std::printf(" %15.2fx", t / base);
+        std::printf(" %*.2fx", widths[i - 1] - 1, t / base);
       } else {
-        std::printf(" %16s", "-");
+        std::printf(" %*s", widths[i - 1], "-");
       }
     }
     std::printf("\n");
