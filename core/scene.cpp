@@ -6,6 +6,8 @@
 // a duplicate key is caught, and nothing here lets a nlohmann exception escape.
 #include "core/scene.h"
 
+#include "core/run_files.h"
+
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
@@ -34,13 +36,6 @@ constexpr std::size_t kMaxNesting = 64;
 constexpr std::size_t kMaxShown = 40;
 // An explicit dt must divide the frame interval to this relative tolerance.
 constexpr double kDivideTolerance = 1e-9;
-
-// Shortest text that reads back as the same double.
-std::string format_number(double x) {
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, x);
-  return std::string(buffer, result.ptr);
-}
 
 // Messages are one line whatever the file name or the keys contain.
 std::string one_line(std::string_view text) {
@@ -107,7 +102,7 @@ std::string describe(const json& value) {
     case json::value_t::number_unsigned:
       return std::to_string(value.get<json::number_unsigned_t>());
     case json::value_t::number_float:
-      return format_number(value.get<double>());
+      return format_double(value.get<double>());
     case json::value_t::string:
       return in_quotes(value.get_ref<const std::string&>());
     case json::value_t::array: {
@@ -323,12 +318,12 @@ struct Range {
     const bool bounded_low = std::isfinite(lo);
     const bool bounded_high = std::isfinite(hi);
     if (bounded_low && bounded_high) {
-      return std::string("a number in ") + (lo_open ? "(" : "[") + format_number(lo) + ", " +
-             format_number(hi) + (hi_open ? ")" : "]");
+      return std::string("a number in ") + (lo_open ? "(" : "[") + format_double(lo) + ", " +
+             format_double(hi) + (hi_open ? ")" : "]");
     }
-    if (bounded_low) return std::string("a number ") + (lo_open ? "> " : ">= ") + format_number(lo);
+    if (bounded_low) return std::string("a number ") + (lo_open ? "> " : ">= ") + format_double(lo);
     if (bounded_high)
-      return std::string("a number ") + (hi_open ? "< " : "<= ") + format_number(hi);
+      return std::string("a number ") + (hi_open ? "< " : "<= ") + format_double(hi);
     return "a finite number";
   }
 };
@@ -580,7 +575,7 @@ ClothDef read_cloth(const Section& cloth) {
   if (!(std::isfinite(point_mass) && point_mass > 0.0)) {
     reader.fail(cloth.path_of("density"),
                 "width*height*density/points to be a finite point mass > 0",
-                format_number(point_mass) + " kg");
+                format_double(point_mass) + " kg");
   }
   return out;
 }
@@ -639,9 +634,9 @@ int steps_in_frame(const Reader& reader, const std::string& path, double dt,
                                          kDivideTolerance * frame_interval;
   if (!divides) {
     reader.fail(path,
-                "a step dividing the frame interval " + format_number(frame_interval) +
+                "a step dividing the frame interval " + format_double(frame_interval) +
                     " s into a whole number of steps",
-                format_number(dt) + " s (" + format_number(ratio) + " steps)");
+                format_double(dt) + " s (" + format_double(ratio) + " steps)");
   }
   return static_cast<int>(steps);
 }
@@ -662,8 +657,8 @@ int read_step(const Section& section, std::string_view dt_key, std::string_view 
     if (steps != 0 && dt_steps != steps) {
       reader.fail(path,
                   "the frame interval divided by " + std::string(steps_key) + " (" +
-                      std::to_string(steps) + "), " + format_number(frame_interval / steps) + " s",
-                  format_number(dt) + " s (" + std::to_string(dt_steps) + " steps)");
+                      std::to_string(steps) + "), " + format_double(frame_interval / steps) + " s",
+                  format_double(dt) + " s (" + std::to_string(dt_steps) + " steps)");
     }
     dt_out = dt;
     steps = dt_steps;
@@ -678,15 +673,15 @@ SimulationDef read_simulation(const Section& simulation) {
   const double frame_interval = 1.0 / out.frames_per_second;
   if (!std::isfinite(frame_interval)) {
     reader.fail(simulation.path_of("frames_per_second"),
-                "a number > 0 with a finite frame interval", format_number(out.frames_per_second));
+                "a number > 0 with a finite frame interval", format_double(out.frames_per_second));
   }
   simulation.read("duration", out.duration, Range::above(0.0));
   const double frames = out.duration * out.frames_per_second;
   if (!(frames >= 0.5 && frames < static_cast<double>(INT_MAX))) {
     reader.fail(simulation.path_of("duration"),
                 "a duration of between 1 and " + std::to_string(INT_MAX) + " frames at " +
-                    format_number(out.frames_per_second) + " frames per second",
-                format_number(out.duration) + " s (" + format_number(frames) + " frames)");
+                    format_double(out.frames_per_second) + " frames per second",
+                format_double(out.duration) + " s (" + format_double(frames) + " frames)");
   }
   if (const int steps = read_step(simulation, "dt", "steps_per_frame", frame_interval, out.dt)) {
     out.steps_per_frame = steps;
