@@ -108,18 +108,50 @@ SampledRun load_run(const std::filesystem::path& run_dir, const Model& model) {
   return run;
 }
 
-PairSeries compare_pair(const Model& model, const SampledRun& a, const SampledRun& b) {
-  PairSeries series;
-  series.a = a.record.solver;
-  series.b = b.record.solver;
-  const std::size_t frames = std::min(a.positions.size(), b.positions.size());
-  for (std::size_t k = 0; k < frames; ++k) {
-    series.frames.push_back(a.record.samples[k].frame);
-    series.times.push_back(a.record.samples[k].time);
-    series.metrics.push_back(pair_metrics(model, {a.positions[k], a.velocities[k]},
-                                          {b.positions[k], b.velocities[k]}));
+std::vector<PairSeries> compare_runs(const Model& model, const std::vector<SampledRun>& runs,
+                                     int threads) {
+  std::vector<PairSeries> pairs;
+  if (runs.size() < 2) return pairs;
+  for (std::size_t r = 1; r < runs.size(); ++r) {
+    PairSeries& series = pairs.emplace_back();
+    series.a = runs[0].record.solver;
+    series.b = runs[r].record.solver;
+    // Each pair covers the frames both of its runs reached.
+    const std::size_t reached = std::min(runs[0].positions.size(), runs[r].positions.size());
+    for (std::size_t k = 0; k < reached; ++k) {
+      series.frames.push_back(runs[0].record.samples[k].frame);
+      series.times.push_back(runs[0].record.samples[k].time);
+    }
+    series.metrics.resize(reached);
   }
-  return series;
+
+  const auto finite = [](const std::vector<Vec3>& x) {
+    return std::all_of(x.begin(), x.end(), [](const Vec3& p) { return p.allFinite(); });
+  };
+  std::atomic<std::size_t> next{0};
+  const auto worker = [&] {
+    for (std::size_t k = next++; k < runs[0].positions.size(); k = next++) {
+      const StateView a{runs[0].positions[k], runs[0].velocities[k]};
+      const bool a_finite = finite(runs[0].positions[k]);
+      const std::unique_ptr<SurfaceIndex> surface_a =
+          a_finite ? std::make_unique<SurfaceIndex>(model, a.positions) : nullptr;
+      for (std::size_t r = 1; r < runs.size(); ++r) {
+        if (k >= pairs[r - 1].metrics.size()) continue;
+        const StateView b{runs[r].positions[k], runs[r].velocities[k]};
+        if (surface_a && finite(runs[r].positions[k])) {
+          const SurfaceIndex surface_b(model, b.positions);
+          pairs[r - 1].metrics[k] = pair_metrics(model, a, *surface_a, b, surface_b);
+        } else {
+          pairs[r - 1].metrics[k] = pair_metrics(model, a, b);  // NaN surface figures
+        }
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int w = 1; w < std::max(threads, 1); ++w) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  return pairs;
 }
 
 namespace {
@@ -270,14 +302,14 @@ std::string summary_table(const std::vector<SampledRun>& runs,
     text += line;
   }
   text += '\n';
-  std::snprintf(line, sizeof line, "%-36s %9s %9s %9s %9s %9s\n", "pair (last frame)", "rms mm",
-                "max mm", "chamfer", "hausdorff", "com mm");
+  std::snprintf(line, sizeof line, "%-36s %9s %9s %11s %13s %9s\n", "pair (last frame)", "rms mm",
+                "max mm", "chamfer mm", "hausdorff mm", "com mm");
   text += line;
   for (const PairSeries& series : pairs) {
     if (series.metrics.empty()) continue;
     const PairMetrics& m = series.metrics.back();
     const std::string name = series.a + " vs " + series.b;
-    std::snprintf(line, sizeof line, "%-36s %9.2f %9.2f %9.2f %9.2f %9.2f\n", name.c_str(),
+    std::snprintf(line, sizeof line, "%-36s %9.2f %9.2f %11.2f %13.2f %9.2f\n", name.c_str(),
                   1e3 * m.vertex.rms, 1e3 * m.vertex.max, 1e3 * m.surface.chamfer,
                   1e3 * m.surface.hausdorff, 1e3 * m.centre_offset);
     text += line;

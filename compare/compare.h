@@ -40,7 +40,11 @@ struct PairSeries {
   std::vector<double> times;          // s
   std::vector<PairMetrics> metrics;   // one per frame
 };
-PairSeries compare_pair(const Model& model, const SampledRun& a, const SampledRun& b);
+// runs[0] against every other run, frames spread over up to `threads` threads. Each
+// frame indexes runs[0]'s surface once for all pairs. The result does not depend on
+// `threads`: every figure is a pure function of its frame's states.
+std::vector<PairSeries> compare_runs(const Model& model, const std::vector<SampledRun>& runs,
+                                     int threads);
 
 // metrics.csv: one row per frame and pair.
 std::string metrics_csv(const Model& model, const std::vector<PairSeries>& pairs);

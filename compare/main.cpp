@@ -158,6 +158,8 @@ int compare(const CompareArguments& args, bool quiet) {
       args.output_dir.empty() ? default_output_dir(args.scene, "compare")
                               : std::filesystem::path(args.output_dir);
   PictureOptions picture_options;
+  const int threads =
+      args.threads > 0 ? args.threads : static_cast<int>(std::thread::hardware_concurrency());
   try {
     picture_options = args.pictures.options(progress);
     scene = load_scene(args.scene);
@@ -165,8 +167,6 @@ int compare(const CompareArguments& args, bool quiet) {
     model = build_model(scene);
     if (args.runs.empty()) {
       if (args.solvers.size() < 2) throw std::invalid_argument("--solvers: expected at least two solvers");
-      const int threads = args.threads > 0 ? args.threads
-                                            : static_cast<int>(std::thread::hardware_concurrency());
       runs = run_solvers(scene, model, args.solvers, threads, progress);
     } else {
       if (args.runs.size() < 2) throw std::invalid_argument("--runs: expected at least two run directories");
@@ -176,8 +176,7 @@ int compare(const CompareArguments& args, bool quiet) {
     return bad_input(error.what());
   }
 
-  std::vector<PairSeries> pairs;
-  for (std::size_t k = 1; k < runs.size(); ++k) pairs.push_back(compare_pair(model, runs[0], runs[k]));
+  const std::vector<PairSeries> pairs = compare_runs(model, runs, threads);
   try {
     std::filesystem::create_directories(output_dir);
     write_file_atomically(output_dir / "metrics.csv", metrics_csv(model, pairs));

@@ -305,14 +305,28 @@ StateMetrics state_metrics(const Model& model, const StateView& state) {
           strain_figures(model, state.positions)};
 }
 
-PairMetrics pair_metrics(const Model& model, const StateView& a, const StateView& b) {
+namespace {
+
+PairMetrics pair_metrics_with(const Model& model, const StateView& a, const StateView& b,
+                              const SurfaceDistance& surface) {
   PairMetrics result;
   result.vertex = vertex_distance(a.positions, b.positions);
-  result.surface = surface_distance(model, a.positions, b.positions);
+  result.surface = surface;
   result.a = state_metrics(model, a);
   result.b = state_metrics(model, b);
   result.centre_offset = (result.a.centre_of_mass - result.b.centre_of_mass).norm();
   return result;
+}
+
+}  // namespace
+
+PairMetrics pair_metrics(const Model& model, const StateView& a, const StateView& b) {
+  return pair_metrics_with(model, a, b, surface_distance(model, a.positions, b.positions));
+}
+
+PairMetrics pair_metrics(const Model& model, const StateView& a, const SurfaceIndex& surface_a,
+                         const StateView& b, const SurfaceIndex& surface_b) {
+  return pair_metrics_with(model, a, b, surface_distance(surface_a, surface_b));
 }
 
 }  // namespace clothcmp

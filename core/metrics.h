@@ -131,5 +131,9 @@ struct PairMetrics {
   StateMetrics b;
 };
 PairMetrics pair_metrics(const Model& model, const StateView& a, const StateView& b);
+// The same with the two surfaces already indexed (built from a.positions and
+// b.positions), so one state's index can serve several pairs. Finite states only.
+PairMetrics pair_metrics(const Model& model, const StateView& a, const SurfaceIndex& surface_a,
+                         const StateView& b, const SurfaceIndex& surface_b);
 
 }  // namespace clothcmp

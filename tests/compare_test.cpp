@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -38,7 +39,7 @@ TEST(Compare, SolverAgainstItselfIsZeroEverywhere) {
   const Model model = build_model(scene);
   const std::vector<SampledRun> runs = run_solvers(scene, model, {"mycloth", "mycloth"}, 2, false);
   ASSERT_EQ(runs.size(), 2u);
-  const PairSeries pair = compare_pair(model, runs[0], runs[1]);
+  const PairSeries pair = compare_runs(model, runs, 2).at(0);
   ASSERT_EQ(pair.metrics.size(), static_cast<std::size_t>(model.frame_count + 1));
   for (const PairMetrics& m : pair.metrics) {
     EXPECT_EQ(m.vertex.rms, 0.0);
@@ -50,6 +51,23 @@ TEST(Compare, SolverAgainstItselfIsZeroEverywhere) {
   }
   // The cloth did move, so zero is not just an empty comparison.
   EXPECT_GT((runs[0].positions.back()[0] - runs[0].positions.front()[0]).norm(), 0.1);
+}
+
+TEST(Compare, MetricsDoNotDependOnTheThreadCount) {
+  const SceneDef scene = short_sphere_scene();
+  const Model model = build_model(scene);
+  std::vector<SampledRun> runs = run_solvers(scene, model, {"mycloth", "mycloth"}, 1, false);
+  // Make the second run differ, vertex by vertex and frame by frame.
+  for (std::size_t k = 0; k < runs[1].positions.size(); ++k) {
+    for (std::size_t i = 0; i < runs[1].positions[k].size(); ++i) {
+      runs[1].positions[k][i].y() += 1e-3 * std::sin(0.1 * static_cast<double>(i + 7 * k));
+    }
+  }
+  runs.push_back(runs[1]);
+  const std::string one = metrics_csv(model, compare_runs(model, runs, 1));
+  const std::string three = metrics_csv(model, compare_runs(model, runs, 3));
+  EXPECT_EQ(one, three);
+  EXPECT_NE(one.find(",mycloth,mycloth,"), std::string::npos);
 }
 
 // A solver with a 1 ms step, which does not divide the 1/90 s frame interval.

@@ -105,8 +105,7 @@ struct Fixture {
     SampledRun failed = falling_run(model, "evil<&>\"solver", 1.5, frames / 2);
     failed.record.failure = {true, 0.05, 7, "non-finite <position>"};
     runs.push_back(std::move(failed));
-    for (std::size_t k = 1; k < runs.size(); ++k)
-      pairs.push_back(compare_pair(model, runs[0], runs[k]));
+    pairs = compare_runs(model, runs, 1);
     images.push_back({"frame 0 <first>", png_image(6, 4)});
     images.push_back({"frame 10", png_image(3, 5)});
   }
@@ -258,7 +257,7 @@ TEST(Report, IdenticalRunsGiveFlatDifferencesOnFiniteAxes) {
   f.runs.resize(1);
   f.runs.push_back(f.runs[0]);
   f.runs[1].record.solver = "copy";
-  f.pairs = {compare_pair(f.model, f.runs[0], f.runs[1])};
+  f.pairs = compare_runs(f.model, f.runs, 1);
   const std::string html = f.html();
   EXPECT_EQ(check_plots(html).size(),
             2 * (4 + f.model.spheres.size() + f.model.planes.size() + enabled_kinds(f.model)) + 5);
