@@ -160,8 +160,8 @@ namespace {
 // maxima both come from this one list.
 using Columns = std::vector<std::pair<std::string, double>>;
 
-void add_state_columns(const Model& model, const StateMetrics& s, double initial_total,
-                       const std::string& suffix, Columns& columns) {
+void add_state_columns(const StateMetrics& s, double initial_total, const std::string& suffix,
+                       Columns& columns) {
   columns.emplace_back("kinetic_" + suffix, s.energies.kinetic);
   columns.emplace_back("gravitational_" + suffix, s.energies.gravitational);
   columns.emplace_back("elastic_" + suffix, s.energies.elastic);
@@ -181,10 +181,9 @@ void add_state_columns(const Model& model, const StateMetrics& s, double initial
     columns.emplace_back("strain_max_" + name + "_" + suffix, s.strain[kind].max);
     columns.emplace_back("strain_mean_" + name + "_" + suffix, s.strain[kind].mean);
   }
-  (void)model;
 }
 
-Columns pair_columns(const Model& model, const PairSeries& series, std::size_t k) {
+Columns pair_columns(const PairSeries& series, std::size_t k) {
   const PairMetrics& m = series.metrics[k];
   const double initial_a = series.metrics.front().a.energies.total();
   const double initial_b = series.metrics.front().b.energies.total();
@@ -197,8 +196,8 @@ Columns pair_columns(const Model& model, const PairSeries& series, std::size_t k
       {"hausdorff", m.surface.hausdorff},
       {"centre_offset", m.centre_offset},
   };
-  add_state_columns(model, m.a, initial_a, "a", columns);
-  add_state_columns(model, m.b, initial_b, "b", columns);
+  add_state_columns(m.a, initial_a, "a", columns);
+  add_state_columns(m.b, initial_b, "b", columns);
   const double dk = m.b.energies.kinetic - m.a.energies.kinetic;
   const double dg = m.b.energies.gravitational - m.a.energies.gravitational;
   const double de = m.b.energies.elastic - m.a.energies.elastic;
@@ -213,11 +212,11 @@ Columns pair_columns(const Model& model, const PairSeries& series, std::size_t k
 
 }  // namespace
 
-std::string metrics_csv(const Model& model, const std::vector<PairSeries>& pairs) {
+std::string metrics_csv(const std::vector<PairSeries>& pairs) {
   std::string text;
   for (const PairSeries& series : pairs) {
     for (std::size_t k = 0; k < series.metrics.size(); ++k) {
-      const Columns columns = pair_columns(model, series, k);
+      const Columns columns = pair_columns(series, k);
       if (text.empty()) {
         text = "frame,time,a,b";
         for (const auto& [name, value] : columns) text += ',' + name;
@@ -261,10 +260,10 @@ nlohmann::json compare_summary(const SceneDef& scene, const Model& model,
       continue;
     }
     const std::size_t last = series.metrics.size() - 1;
-    Columns maxima = pair_columns(model, series, 0);
+    Columns maxima = pair_columns(series, 0);
     std::vector<std::int64_t> max_frames(maxima.size(), series.frames[0]);
     for (std::size_t k = 1; k < series.metrics.size(); ++k) {
-      const Columns columns = pair_columns(model, series, k);
+      const Columns columns = pair_columns(series, k);
       for (std::size_t c = 0; c < columns.size(); ++c) {
         if (columns[c].second > maxima[c].second) {
           maxima[c].second = columns[c].second;
@@ -272,7 +271,7 @@ nlohmann::json compare_summary(const SceneDef& scene, const Model& model,
         }
       }
     }
-    const Columns final_columns = pair_columns(model, series, last);
+    const Columns final_columns = pair_columns(series, last);
     pair["last_frame"] = series.frames[last];
     for (std::size_t c = 0; c < final_columns.size(); ++c) {
       if (final_columns[c].first == "max_vertex") continue;

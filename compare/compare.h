@@ -47,7 +47,7 @@ std::vector<PairSeries> compare_runs(const Model& model, const std::vector<Sampl
                                      int threads);
 
 // metrics.csv: one row per frame and pair.
-std::string metrics_csv(const Model& model, const std::vector<PairSeries>& pairs);
+std::string metrics_csv(const std::vector<PairSeries>& pairs);
 
 // summary.json: per pair the last frame's figures and each figure's maximum over time
 // with its frame; per run its solver, settings, wall time and status.

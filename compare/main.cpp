@@ -179,7 +179,7 @@ int compare(const CompareArguments& args, bool quiet) {
   const std::vector<PairSeries> pairs = compare_runs(model, runs, threads);
   try {
     std::filesystem::create_directories(output_dir);
-    write_file_atomically(output_dir / "metrics.csv", metrics_csv(model, pairs));
+    write_file_atomically(output_dir / "metrics.csv", metrics_csv(pairs));
     write_file_atomically(output_dir / "summary.json",
                           compare_summary(scene, model, runs, pairs).dump(2) + "\n");
     std::vector<ReportImage> images;

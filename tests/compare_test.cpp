@@ -64,8 +64,8 @@ TEST(Compare, MetricsDoNotDependOnTheThreadCount) {
     }
   }
   runs.push_back(runs[1]);
-  const std::string one = metrics_csv(model, compare_runs(model, runs, 1));
-  const std::string three = metrics_csv(model, compare_runs(model, runs, 3));
+  const std::string one = metrics_csv(compare_runs(model, runs, 1));
+  const std::string three = metrics_csv(compare_runs(model, runs, 3));
   EXPECT_EQ(one, three);
   EXPECT_NE(one.find(",mycloth,mycloth,"), std::string::npos);
 }
