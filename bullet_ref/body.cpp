@@ -121,6 +121,12 @@ nlohmann::json BodySolver::settings() const {
   return j;
 }
 
+void configure_world_info(btSoftBodyWorldInfo& info, const BulletParameters& parameters) {
+  info.m_gravity = to_bt(parameters.gravity);
+  info.m_sparsesdf.setDefaultVoxelsz(btScalar(parameters.sdf_voxel));
+  info.m_sparsesdf.Reset();
+}
+
 void BodySolver::step() {
   if (failure_.failed) return;
   advance();

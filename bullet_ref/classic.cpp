@@ -16,12 +16,9 @@ class ClassicSolver final : public BodySolver {
         dispatcher_(&configuration_),
         world_(&dispatcher_, &broadphase_, &constraint_solver_, &configuration_),
         colliders_(parameters_) {
-    const btVector3 g = to_bt(parameters_.gravity);
-    world_.setGravity(g);  // rigid bodies (none move here)
+    world_.setGravity(to_bt(parameters_.gravity));  // rigid bodies (none move here)
     btSoftBodyWorldInfo& info = world_.getWorldInfo();
-    info.m_gravity = g;  // what soft bodies read
-    info.m_sparsesdf.setDefaultVoxelsz(btScalar(parameters_.sdf_voxel));
-    info.m_sparsesdf.Reset();
+    configure_world_info(info, parameters_);  // what soft bodies read
 
     body_ = build_body(info, model_, parameters_);
     btSoftBody::Config& cfg = body_->m_cfg;

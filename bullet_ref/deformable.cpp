@@ -31,12 +31,9 @@ class DeformableSolver final : public BodySolver {
         spring_force_(btScalar(parameters_.spring_k), btScalar(parameters_.spring_damping), true,
                       parameters_.bending_k),
         gravity_force_(to_bt(parameters_.gravity)) {
-    const btVector3 g = to_bt(parameters_.gravity);
-    world_.setGravity(g);
+    world_.setGravity(to_bt(parameters_.gravity));
     btSoftBodyWorldInfo& info = world_.getWorldInfo();
-    info.m_gravity = g;  // not read by this path; kept consistent
-    info.m_sparsesdf.setDefaultVoxelsz(btScalar(parameters_.sdf_voxel));
-    info.m_sparsesdf.Reset();
+    configure_world_info(info, parameters_);  // its gravity is not read here; kept consistent
     world_.setImplicit(parameters_.implicit);
     world_.setUseProjection(parameters_.use_projection);
     world_.getSolverInfo().m_numIterations = parameters_.contact_iterations;

@@ -38,6 +38,10 @@ class Colliders {
 // the mapped mass, link j = the j-th enabled spring with the Model's rest length,
 // faces = the Model's triangles. Runtime constants are computed here, so Bullet's first
 // step does not reset the rest lengths from positions (m_bUpdateRtCst).
+// Gravity and the sparse SDF of a soft-body world, as both paths set them. Soft bodies
+// read gravity from the world info, not from the world.
+void configure_world_info(btSoftBodyWorldInfo& info, const BulletParameters& parameters);
+
 std::unique_ptr<btSoftBody> build_body(btSoftBodyWorldInfo& info, const Model& model,
                                        const BulletParameters& parameters);
 

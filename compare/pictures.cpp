@@ -12,10 +12,20 @@
 
 namespace clothcmp {
 
-std::vector<std::int64_t> picture_frames(const std::vector<SampledRun>& runs,
-                                         const std::vector<std::int64_t>& chosen) {
+namespace {
+
+// Frames every run reached.
+std::size_t common_frames(const std::vector<SampledRun>& runs) {
   std::size_t reached = runs.empty() ? 0 : runs.front().positions.size();
   for (const SampledRun& run : runs) reached = std::min(reached, run.positions.size());
+  return reached;
+}
+
+}  // namespace
+
+std::vector<std::int64_t> picture_frames(const std::vector<SampledRun>& runs,
+                                         const std::vector<std::int64_t>& chosen) {
+  const std::size_t reached = common_frames(runs);
   if (reached == 0) return {};
   const auto last = static_cast<std::int64_t>(reached - 1);
   std::vector<std::int64_t> frames;
@@ -75,8 +85,7 @@ void write_animation(render::Renderer& renderer, const Model& model,
                      const std::vector<SampledRun>& runs, const PictureOptions& options,
                      const render::Camera& camera, const std::filesystem::path& dir) {
   namespace fs = std::filesystem;
-  std::size_t reached = runs.front().positions.size();
-  for (const SampledRun& run : runs) reached = std::min(reached, run.positions.size());
+  const std::size_t reached = common_frames(runs);
   const bool encode = ffmpeg_available();
   const fs::path frames_dir = encode ? dir / ".animation-frames.tmp" : dir / "animation";
   fs::create_directories(frames_dir);
@@ -138,10 +147,8 @@ std::vector<ReportImage> draw_pictures(const Model& model, const std::vector<Sam
   }
   if (options.animation) {
     // The animation keeps one camera, fitted to every frame.
-    std::vector<std::size_t> all_frames;
-    std::size_t reached = runs.front().positions.size();
-    for (const SampledRun& run : runs) reached = std::min(reached, run.positions.size());
-    for (std::size_t k = 0; k < reached; ++k) all_frames.push_back(k);
+    std::vector<std::size_t> all_frames(common_frames(runs));
+    for (std::size_t k = 0; k < all_frames.size(); ++k) all_frames[k] = k;
     write_animation(renderer, model, runs, options,
                     common_camera(model, runs, all_frames, options.render), dir);
   }

@@ -153,6 +153,7 @@ RunRecord run_command(const SceneDef& scene, const Model& model, Solver& solver,
   StatesWriter states(dir / "states.bin", model.vertex_count(), true);
   std::int64_t stored = 0;
   std::vector<Vec3> last_positions = model.initial_positions;
+  std::vector<Vec3> last_velocities(model.vertex_count(), Vec3::Zero());
   SimulateOptions simulate_options;
   simulate_options.progress = options.progress;
   simulate_options.observer = [&](std::int64_t frame, double time, std::span<const Vec3> x,
@@ -167,13 +168,13 @@ RunRecord run_command(const SceneDef& scene, const Model& model, Solver& solver,
       write_file_atomically(dir / "obj" / name, mesh_obj(model, x));
     }
     last_positions.assign(x.begin(), x.end());
+    last_velocities.assign(v.begin(), v.end());
   };
   RunRecord run = simulate(scene, model, solver, simulate_options);
   const std::int64_t last_frame = run.samples.empty() ? 0 : run.samples.back().frame;
   // `last` means the last frame reached, also when the run stopped early.
   if (run.failure.failed && options.frames.last && !options.frames.contains(last_frame, -1)) {
-    std::vector<Vec3> zero(model.vertex_count(), Vec3::Zero());
-    states.append(last_frame, run.samples.back().time, last_positions, zero);
+    states.append(last_frame, run.samples.back().time, last_positions, last_velocities);
     ++stored;
   }
 
