@@ -5,6 +5,7 @@
 #include <string>
 
 #include "bullet_ref/bullet_ref.h"
+#include "core/timing.h"
 
 namespace bullet_ref {
 
@@ -26,7 +27,7 @@ std::string where(const SceneDef& scene) {
 // Bullet's step: the section's dt, else frame interval / substeps, else the scene's dt.
 // It must divide the frame interval, as every solver's step must.
 double bullet_dt(const Model& model, const SceneDef& scene, int& steps_per_frame) {
-  double dt = model.dt;
+  double dt = scene.step_dt();
   if (scene.bullet.dt) {
     dt = *scene.bullet.dt;
   } else if (scene.bullet.substeps_per_frame) {
@@ -36,9 +37,8 @@ double bullet_dt(const Model& model, const SceneDef& scene, int& steps_per_frame
     throw SceneError(where(scene) + "/dt: expected a positive time step, got " +
                      std::to_string(dt));
   }
-  const double ratio = model.frame_interval / dt;
-  steps_per_frame = static_cast<int>(std::lround(ratio));
-  if (steps_per_frame < 1 || std::abs(ratio - steps_per_frame) > 1e-9 * ratio) {
+  steps_per_frame = clothcmp::steps_in_interval(model.frame_interval, dt);
+  if (steps_per_frame == 0) {
     throw SceneError(where(scene) + "/dt: expected a step dividing the frame interval " +
                      std::to_string(model.frame_interval) + " s, got " + std::to_string(dt));
   }
@@ -145,7 +145,7 @@ BulletParameters map_parameters(Path path, const Model& model, const SceneDef& s
   // when h is the scene's dt. Deformable: m_cfg.drag scales every node velocity by
   // (1 - drag) per step (after the explicit forces); CS184 has no spring damping, so
   // the mass-spring force's damping is 0.
-  p.kDP = per_step_damping(model.damping_percent, p.dt, model.dt);
+  p.kDP = per_step_damping(scene.cloth.damping, p.dt, scene.step_dt());
   p.drag = p.kDP;
   p.spring_damping = 0.0;
 

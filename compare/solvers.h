@@ -1,22 +1,84 @@
 #pragma once
-// The solver registry: every name a user can pass to --solver / --solvers.
+// The solver registry: one row per solver, with its options (types, defaults, ranges,
+// units) and its factory. Every command turns RunSpecs into PreparedRuns here, so a
+// solver, an option or a run variant is added in one place.
+#include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "core/model.h"
+#include "core/run_spec.h"
 #include "core/scene.h"
 #include "core/solver.h"
 
 namespace clothcmp {
 
-// "mycloth", "bullet-classic", "bullet-deformable".
-const std::vector<std::string>& solver_names();
+enum class OptionType { boolean, integer, number, choice };
 
-// Throws std::invalid_argument for an unknown name (the message lists the known ones)
-// and SceneError when the scene cannot be run by that solver.
-std::unique_ptr<Solver> make_solver(std::string_view name, const Model& model,
-                                    const SceneDef& scene);
+struct OptionSpec {
+  std::string name;
+  OptionType type = OptionType::number;
+  std::string unit;  // "" when unitless
+  std::string description;
+  double min = 0.0;  // integer and number options: the allowed range
+  double max = 0.0;
+  bool min_open = false;  // min itself not allowed
+  std::vector<std::string_view> choices;  // choice options
+  std::function<nlohmann::json(const SceneDef&)> default_of;  // from the scene
+};
+
+// Every option of one solver, resolved: the given value or the scene's default.
+using OptionValues = std::map<std::string, nlohmann::json>;
+
+struct PreparedRun;
+
+struct SolverEntry {
+  std::string name;
+  std::string description;
+  std::vector<OptionSpec> options;
+  // Builds the solver for a prepared run (its model must outlive the solver). Throws
+  // BadInput when the combination of options cannot be run.
+  std::function<std::unique_ptr<Solver>(const PreparedRun&)> make;
+};
+
+const std::vector<SolverEntry>& solver_registry();
+// The names in registry order: "mycloth", "bullet-classic", "bullet-deformable".
+std::vector<std::string_view> solver_names();
+
+// A RunSpec checked against the registry: label given or automatic, the scene with the
+// spec's overrides applied, its own model, and every option's value.
+struct PreparedRun {
+  RunSpec spec;  // label filled in
+  const SolverEntry* entry = nullptr;
+  SceneDef scene;
+  std::shared_ptr<const Model> model;
+  OptionValues options;
+  std::vector<std::string> given;  // options the spec set, in its order
+
+  const std::string& label() const { return spec.label; }
+  // The resolved options as JSON, for summaries.
+  nlohmann::json options_json() const;
+};
+
+// Throws BadInput: an unknown solver or option (naming the closest known name and the
+// allowed values), a bad value, a scene override the loader rejects.
+PreparedRun prepare_run(const RunSpec& spec, const SceneDef& scene);
+// Several at once; labels must be unique.
+std::vector<PreparedRun> prepare_runs(const std::vector<RunSpec>& specs, const SceneDef& scene);
+
+// Parses the command-line form of a comma-separated list already split by the caller.
+std::vector<RunSpec> parse_run_specs(const std::vector<std::string>& texts,
+                                     const std::string& origin);
+
+std::unique_ptr<Solver> make_solver(const PreparedRun& run);
+
+// `clothcmp solvers`: every solver and its options with defaults (for `scene`), ranges
+// and units, as text.
+std::string describe_solvers(const SceneDef& scene);
 
 }  // namespace clothcmp

@@ -6,6 +6,9 @@ add_library(clothcmp_core STATIC
   energy.cpp
   metrics.cpp
   run_files.cpp
+  timing.cpp
+  run_spec.cpp
+  text.cpp
 )
 target_include_directories(clothcmp_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(clothcmp_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)

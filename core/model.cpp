@@ -115,11 +115,8 @@ Model build_model(const SceneDef& scene) {
   model.spheres = scene.spheres;
   model.planes = scene.planes;
   model.gravity = scene.simulation.gravity;
-  model.damping_percent = scene.cloth.damping;
   model.thickness = scene.cloth.thickness;
   model.frame_interval = scene.frame_interval();
-  model.dt = scene.step_dt();
-  model.steps_per_frame = scene.steps_per_frame();
   model.frame_count = scene.frame_count();
   return model;
 }

@@ -1,6 +1,6 @@
 #pragma once
 // The read-only cloth model every solver simulates: one mesh, the same vertex order,
-// the same springs, masses and pins. Built once from a SceneDef; never changed by a
+// the same springs, masses, pins, colliders and gravity. Built once from a SceneDef; never changed by a
 // step. Vertex i is grid point (x, y) with i = y * nw + x (CS184's convention).
 #include <array>
 #include <cstdint>
@@ -48,12 +48,11 @@ struct Model {
   std::vector<PlaneDef> planes;  // unit normals
 
   Vec3 gravity{0.0, -9.8, 0.0};  // m/s^2
-  double damping_percent = 0.2;  // CS184 Verlet damping, per cent per step
   double thickness = 0.0095;     // m
+  // Output frames, the times at which every solver is sampled. A solver's own step, its
+  // damping and its integrator are its options, not part of the shared model.
   double frame_interval = 1.0 / 90.0;  // s between output frames
-  double dt = 1.0 / 2700.0;            // s, the scene's step
-  int steps_per_frame = 30;
-  int frame_count = 270;  // output frames after frame 0
+  int frame_count = 270;               // output frames after frame 0
 
   int vertex_count() const { return nw * nh; }
   int index(int x, int y) const { return y * nw + x; }

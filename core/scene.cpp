@@ -7,6 +7,8 @@
 #include "core/scene.h"
 
 #include "core/run_files.h"
+#include "core/text.h"
+#include "core/timing.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -34,8 +36,6 @@ constexpr long long kMaxGridPoints = 1LL << 24;
 constexpr std::size_t kMaxNesting = 64;
 // Shown strings and tokens are cut to this many bytes.
 constexpr std::size_t kMaxShown = 40;
-// An explicit dt must divide the frame interval to this relative tolerance.
-constexpr double kDivideTolerance = 1e-9;
 
 // Messages are one line whatever the file name or the keys contain.
 std::string one_line(std::string_view text) {
@@ -127,26 +127,6 @@ std::string describe(const json& value) {
       break;
   }
   return "an unexpected value";
-}
-
-// Levenshtein distance, ignoring ASCII case, for "did you mean" suggestions.
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  const auto lower = [](char c) {
-    return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c;
-  };
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t above = row[j];
-      const std::size_t substitute = diagonal + (lower(a[i - 1]) == lower(b[j - 1]) ? 0 : 1);
-      row[j] = std::min({above + 1, row[j - 1] + 1, substitute});
-      diagonal = above;
-    }
-  }
-  return row[b.size()];
 }
 
 // A byte offset (from 0) as "line L, column C (byte B)", lines and columns from 1.
@@ -349,6 +329,7 @@ std::string choice_text(std::span<const std::string_view> choices) {
 class Reader {
  public:
   explicit Reader(std::string source) : source_(std::move(source)) {}
+  const std::string& source() const { return source_; }
 
   [[noreturn]] void fail(std::string_view path, std::string_view expected,
                          std::string_view got) const {
@@ -424,20 +405,9 @@ class Reader {
     for (auto it = value.begin(); it != value.end(); ++it) {
       const std::string& key = it.key();
       if (std::find(known.begin(), known.end(), key) != known.end()) continue;
-      std::string_view best;
-      std::size_t best_distance = std::numeric_limits<std::size_t>::max();
-      for (const std::string_view candidate : known) {
-        const std::size_t distance = edit_distance(key.substr(0, 256), candidate);
-        if (distance < best_distance) {
-          best_distance = distance;
-          best = candidate;
-        }
-      }
+      const std::string best = closest_name(key, known);
       const std::string key_path = path + "/" + pointer_token(key);
-      // Close enough to be a typo: a third of the name, at least 2 edits.
-      if (!best.empty() && best_distance <= std::max<std::size_t>(2, best.size() / 3)) {
-        fail_with(key_path, "unknown key; did you mean \"" + std::string(best) + "\"?");
-      }
+      if (!best.empty()) fail_with(key_path, "unknown key; did you mean \"" + best + "\"?");
       fail_with(key_path, "unknown key; expected " + choice_text(known));
     }
   }
@@ -512,13 +482,16 @@ constexpr std::string_view kPlaneKeys[] = {"point", "normal", "friction"};
 constexpr std::string_view kSimulationKeys[] = {"frames_per_second", "steps_per_frame", "dt",
                                                 "duration", "gravity"};
 constexpr std::string_view kMyClothKeys[] = {
-    "integrator", "deformation_cap", "deformation_cap_ratio", "bending_scale", "self_collision"};
-constexpr std::string_view kIntegrators[] = {"verlet"};
+    "integrator",    "damping_model",  "friction_model", "deformation_cap", "deformation_cap_ratio",
+    "bending_scale", "self_collision"};
+constexpr std::string_view kIntegrators[] = {"verlet", "symplectic_euler", "implicit_euler",
+                                             "xpbd"};
+constexpr std::string_view kStepLaws[] = {"per_step", "per_second"};
 constexpr std::string_view kBulletKeys[] = {
     "dt",        "substeps_per_frame", "position_iterations", "margin",
     "sdf_voxel", "contact_hardness",   "deformable_mode"};
 constexpr std::string_view kDeformableModes[] = {"explicit", "implicit"};
-constexpr std::string_view kCompareKeys[] = {"frames"};
+constexpr std::string_view kCompareKeys[] = {"frames", "runs"};
 
 const Range kFriction = Range::closed(0.0, 1.0);
 
@@ -627,18 +600,15 @@ void read_collider_list(const Section& top, std::string_view key,
 // The number of steps of length `dt` in one frame, when they divide it exactly.
 int steps_in_frame(const Reader& reader, const std::string& path, double dt,
                    double frame_interval) {
-  const double ratio = frame_interval / dt;
-  const long long steps =
-      (ratio >= 0.5 && ratio < static_cast<double>(INT_MAX)) ? std::llround(ratio) : 0;
-  const bool divides = steps >= 1 && std::abs(static_cast<double>(steps) * dt - frame_interval) <=
-                                         kDivideTolerance * frame_interval;
-  if (!divides) {
+  const int steps = steps_in_interval(frame_interval, dt);
+  if (steps == 0) {
+    const double ratio = frame_interval / dt;
     reader.fail(path,
                 "a step dividing the frame interval " + format_double(frame_interval) +
                     " s into a whole number of steps",
                 format_double(dt) + " s (" + format_double(ratio) + " steps)");
   }
-  return static_cast<int>(steps);
+  return steps;
 }
 
 // Reads a (dt, steps per frame) pair of which either, both (if consistent) or neither
@@ -696,6 +666,14 @@ MyClothDef read_mycloth(const Section& mycloth) {
     out.integrator = static_cast<Integrator>(
         mycloth.reader().choice(*value, mycloth.path_of("integrator"), kIntegrators));
   }
+  if (const json* value = mycloth.find("damping_model")) {
+    out.damping_model = static_cast<StepLaw>(
+        mycloth.reader().choice(*value, mycloth.path_of("damping_model"), kStepLaws));
+  }
+  if (const json* value = mycloth.find("friction_model")) {
+    out.friction_model = static_cast<StepLaw>(
+        mycloth.reader().choice(*value, mycloth.path_of("friction_model"), kStepLaws));
+  }
   mycloth.read("deformation_cap", out.deformation_cap);
   mycloth.read("deformation_cap_ratio", out.deformation_cap_ratio, Range::above(1.0));
   mycloth.read("bending_scale", out.bending_scale, Range::at_least(0.0));
@@ -722,9 +700,30 @@ BulletDef read_bullet(const Section& bullet, double frame_interval) {
   return out;
 }
 
-// The comparison's settings: the frames pictured.
+// The runs compared, each a RunSpec (core/run_spec.h). Solver names and options are
+// checked when the runs are resolved against the solver registry.
+void read_runs(const Section& compare, CompareDef& out) {
+  const json* runs = compare.find("runs");
+  if (runs == nullptr) return;
+  const std::string path = compare.path_of("runs");
+  if (!runs->is_array() || runs->empty()) {
+    compare.reader().fail(path, "a non-empty array of runs", describe(*runs));
+  }
+  for (std::size_t i = 0; i < runs->size(); ++i) {
+    const std::string run_path = path + "/" + std::to_string(i);
+    try {
+      out.runs.push_back(
+          run_spec_from_json((*runs)[i], compare.reader().source() + ": " + run_path));
+    } catch (const BadInput& error) {
+      throw SceneError(one_line(error.what()));
+    }
+  }
+}
+
+// The comparison's settings: the frames pictured, the runs compared.
 CompareDef read_compare(const Section& compare) {
   CompareDef out;
+  read_runs(compare, out);
   const json* frames = compare.find("frames");
   if (frames == nullptr) return out;
   const std::string path = compare.path_of("frames");
@@ -777,14 +776,11 @@ SceneDef read_scene(const Reader& reader, const json& document) {
 
 }  // namespace
 
-double SceneDef::step_dt() const {
-  if (simulation.dt) return *simulation.dt;
-  return frame_interval() / simulation.steps_per_frame;
+const char* integrator_name(Integrator integrator) {
+  return kIntegrators[static_cast<std::size_t>(integrator)].data();
 }
 
-int SceneDef::steps_per_frame() const {
-  return static_cast<int>(std::llround(frame_interval() / step_dt()));
-}
+const char* step_law_name(StepLaw law) { return kStepLaws[static_cast<std::size_t>(law)].data(); }
 
 int SceneDef::frame_count() const {
   return static_cast<int>(std::llround(simulation.duration * simulation.frames_per_second));
@@ -808,6 +804,7 @@ SceneDef parse_scene(const std::string& json_text, const std::string& source) {
     }
     SceneDef scene = read_scene(reader, document);
     scene.source = source;
+    scene.text = json_text;
     return scene;
   } catch (const json::exception& error) {
     // Not expected: every access above checks types first. Still bad input, not a crash.

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "core/run_spec.h"
+#include "core/text.h"
 #include "core/vec.h"
 
 namespace clothcmp {
@@ -52,10 +54,19 @@ struct SimulationDef {
   Vec3 gravity{0.0, -9.8, 0.0};  // m/s^2
 };
 
-enum class Integrator { verlet };
+// mycloth's integrators (mycloth/README in docs/integrators.md).
+enum class Integrator { verlet, symplectic_euler, implicit_euler, xpbd };
+const char* integrator_name(Integrator integrator);
+
+// How a dissipative law is defined. per_step: CS184's, a fraction removed at every step, so
+// refining the step changes the physics; per_second: a rate in 1/s, the same at every step.
+enum class StepLaw { per_step, per_second };
+const char* step_law_name(StepLaw law);
 
 struct MyClothDef {
   Integrator integrator = Integrator::verlet;
+  StepLaw damping_model = StepLaw::per_step;   // how cloth.damping is meant
+  StepLaw friction_model = StepLaw::per_step;  // how collider friction is meant
   bool deformation_cap = true;
   double deformation_cap_ratio = 1.1;  // a spring may stretch to ratio * rest length
   double bending_scale = 0.2;          // bending ks = bending_scale * ks
@@ -80,10 +91,12 @@ struct BulletDef {
 // Settings of `clothcmp compare`.
 struct CompareDef {
   std::vector<std::int64_t> picture_frames;  // frames drawn side by side; empty = first, middle, last
+  std::vector<RunSpec> runs;  // the runs compared; empty = the default solvers
 };
 
 struct SceneDef {
   std::string source;  // file the scene came from ("" when built in code)
+  std::string text;    // the JSON text it was read from (scene overrides re-read it)
   ClothDef cloth;
   std::vector<SphereDef> spheres;  // CS184's "sphere" plus our "spheres" list
   std::vector<PlaneDef> planes;    // CS184's "plane" plus our "planes" list
@@ -93,15 +106,17 @@ struct SceneDef {
   CompareDef compare;
 
   double frame_interval() const { return 1.0 / simulation.frames_per_second; }
-  double step_dt() const;       // s; dt, or 1/fps/steps_per_frame
-  int steps_per_frame() const;  // frame interval / dt (validated to be an integer)
+  // The scene's own step, the default of every solver's: frame interval / steps per frame
+  // (a given dt is validated to divide the frame interval and converted to steps).
+  double step_dt() const { return frame_interval() / simulation.steps_per_frame; }
+  int steps_per_frame() const { return simulation.steps_per_frame; }
   int frame_count() const;      // output frames after the initial one: round(duration * fps)
 };
 
 // Bad input: a message of the form "FILE: JSON_PATH: expected ..., got ..." (one line).
-class SceneError : public std::runtime_error {
+class SceneError : public BadInput {
  public:
-  using std::runtime_error::runtime_error;
+  using BadInput::BadInput;
 };
 
 // Loads and validates a scene file. Throws SceneError naming the file, the JSON path

@@ -1,6 +1,9 @@
 add_library(mycloth STATIC
   forces.cpp
   integrate.cpp
+  symplectic_euler.cpp
+  implicit_euler.cpp
+  xpbd.cpp
   self_collision.cpp
   collide.cpp
   constraints.cpp

@@ -1,13 +1,16 @@
-// Stage 2: Verlet with CS184's percent damping,
-//   x_new = x + (1 - d/100) (x - x_prev) + a dt^2,   a = F / m.
-// Pinned points do not move.
+// Stage 2 of verlet: Verlet with CS184's damping,
+//   x_new = x + keep (x - x_prev) + a dt^2,   a = F / m,
+// where keep is the damping law's velocity factor per step (1 - d/100 for CS184's).
+// Pinned points do not move. Also the velocity bookkeeping every integrator shares.
+#include <algorithm>
+
 #include "mycloth/mycloth.h"
 
 namespace mycloth {
 
-void integrate_verlet(const Model& model, State& state) {
-  const double keep = 1.0 - model.damping_percent / 100.0;
-  const double dt2 = model.dt * model.dt;
+void integrate_verlet(const Model& model, const Setup& setup, State& state) {
+  const double keep = setup.velocity_keep;
+  const double dt2 = setup.dt * setup.dt;
   const int n = static_cast<int>(state.position.size());
   double* __restrict x = state.position.data()->data();
   double* __restrict previous = state.previous_position.data()->data();
@@ -29,8 +32,24 @@ void integrate_verlet(const Model& model, State& state) {
   }
 }
 
-void verlet_velocities(const Model& model, const State& state, std::span<Vec3> out) {
-  const double inverse_dt = 1.0 / model.dt;
+void update_velocities(const Model& model, const Setup& setup, State& state) {
+  (void)model;
+  const double inverse_dt = 1.0 / setup.dt;
+  const std::size_t n = state.position.size();
+  const bool every_vertex = setup.options.integrator == Integrator::xpbd;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (every_vertex || state.position[i] != state.predicted_position[i]) {
+      state.velocity[i] = (state.position[i] - state.previous_position[i]) * inverse_dt;
+    }
+  }
+}
+
+void velocities(const Setup& setup, const State& state, std::span<Vec3> out) {
+  if (!state.velocity.empty()) {
+    std::copy(state.velocity.begin(), state.velocity.end(), out.begin());
+    return;
+  }
+  const double inverse_dt = 1.0 / setup.dt;
   for (std::size_t i = 0; i < state.position.size(); ++i) {
     out[i] = (state.position[i] - state.previous_position[i]) * inverse_dt;
   }

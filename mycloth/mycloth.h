@@ -19,9 +19,44 @@ namespace mycloth {
 using clothcmp::Model;
 using clothcmp::Vec3;
 
-// Run options taken from the scene's `mycloth` section (read-only during a run).
+using clothcmp::Integrator;
+using clothcmp::StepLaw;
+
+// How implicit_euler solves its linear systems.
+enum class LinearSolver { conjugate_gradient, cholesky };
+
+// The options of one mycloth run (read-only during it). options_from() takes every default
+// from the scene: its step, its damping and friction laws, its `mycloth` section.
 struct Options {
-  clothcmp::Integrator integrator = clothcmp::Integrator::verlet;
+  Integrator integrator = Integrator::verlet;
+  int steps_per_frame = 30;        // the step is the frame interval / steps_per_frame
+  double dt = 1.0 / 2700.0;        // s, derived: frame interval / steps_per_frame
+
+  // Velocity damping. per_step: CS184's, the Verlet velocity term loses damping_percent
+  // per cent at every step. per_second: velocity decays as exp(-damping_rate t), a linear
+  // drag of rate damping_rate (1/s) whatever the step. options_from() sets
+  // damping_rate = -ln(1 - damping/100) / dt_scene, so both laws agree at the scene's step.
+  StepLaw damping_model = StepLaw::per_step;
+  double damping_percent = 0.2;  // per cent per step
+  double damping_rate = 0.0;     // 1/s
+
+  // Contact friction. per_step: CS184's, x = x_prev + (1 - f)(target - x_prev) at every
+  // step in contact. per_second: the same rule with (1 - f)^(dt / friction_reference_dt),
+  // so the fraction of motion lost per second of contact does not depend on the step;
+  // equal to per_step at the scene's step.
+  StepLaw friction_model = StepLaw::per_step;
+  double friction_reference_dt = 1.0 / 2700.0;  // s, the scene's step
+
+  // implicit_euler: Newton iterations on backward Euler (Baraff and Witkin 1998).
+  int newton_iterations = 4;         // at most, per step
+  double newton_tolerance = 1e-6;    // stop when |residual| <= tolerance * |m g dt| per vertex
+  LinearSolver linear_solver = LinearSolver::conjugate_gradient;
+  int cg_iterations = 200;           // at most, per linear solve
+  double cg_tolerance = 1e-6;        // relative residual of each linear solve
+
+  // xpbd: constraint passes per step (each step is one XPBD substep).
+  int xpbd_iterations = 1;
+
   bool deformation_cap = true;
   double deformation_cap_ratio = 1.1;
   bool self_collision = true;
@@ -59,6 +94,11 @@ CapLayout make_cap_layout(const Model& model, double max_ratio);
 // number of States can share it.
 struct Setup {
   Options options;
+  double dt = 0.0;             // s, the step
+  double velocity_keep = 1.0;  // velocity factor per step from the damping law
+  // Per collider: the factor (1 - friction) of CS184's contact rule at this step.
+  std::vector<double> sphere_keep;
+  std::vector<double> plane_keep;
   std::vector<ForceBatch> force_batches;  // enabled spring kinds only
   CapLayout cap;                          // when the deformation cap is on
 };
@@ -75,7 +115,12 @@ struct SpatialHashScratch {
 // The mutable state of one run. Arrays have one entry per vertex.
 struct State {
   std::vector<Vec3> position;           // m
-  std::vector<Vec3> previous_position;  // m, position one step ago (Verlet)
+  std::vector<Vec3> previous_position;  // m, position one step ago (every integrator)
+  // m/s; empty for verlet (its velocity is (x - x_prev) / dt), else the integrator's own.
+  std::vector<Vec3> velocity;
+  // m, positions as the integrator left them, before collisions and the cap (velocity
+  // integrators only): a vertex those stages moved gets v = (x - x_prev) / dt.
+  std::vector<Vec3> predicted_position;
   std::vector<Vec3> force;              // N, scratch of the force stage
   std::vector<Vec3> row_force;          // N, scratch: one batch row's spring forces (nw)
   SpatialHashScratch hash;
@@ -87,12 +132,25 @@ struct State {
 // A state at rest in the model's initial positions; hash buffers only when used.
 State make_state(const Model& model, const Options& options);
 
+// Largest explicit step the springs allow, 2 / omega_max, with omega_max^2 bounded by
+// Gershgorin's estimate max_i 2 sum_springs(k) / m_i (s; +inf without springs).
+double explicit_step_bound(const Model& model);
+
 // Stages of one step, in order. Each reads the model and updates the state.
 void accumulate_forces(const Model& model, const Setup& setup, State& state);  // forces.cpp
-void integrate_verlet(const Model& model, State& state);                  // integrate.cpp
+// One integrator each: move every free vertex from x to its new position, x_prev = x.
+void integrate_verlet(const Model& model, const Setup& setup, State& state);  // integrate.cpp
+void integrate_symplectic_euler(const Model& model, const Setup& setup,
+                                State& state);  // symplectic_euler.cpp
+void integrate_implicit_euler(const Model& model, const Setup& setup,
+                              State& state);                                  // implicit_euler.cpp
+void integrate_xpbd(const Model& model, const Setup& setup, State& state);    // xpbd.cpp
 void self_collide(const Model& model, const Options& options, State& state);  // self_collision.cpp
-void collide(const Model& model, State& state);                           // collide.cpp
+void collide(const Model& model, const Setup& setup, State& state);           // collide.cpp
 void limit_deformation(const Model& model, const Setup& setup, State& state);  // constraints.cpp
+// Velocity integrators: velocities of the vertices that collisions or the cap moved
+// (xpbd: of every vertex) from their positions, v = (x - x_prev) / dt (integrate.cpp).
+void update_velocities(const Model& model, const Setup& setup, State& state);
 bool check_finite(const Model& model, State& state);                      // check.cpp
 
 // Elastic (spring) forces alone, added into `force`: minus the gradient of
@@ -107,8 +165,11 @@ void limit_deformation(const Model& model, double max_ratio, State& state);
 // One full step of the chosen integrator (step.cpp).
 void step(const Model& model, const Setup& setup, State& state);
 
-// Velocity estimate of the Verlet state, (x - x_prev) / dt, in m/s.
-void verlet_velocities(const Model& model, const State& state, std::span<Vec3> out);
+// Velocities of the state in m/s: the integrator's own, or for verlet (x - x_prev) / dt.
+void velocities(const Setup& setup, const State& state, std::span<Vec3> out);
+
+// True for the integrators that carry velocities in the state.
+bool has_velocity_state(Integrator integrator);
 
 std::unique_ptr<clothcmp::Solver> make_solver(const Model& model, const Options& options);
 

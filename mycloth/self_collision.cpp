@@ -76,7 +76,7 @@ void self_collide(const Model& model, const Options& options, State& state) {
         ++count;
       }
     }
-    if (count > 0) state.position[i] += correction / count / model.steps_per_frame;
+    if (count > 0) state.position[i] += correction / count / options.steps_per_frame;
   }
 }
 

@@ -1,5 +1,7 @@
 // mycloth behind the common Solver interface, and its construction from a scene.
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "mycloth/mycloth.h"
 
@@ -8,6 +10,14 @@ namespace mycloth {
 Options options_from(const clothcmp::SceneDef& scene) {
   Options options;
   options.integrator = scene.mycloth.integrator;
+  options.steps_per_frame = scene.steps_per_frame();
+  options.dt = scene.step_dt();
+  options.damping_model = scene.mycloth.damping_model;
+  options.damping_percent = scene.cloth.damping;
+  // The rate whose decay over the scene's step is CS184's factor: exp(-rate dt) = 1 - d/100.
+  options.damping_rate = -std::log1p(-scene.cloth.damping / 100.0) / scene.step_dt();
+  options.friction_model = scene.mycloth.friction_model;
+  options.friction_reference_dt = scene.step_dt();
   options.deformation_cap = scene.mycloth.deformation_cap;
   options.deformation_cap_ratio = scene.mycloth.deformation_cap_ratio;
   options.self_collision = scene.mycloth.self_collision;
@@ -17,9 +27,30 @@ Options options_from(const clothcmp::SceneDef& scene) {
   return options;
 }
 
+namespace {
+
+// The factor (1 - f) of CS184's contact rule at the run's step.
+double contact_keep(const Options& options, double friction) {
+  if (options.friction_model == StepLaw::per_step) return 1.0 - friction;
+  if (friction >= 1.0) return 0.0;
+  return std::pow(1.0 - friction, options.dt / options.friction_reference_dt);
+}
+
+}  // namespace
+
 Setup make_setup(const Model& model, const Options& options) {
   Setup setup;
   setup.options = options;
+  setup.dt = options.dt;
+  setup.velocity_keep = options.damping_model == StepLaw::per_step
+                            ? 1.0 - options.damping_percent / 100.0
+                            : std::exp(-options.damping_rate * options.dt);
+  for (const auto& sphere : model.spheres) {
+    setup.sphere_keep.push_back(contact_keep(options, sphere.friction));
+  }
+  for (const auto& plane : model.planes) {
+    setup.plane_keep.push_back(contact_keep(options, plane.friction));
+  }
   // CS184's six spring directions: (dx, dy) from a point back to its partner.
   struct Direction {
     clothcmp::SpringKind kind;
@@ -60,6 +91,10 @@ State make_state(const Model& model, const Options& options) {
   state.previous_position = model.initial_positions;  // at rest
   state.force.assign(n, Vec3::Zero());
   state.row_force.assign(model.nw, Vec3::Zero());
+  if (has_velocity_state(options.integrator)) {
+    state.velocity.assign(n, Vec3::Zero());
+    state.predicted_position = model.initial_positions;
+  }
   if (!options.self_collision) return state;
   state.hash.keys.assign(n, 0);
   state.hash.order.assign(n, 0);
@@ -68,14 +103,22 @@ State make_state(const Model& model, const Options& options) {
   return state;
 }
 
-namespace {
+bool has_velocity_state(Integrator integrator) { return integrator != Integrator::verlet; }
 
-const char* integrator_name(clothcmp::Integrator integrator) {
-  switch (integrator) {
-    case clothcmp::Integrator::verlet: return "verlet";
+double explicit_step_bound(const Model& model) {
+  std::vector<double> stiffness_sum(model.vertex_count(), 0.0);
+  for (const clothcmp::Spring& s : model.springs) {
+    stiffness_sum[s.a] += model.stiffness(s);
+    stiffness_sum[s.b] += model.stiffness(s);
   }
-  return "unknown";
+  double omega2 = 0.0;
+  for (int i = 0; i < model.vertex_count(); ++i) {
+    if (!model.pinned[i]) omega2 = std::max(omega2, 2.0 * stiffness_sum[i] / model.mass[i]);
+  }
+  return omega2 > 0.0 ? 2.0 / std::sqrt(omega2) : std::numeric_limits<double>::infinity();
 }
+
+namespace {
 
 class MyClothSolver final : public clothcmp::Solver {
  public:
@@ -84,19 +127,35 @@ class MyClothSolver final : public clothcmp::Solver {
 
   std::string name() const override { return "mycloth"; }
   nlohmann::json settings() const override {
-    return {{"integrator", integrator_name(setup_.options.integrator)},
-            {"dt", model_.dt},
-            {"deformation_cap", setup_.options.deformation_cap},
-            {"deformation_cap_ratio", setup_.options.deformation_cap_ratio},
-            {"self_collision", setup_.options.self_collision},
-            {"damping_percent", model_.damping_percent}};
+    const Options& o = setup_.options;
+    nlohmann::json j = {{"integrator", clothcmp::integrator_name(o.integrator)},
+                        {"steps_per_frame", o.steps_per_frame},
+                        {"dt", o.dt},
+                        {"damping_model", clothcmp::step_law_name(o.damping_model)},
+                        {"friction_model", clothcmp::step_law_name(o.friction_model)},
+                        {"velocity_keep_per_step", setup_.velocity_keep},
+                        {"deformation_cap", o.deformation_cap},
+                        {"deformation_cap_ratio", o.deformation_cap_ratio},
+                        {"self_collision", o.self_collision}};
+    if (o.damping_model == StepLaw::per_step) {
+      j["damping_percent"] = o.damping_percent;
+    } else {
+      j["damping_rate"] = o.damping_rate;
+    }
+    if (o.integrator == Integrator::implicit_euler) {
+      j["newton_iterations"] = o.newton_iterations;
+      j["newton_tolerance"] = o.newton_tolerance;
+      j["linear_solver"] = o.linear_solver == LinearSolver::cholesky ? "cholesky" : "cg";
+    }
+    if (o.integrator == Integrator::xpbd) j["xpbd_iterations"] = o.xpbd_iterations;
+    return j;
   }
-  double dt() const override { return model_.dt; }
+  double dt() const override { return setup_.dt; }
   void step() override { mycloth::step(model_, setup_, state_); }
   double time() const override { return state_.time; }
   std::span<const Vec3> positions() const override { return state_.position; }
   void velocities(std::span<Vec3> out) const override {
-    verlet_velocities(model_, state_, out);
+    mycloth::velocities(setup_, state_, out);
   }
   const clothcmp::Failure& failure() const override { return state_.failure; }
 

@@ -1,0 +1,49 @@
+#pragma once
+// A run is a named specification: which solver, with which options, on which variant of
+// the scene. Every command takes RunSpecs; the label names the run in its directory, its
+// summary and every table, plot legend and CSV row.
+//
+// Command-line form (one per run, runs separated by commas):
+//   SOLVER[:KEY=VALUE]...
+//   mycloth:integrator=implicit_euler:steps_per_frame=3
+//   bullet-deformable:substeps_per_frame=120:label=deformable-fine
+//   mycloth:/cloth/ks=50000          a KEY starting with / overrides that scene value
+// VALUE is read as JSON when it parses (3, 0.5, true, "text", [1, 2, 3]), else as text.
+// Scene form: "compare": {"runs": [ "mycloth:integrator=xpbd", {"solver": "mycloth",
+//   "label": "stiff", "options": {"integrator": "implicit_euler"},
+//   "scene": {"cloth": {"ks": 50000}}} ]}   ("scene" is a JSON merge patch, RFC 7386).
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace clothcmp {
+
+struct RunSpec {
+  std::string label;   // empty until resolved: then the given label or the automatic one
+  std::string solver;  // registry name, e.g. "mycloth"
+  std::vector<std::pair<std::string, nlohmann::json>> options;  // in the order given
+  nlohmann::json scene_patch = nlohmann::json::object();        // merge patch on the scene
+  std::string origin;  // where it was written, for messages: "--solvers" or "FILE: /compare/runs/1"
+};
+
+// Parses one command-line form. Throws BadInput naming `origin`.
+RunSpec parse_run_spec(const std::string& text, const std::string& origin);
+
+// Parses one entry of a scene's compare.runs (a string in command-line form or an object).
+// Throws BadInput naming `origin`.
+RunSpec run_spec_from_json(const nlohmann::json& entry, const std::string& origin);
+
+// The label a spec gets when none is given: the solver, then its options and scene
+// overrides as KEY=VALUE joined by ':' (a scene path's '/' written as '.').
+std::string automatic_label(const RunSpec& spec);
+
+// The spec in command-line form (reads back to the same spec).
+std::string to_text(const RunSpec& spec);
+
+// True when `label` is usable as a run's name and directory: 1 to 120 characters of
+// A-Z a-z 0-9 . _ - + = : and not starting with '.' or '-'.
+bool valid_label(const std::string& label);
+
+}  // namespace clothcmp

@@ -1,0 +1,28 @@
+#pragma once
+// Small text helpers shared by the scene loader and the run specifications.
+#include <cstddef>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+namespace clothcmp {
+
+// Bad input from the user (a scene, a flag, a path, a run specification): the command
+// prints the message as one line and exits 2. Anything else thrown is an internal error.
+class BadInput : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Levenshtein distance, ignoring ASCII case, for "did you mean" suggestions.
+std::size_t edit_distance(std::string_view a, std::string_view b);
+
+// The candidate closest to `name` when it is close enough to be a typo (a third of the
+// candidate's length, at least 2 edits), else "".
+std::string closest_name(std::string_view name, std::span<const std::string_view> candidates);
+
+// "a, b, c".
+std::string join(std::span<const std::string_view> names, std::string_view separator = ", ");
+
+}  // namespace clothcmp
