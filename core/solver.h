@@ -42,6 +42,8 @@ class Solver {
   virtual void velocities(std::span<Vec3> out) const = 0;
   // Set once a step detects numeric trouble; the run stops there.
   virtual const Failure& failure() const = 0;
+  // Work counters so far (iterations, corrections...), for summaries; {} when none.
+  virtual nlohmann::json counters() const { return nlohmann::json::object(); }
 };
 
 }  // namespace clothcmp

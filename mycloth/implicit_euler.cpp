@@ -3,6 +3,15 @@
 
 namespace mycloth {
 
+struct ImplicitEulerSetup {};
+struct ImplicitEulerWorkspace {};
+
+std::shared_ptr<const ImplicitEulerSetup> make_implicit_euler_setup(const Model& model, const Options& options) {
+  (void)model;
+  (void)options;
+  return std::make_shared<const ImplicitEulerSetup>();
+}
+
 void integrate_implicit_euler(const Model& model, const Setup& setup, State& state) {
   (void)model;
   (void)setup;

@@ -90,6 +90,13 @@ struct CapLayout {
 };
 CapLayout make_cap_layout(const Model& model, double max_ratio);
 
+// Each integrator's own data, defined in its file: read-only parts in the Setup,
+// buffers in the State (created by the integrator on its first step when absent).
+struct ImplicitEulerSetup;      // implicit_euler.cpp
+struct ImplicitEulerWorkspace;  // implicit_euler.cpp
+struct XpbdSetup;               // xpbd.cpp
+struct XpbdWorkspace;           // xpbd.cpp
+
 // Read-only data of a mycloth run, derived once from the Model and the options; any
 // number of States can share it.
 struct Setup {
@@ -101,8 +108,20 @@ struct Setup {
   std::vector<double> plane_keep;
   std::vector<ForceBatch> force_batches;  // enabled spring kinds only
   CapLayout cap;                          // when the deformation cap is on
+  std::shared_ptr<const ImplicitEulerSetup> implicit_euler;  // integrator implicit_euler
+  std::shared_ptr<const XpbdSetup> xpbd;                     // integrator xpbd
 };
 Setup make_setup(const Model& model, const Options& options);
+std::shared_ptr<const ImplicitEulerSetup> make_implicit_euler_setup(const Model& model,
+                                                                    const Options& options);
+std::shared_ptr<const XpbdSetup> make_xpbd_setup(const Model& model, const Options& options);
+
+// Work counters of a run, for summaries and benchmarks (cumulative over the run).
+struct StepCounters {
+  std::int64_t newton_iterations = 0;  // implicit_euler
+  std::int64_t linear_iterations = 0;  // implicit_euler: conjugate gradient iterations
+  std::int64_t cap_corrections = 0;    // springs the deformation cap shortened
+};
 
 // Reusable buffers of the spatial hash; sized once, never reallocated in a step.
 struct SpatialHashScratch {
@@ -124,6 +143,9 @@ struct State {
   std::vector<Vec3> force;              // N, scratch of the force stage
   std::vector<Vec3> row_force;          // N, scratch: one batch row's spring forces (nw)
   SpatialHashScratch hash;
+  std::shared_ptr<ImplicitEulerWorkspace> implicit_euler;  // scratch; never shared by threads
+  std::shared_ptr<XpbdWorkspace> xpbd;                     // scratch; never shared by threads
+  StepCounters counters;
   double time = 0.0;  // s
   std::int64_t step_count = 0;
   clothcmp::Failure failure;

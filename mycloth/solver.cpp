@@ -81,6 +81,10 @@ Setup make_setup(const Model& model, const Options& options) {
     setup.force_batches.push_back(std::move(batch));
   }
   if (options.deformation_cap) setup.cap = make_cap_layout(model, options.deformation_cap_ratio);
+  if (options.integrator == Integrator::implicit_euler) {
+    setup.implicit_euler = make_implicit_euler_setup(model, options);
+  }
+  if (options.integrator == Integrator::xpbd) setup.xpbd = make_xpbd_setup(model, options);
   return setup;
 }
 
@@ -158,6 +162,11 @@ class MyClothSolver final : public clothcmp::Solver {
     mycloth::velocities(setup_, state_, out);
   }
   const clothcmp::Failure& failure() const override { return state_.failure; }
+  nlohmann::json counters() const override {
+    return {{"newton_iterations", state_.counters.newton_iterations},
+            {"linear_iterations", state_.counters.linear_iterations},
+            {"cap_corrections", state_.counters.cap_corrections}};
+  }
 
  private:
   const Model& model_;
