@@ -14,7 +14,16 @@ pkg_check_modules(LIBPNG REQUIRED IMPORTED_TARGET libpng)
 target_link_libraries(clothcmp_compare PUBLIC clothcmp_core mycloth bullet_ref Threads::Threads
   PkgConfig::OSMESA PkgConfig::FREETYPE PkgConfig::LIBPNG)
 
-add_executable(clothcmp main.cpp)
+# The command line: one file per command, one shared preamble (compare/cli/command.h).
+add_executable(clothcmp
+  cli/main.cpp
+  cli/command.cpp
+  cli/picture_flags.cpp
+  cli/run_command.cpp
+  cli/compare_command.cpp
+  cli/render_command.cpp
+  cli/solvers_command.cpp
+)
 target_link_libraries(clothcmp PRIVATE clothcmp_compare CLI11::CLI11)
 # build/clothcmp, where the README says it is.
 set_target_properties(clothcmp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

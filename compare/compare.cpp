@@ -18,30 +18,51 @@
 
 namespace clothcmp {
 
-std::vector<SampledRun> run_solvers(const SceneDef& scene, const Model& model,
-                                    const std::vector<std::string>& solvers, int threads,
-                                    bool progress) {
-  // Build every solver first, so a bad name or step is refused before anything runs.
-  std::vector<std::unique_ptr<Solver>> built;
-  for (const std::string& name : solvers) {
-    built.push_back(make_solver(name, model, scene));
-    steps_per_output_frame(scene, model, *built.back());
+void check_comparable(const std::vector<PreparedRun>& runs) {
+  if (runs.empty()) return;
+  const Model& first = *runs.front().model;
+  for (const PreparedRun& run : runs) {
+    const Model& model = *run.model;
+    if (model.nw != first.nw || model.nh != first.nh || model.frame_count != first.frame_count ||
+        model.frame_interval != first.frame_interval) {
+      throw BadInput(run.spec.origin + ": " + run.label() + ": expected the same " +
+                     std::to_string(first.nw) + " x " + std::to_string(first.nh) + " grid and " +
+                     std::to_string(first.frame_count) + " frames as " + runs.front().label() +
+                     " (runs compared share one mesh and frame times), got " +
+                     std::to_string(model.nw) + " x " + std::to_string(model.nh) + ", " +
+                     std::to_string(model.frame_count) + " frames");
+    }
   }
+}
 
-  std::vector<SampledRun> runs(solvers.size());
+std::vector<SampledRun> run_solvers(const std::vector<PreparedRun>& prepared, int threads,
+                                    bool progress) {
+  // Build every solver first, so a bad option or step is refused before anything runs.
+  std::vector<std::unique_ptr<Solver>> built;
+  for (const PreparedRun& run : prepared) {
+    built.push_back(make_solver(run));
+    steps_per_output_frame(run.scene, *run.model, *built.back());
+  }
+  const std::size_t count = prepared.size();
+  std::int64_t total_frames = 0;
+  for (const PreparedRun& run : prepared) total_frames += run.model->frame_count + 1;
+
+  std::vector<SampledRun> runs(count);
   std::atomic<std::int64_t> frames_done{0};
-  std::vector<std::exception_ptr> errors(solvers.size());
+  std::vector<std::exception_ptr> errors(count);
   const auto run_one = [&](std::size_t k) {
     try {
       SampledRun& run = runs[k];
       SimulateOptions options;
+      options.label = prepared[k].label();
       options.observer = [&](std::int64_t, double, std::span<const Vec3> x,
                              std::span<const Vec3> v) {
         run.positions.emplace_back(x.begin(), x.end());
         run.velocities.emplace_back(v.begin(), v.end());
         frames_done.fetch_add(1, std::memory_order_relaxed);
       };
-      run.record = simulate(scene, model, *built[k], options);
+      run.record = simulate(prepared[k].scene, *prepared[k].model, *built[k], options);
+      run.record.spec = to_text(prepared[k].spec);
       built[k].reset();  // free Bullet's world as soon as it is done
     } catch (...) {
       errors[k] = std::current_exception();
@@ -51,14 +72,13 @@ std::vector<SampledRun> run_solvers(const SceneDef& scene, const Model& model,
   // Runs are handed to workers in order; each run is one thread's work from start to end.
   std::atomic<std::size_t> next{0};
   const auto worker = [&] {
-    for (std::size_t k = next++; k < solvers.size(); k = next++) run_one(k);
+    for (std::size_t k = next++; k < count; k = next++) run_one(k);
   };
-  const int workers = std::clamp<int>(threads, 1, static_cast<int>(solvers.size()));
+  const int workers = std::clamp<int>(threads, 1, static_cast<int>(count));
   std::vector<std::thread> pool;
   for (int w = 0; w < workers; ++w) pool.emplace_back(worker);
 
-  ProgressBar bar("simulating", static_cast<std::int64_t>(solvers.size()) * (model.frame_count + 1),
-                  progress);
+  ProgressBar bar("simulating", total_frames, progress);
   std::atomic<bool> finished{false};
   std::thread drawer([&] {
     while (!finished.load()) {
@@ -79,13 +99,15 @@ std::vector<SampledRun> run_solvers(const SceneDef& scene, const Model& model,
 SampledRun load_run(const std::filesystem::path& run_dir, const Model& model) {
   const std::filesystem::path summary_path = run_dir / "summary.json";
   std::ifstream summary_file(summary_path);
-  if (!summary_file) throw std::runtime_error(summary_path.string() + ": cannot open");
+  if (!summary_file) throw BadInput(summary_path.string() + ": cannot open");
   const nlohmann::json summary = nlohmann::json::parse(summary_file, nullptr, false);
   if (summary.is_discarded() || !summary.is_object() || !summary.contains("solver")) {
-    throw std::runtime_error(summary_path.string() + ": expected a clothcmp run summary");
+    throw BadInput(summary_path.string() + ": expected a clothcmp run summary");
   }
   SampledRun run;
   run.record.solver = summary.value("solver", std::string());
+  run.record.label = summary.value("label", run.record.solver);
+  run.record.spec = summary.value("spec", run.record.solver);
   run.record.settings = summary.value("settings", nlohmann::json::object());
   run.record.wall_seconds = summary.value("wall_seconds", 0.0);
   run.record.steps = summary.value("steps", std::int64_t{0});
@@ -94,7 +116,7 @@ SampledRun load_run(const std::filesystem::path& run_dir, const Model& model) {
     const StoredFrame& frame = frames[k];
     if (frame.frame != static_cast<std::int64_t>(k) || frame.velocities.empty() ||
         frame.positions.size() != static_cast<std::size_t>(model.vertex_count())) {
-      throw std::runtime_error((run_dir / "states.bin").string() +
+      throw BadInput((run_dir / "states.bin").string() +
                                ": expected every frame from 0 with velocities, for " +
                                std::to_string(model.vertex_count()) +
                                " vertices (run it with --frames all)");
@@ -114,8 +136,8 @@ std::vector<PairSeries> compare_runs(const Model& model, const std::vector<Sampl
   if (runs.size() < 2) return pairs;
   for (std::size_t r = 1; r < runs.size(); ++r) {
     PairSeries& series = pairs.emplace_back();
-    series.a = runs[0].record.solver;
-    series.b = runs[r].record.solver;
+    series.a = runs[0].record.label;
+    series.b = runs[r].record.label;
     // Each pair covers the frames both of its runs reached.
     const std::size_t reached = std::min(runs[0].positions.size(), runs[r].positions.size());
     for (std::size_t k = 0; k < reached; ++k) {
@@ -245,8 +267,11 @@ nlohmann::json compare_summary(const SceneDef& scene, const Model& model,
   for (const SampledRun& run : runs) {
     const Failure& f = run.record.failure;
     summary["runs"].push_back(
-        {{"solver", run.record.solver},
+        {{"label", run.record.label},
+         {"solver", run.record.solver},
+         {"spec", run.record.spec},
          {"settings", run.record.settings},
+         {"counters", run.record.counters},
          {"steps", run.record.steps},
          {"wall_seconds", run.record.wall_seconds},
          {"status", f.failed ? "failed" : "ok"},
@@ -289,13 +314,13 @@ std::string summary_table(const std::vector<SampledRun>& runs,
                           const std::vector<PairSeries>& pairs) {
   std::string text;
   char line[256];
-  std::snprintf(line, sizeof line, "%-18s %8s %10s %12s %12s %12s\n", "solver", "status",
+  std::snprintf(line, sizeof line, "%-18s %8s %10s %12s %12s %12s\n", "run", "status",
                 "wall s", "kinetic J", "total J", "max pen mm");
   text += line;
   for (const SampledRun& run : runs) {
     const FrameSample& last = run.record.samples.back();
     std::snprintf(line, sizeof line, "%-18s %8s %10.2f %12.4g %12.6g %12.3f\n",
-                  run.record.solver.c_str(), run.record.failure.failed ? "failed" : "ok",
+                  run.record.label.c_str(), run.record.failure.failed ? "failed" : "ok",
                   run.record.wall_seconds, last.energies.kinetic, last.energies.total(),
                   1e3 * last.figures.max_penetration);
     text += line;

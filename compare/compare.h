@@ -23,19 +23,26 @@ struct SampledRun {
   std::vector<std::vector<Vec3>> velocities;  // [frame][vertex], m/s
 };
 
-// Runs every named solver on the scene, in parallel on up to `threads` threads (each run
-// is single-threaded and deterministic, so the result does not depend on `threads`).
-// Throws SceneError/std::invalid_argument before anything runs for a bad solver or step.
-std::vector<SampledRun> run_solvers(const SceneDef& scene, const Model& model,
-                                    const std::vector<std::string>& solvers, int threads,
+struct PreparedRun;
+
+// Throws BadInput unless every run simulates the same mesh at the same frame times as
+// the first (scene overrides may change stiffness, colliders..., not the grid).
+void check_comparable(const std::vector<PreparedRun>& runs);
+
+// Runs every prepared run, in parallel on up to `threads` threads (each run is
+// single-threaded and deterministic, so the result does not depend on `threads`).
+// Throws BadInput before anything runs for a run that cannot be built or whose step does
+// not divide the frame interval.
+std::vector<SampledRun> run_solvers(const std::vector<PreparedRun>& runs, int threads,
                                     bool progress);
 
-// A run saved by `clothcmp run` (all frames, velocities present), read back.
+// A run saved by `clothcmp run` (all frames, velocities present), read back. Throws
+// BadInput for a directory that is not a complete run of this model.
 SampledRun load_run(const std::filesystem::path& run_dir, const Model& model);
 
 // Figures of run `b` against run `a` at every frame both reached.
 struct PairSeries {
-  std::string a, b;                   // solver names
+  std::string a, b;                   // run labels
   std::vector<std::int64_t> frames;   // frame indices
   std::vector<double> times;          // s
   std::vector<PairMetrics> metrics;   // one per frame

@@ -61,7 +61,7 @@ render::Image frame_picture(render::Renderer& renderer, const Model& model,
   std::vector<render::Panel> panels;
   for (std::size_t r = 0; r < runs.size(); ++r) {
     char label[160];
-    std::snprintf(label, sizeof label, "%s   t = %.3f s", runs[r].record.solver.c_str(),
+    std::snprintf(label, sizeof label, "%s   t = %.3f s", runs[r].record.label.c_str(),
                   runs[r].record.samples[k].time);
     panels.push_back({runs[r].positions[k], label, heat[r]});
   }

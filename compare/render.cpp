@@ -13,6 +13,7 @@
 #include <png.h>
 
 #include "core/run_files.h"
+#include "core/text.h"
 
 namespace clothcmp::render {
 
@@ -268,7 +269,7 @@ Shading parse_shading(std::string_view name) {
   for (Shading s : {Shading::normals, Shading::phong, Shading::texture, Shading::wireframe}) {
     if (name == shading_name(s)) return s;
   }
-  throw std::invalid_argument("unknown shading '" + std::string(name) +
+  throw clothcmp::BadInput("unknown shading '" + std::string(name) +
                               "' (expected normals, phong, texture or wireframe)");
 }
 
@@ -382,13 +383,13 @@ Image read_png(const std::filesystem::path& path) {
   png_image png{};
   png.version = PNG_IMAGE_VERSION;
   if (!png_image_begin_read_from_file(&png, path.c_str())) {
-    throw std::runtime_error(path.string() + ": cannot read PNG: " + png.message);
+    throw clothcmp::BadInput(path.string() + ": cannot read PNG: " + png.message);
   }
   png.format = PNG_FORMAT_RGB;
   Image image(static_cast<int>(png.width), static_cast<int>(png.height));
   if (!png_image_finish_read(&png, nullptr, image.rgb.data(), 0, nullptr)) {
     png_image_free(&png);
-    throw std::runtime_error(path.string() + ": cannot read PNG: " + png.message);
+    throw clothcmp::BadInput(path.string() + ": cannot read PNG: " + png.message);
   }
   return image;
 }

@@ -23,7 +23,7 @@ enum class Shading {
   texture,    // a PNG (or a built-in checker) on grid UVs, lit
   wireframe,  // the triangle edges
 };
-// "normals", "phong", "texture", "wireframe"; throws std::invalid_argument otherwise.
+// "normals", "phong", "texture", "wireframe"; throws clothcmp::BadInput otherwise.
 Shading parse_shading(std::string_view name);
 const char* shading_name(Shading shading);
 

@@ -360,7 +360,7 @@ Plot run_plot(std::string title, std::string y_label, const std::vector<RunSerie
 std::string pair_colour(const PairSeries& pair, std::size_t index,
                         const std::vector<SampledRun>& runs) {
   for (std::size_t r = 1; r < runs.size(); ++r) {
-    if (runs[r].record.solver == pair.b) return kPalette[r % kPalette.size()];
+    if (runs[r].record.label == pair.b) return kPalette[r % kPalette.size()];
   }
   return kPalette[(index + 1) % kPalette.size()];
 }
@@ -535,8 +535,8 @@ void settings_text(const nlohmann::json& j, int indent, std::string& out) {
 std::string runs_section(const std::vector<SampledRun>& runs, const std::vector<RunSeries>& series,
                          const std::vector<std::string>& labels) {
   std::string html =
-      "<section id=\"runs\"><h2>Solvers</h2>\n<table class=\"data\">\n<tr><th>solver</th>"
-      "<th>status</th><th>wall time (s)</th><th>steps</th><th>frames</th></tr>\n";
+      "<section id=\"runs\"><h2>Runs</h2>\n<table class=\"data\">\n<tr><th>run</th>"
+      "<th>solver</th><th>specification</th><th>status</th><th>wall time (s)</th><th>steps</th><th>frames</th></tr>\n";
   std::string cards = "<div class=\"cards\">\n";
   for (std::size_t r = 0; r < runs.size(); ++r) {
     const RunRecord& record = runs[r].record;
@@ -549,10 +549,11 @@ std::string runs_section(const std::vector<SampledRun>& runs, const std::vector<
     const std::string swatch = printf_string(
         "<span class=\"swatch\" style=\"background:%s\"></span>", kPalette[r % kPalette.size()]);
     html += printf_string(
-        "<tr><td>%s%s</td><td class=\"%s\">%s</td><td class=\"num\">%.3f</td><td "
-        "class=\"num\">%lld</td>"
+        "<tr><td>%s%s</td><td>%s</td><td><code>%s</code></td><td class=\"%s\">%s</td><td "
+        "class=\"num\">%.3f</td><td class=\"num\">%lld</td>"
         "<td class=\"num\">%zu</td></tr>\n",
-        swatch.c_str(), html_escape(labels[r]).c_str(), record.failure.failed ? "failed" : "ok",
+        swatch.c_str(), html_escape(labels[r]).c_str(), html_escape(record.solver).c_str(),
+        html_escape(record.spec).c_str(), record.failure.failed ? "failed" : "ok",
         html_escape(status).c_str(), record.wall_seconds, static_cast<long long>(record.steps),
         series[r].states.size());
     std::string settings;
@@ -662,7 +663,7 @@ std::string summary_section(const SceneDef& scene, const Model& model,
   std::string html =
       "<section id=\"summary\"><h2>Summary</h2>\n<h3>Runs at their last frame</h3>\n<table "
       "class=\"data\">\n"
-      "<tr><th>solver</th><th>last frame</th><th>time (s)</th><th>kinetic (J)</th><th>total "
+      "<tr><th>run</th><th>last frame</th><th>time (s)</th><th>kinetic (J)</th><th>total "
       "(J)</th>"
       "<th>max penetration (mm)</th><th>max strain (%)</th></tr>\n";
   for (std::size_t r = 0; r < runs.size(); ++r) {
@@ -771,7 +772,7 @@ std::string report_html(const SceneDef& scene, const Model& model,
   std::vector<std::string> names;
   std::vector<RunSeries> series;
   for (const SampledRun& run : runs) {
-    names.push_back(run.record.solver);
+    names.push_back(run.record.label);
     series.push_back(run_series(model, run));
   }
   const std::vector<std::string> labels = unique_labels(names);

@@ -6,19 +6,20 @@
 #include <stdexcept>
 
 #include "compare/progress.h"
+#include "compare/solvers.h"
 #include "core/run_files.h"
+#include "core/timing.h"
 
 namespace clothcmp {
 
 int steps_per_output_frame(const SceneDef& scene, const Model& model, const Solver& solver) {
-  const double ratio = model.frame_interval / solver.dt();
-  const double steps = std::round(ratio);
-  if (steps < 1.0 || std::fabs(ratio - steps) > 1e-9 * ratio) {
+  const int steps = steps_in_interval(model.frame_interval, solver.dt());
+  if (steps == 0) {
     throw SceneError(scene.source + ": " + solver.name() + " step " +
                      format_double(solver.dt()) + " s: expected a step that divides the frame "
                      "interval " + format_double(model.frame_interval) + " s");
   }
-  return static_cast<int>(steps);
+  return steps;
 }
 
 namespace {
@@ -36,6 +37,7 @@ RunRecord simulate(const SceneDef& scene, const Model& model, Solver& solver,
                    const SimulateOptions& options) {
   const int steps_per_frame = steps_per_output_frame(scene, model, solver);
   RunRecord run;
+  run.label = options.label.empty() ? solver.name() : options.label;
   run.solver = solver.name();
   run.settings = solver.settings();
   run.samples.reserve(model.frame_count + 1);
@@ -49,7 +51,7 @@ RunRecord simulate(const SceneDef& scene, const Model& model, Solver& solver,
     if (options.observer) options.observer(frame, solver.time(), positions, velocities);
   };
 
-  ProgressBar bar(solver.name(), model.frame_count, options.progress);
+  ProgressBar bar(run.label, model.frame_count, options.progress);
   record(0);
   double stepping = 0.0;
   for (std::int64_t frame = 1; frame <= model.frame_count; ++frame) {
@@ -72,6 +74,7 @@ RunRecord simulate(const SceneDef& scene, const Model& model, Solver& solver,
   }
   bar.finish();
   run.wall_seconds = stepping;
+  run.counters = solver.counters();
   return run;
 }
 
@@ -103,7 +106,7 @@ FrameSelection parse_frame_selection(const std::vector<std::string>& values,
         used = 0;
       }
       if (used != value.size() || frame < 0 || frame > last_frame) {
-        throw std::invalid_argument("--frames: expected all, last or a frame number in [0, " +
+        throw BadInput("--frames: expected all, last or a frame number in [0, " +
                                     std::to_string(last_frame) + "], got \"" + value + "\"");
       }
       selection.frames.push_back(frame);
@@ -143,9 +146,11 @@ nlohmann::json failure_json(const Failure& failure) {
 
 }  // namespace
 
-RunRecord run_command(const SceneDef& scene, const Model& model, Solver& solver,
+RunRecord run_command(const PreparedRun& prepared, Solver& solver,
                       const RunCommandOptions& options) {
   namespace fs = std::filesystem;
+  const SceneDef& scene = prepared.scene;
+  const Model& model = *prepared.model;
   const fs::path& dir = options.output_dir;
   fs::create_directories(dir);
   if (options.obj_sequence) fs::create_directories(dir / "obj");
@@ -155,6 +160,7 @@ RunRecord run_command(const SceneDef& scene, const Model& model, Solver& solver,
   std::vector<Vec3> last_positions = model.initial_positions;
   std::vector<Vec3> last_velocities(model.vertex_count(), Vec3::Zero());
   SimulateOptions simulate_options;
+  simulate_options.label = prepared.label();
   simulate_options.progress = options.progress;
   simulate_options.observer = [&](std::int64_t frame, double time, std::span<const Vec3> x,
                                   std::span<const Vec3> v) {
@@ -171,6 +177,7 @@ RunRecord run_command(const SceneDef& scene, const Model& model, Solver& solver,
     last_velocities.assign(v.begin(), v.end());
   };
   RunRecord run = simulate(scene, model, solver, simulate_options);
+  run.spec = to_text(prepared.spec);
   const std::int64_t last_frame = run.samples.empty() ? 0 : run.samples.back().frame;
   // `last` means the last frame reached, also when the run stopped early.
   if (run.failure.failed && options.frames.last && !options.frames.contains(last_frame, -1)) {
@@ -185,8 +192,13 @@ RunRecord run_command(const SceneDef& scene, const Model& model, Solver& solver,
   const FrameSample& final_sample = run.samples.back();
   nlohmann::json summary = {
       {"scene", scene.source},
+      {"label", run.label},
       {"solver", run.solver},
+      {"spec", run.spec},
+      {"scene_overrides", prepared.spec.scene_patch},
+      {"options", prepared.options_json()},
       {"settings", run.settings},
+      {"counters", run.counters},
       {"vertices", model.vertex_count()},
       {"springs", model.springs.size()},
       {"triangles", model.triangles.size()},

@@ -26,8 +26,11 @@ struct FrameSample {
 };
 
 struct RunRecord {
-  std::string solver;
+  std::string label;   // the run's name (RunSpec label): every table, CSV row and legend
+  std::string solver;  // registry name
+  std::string spec;    // the RunSpec in command-line form
   nlohmann::json settings;
+  nlohmann::json counters;  // the solver's work counters at the end
   std::vector<FrameSample> samples;  // frame 0 (initial state) first
   Failure failure;                   // failed = the run stopped early
   double wall_seconds = 0.0;         // stepping only, not measuring or writing
@@ -38,12 +41,15 @@ struct RunRecord {
 // its step does not divide the frame interval.
 int steps_per_output_frame(const SceneDef& scene, const Model& model, const Solver& solver);
 
+struct PreparedRun;
+
 // Called at each output frame (frame 0 included) with the positions and velocities.
 using FrameObserver = std::function<void(std::int64_t frame, double time,
                                          std::span<const Vec3> positions,
                                          std::span<const Vec3> velocities)>;
 
 struct SimulateOptions {
+  std::string label;      // the run's name, for the record and the progress bar
   bool progress = false;  // draw a progress bar on standard error
   FrameObserver observer;
 };
@@ -60,12 +66,11 @@ struct FrameSelection {
   std::vector<std::int64_t> frames;  // explicit frame indices
   bool contains(std::int64_t frame, std::int64_t last_frame) const;
 };
-// Parses --frames values ("all", "last" or frame numbers); throws std::invalid_argument.
+// Parses --frames values ("all", "last" or frame numbers); throws BadInput.
 FrameSelection parse_frame_selection(const std::vector<std::string>& values,
                                      std::int64_t last_frame);
 
 struct RunCommandOptions {
-  std::string solver = "mycloth";
   std::filesystem::path output_dir;
   FrameSelection frames;
   bool obj_sequence = false;
@@ -74,8 +79,7 @@ struct RunCommandOptions {
 
 // `clothcmp run`: simulates and writes states.bin, frames.csv, final.obj (and
 // obj/frame_NNNN.obj), summary.json into output_dir, each file atomically.
-RunRecord run_command(const SceneDef& scene, const Model& model, Solver& solver,
-                      const RunCommandOptions& options);
+RunRecord run_command(const PreparedRun& run, Solver& solver, const RunCommandOptions& options);
 
 // The frames.csv text of a run.
 std::string frames_csv(const RunRecord& run);

@@ -254,7 +254,8 @@ std::string range_text(const OptionSpec& o) {
       return text;
     }
     case OptionType::integer:
-      return "an integer in [" + format_double(o.min) + ", " + format_double(o.max) + "]";
+      return "an integer in [" + std::to_string(static_cast<long long>(o.min)) + ", " +
+             std::to_string(static_cast<long long>(o.max)) + "]";
     case OptionType::number: {
       const std::string high = std::isinf(o.max) ? "inf)" : format_double(o.max) + "]";
       return "a number in " + std::string(o.min_open ? "(" : "[") + format_double(o.min) + ", " +

@@ -1,5 +1,7 @@
 #include "core/run_files.h"
 
+#include "core/text.h"
+
 #include <unistd.h>
 
 #include <bit>
@@ -96,22 +98,22 @@ void StatesWriter::commit() {
 std::vector<StoredFrame> read_states(const std::filesystem::path& path) {
   const std::string name = path.string();
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(name + ": cannot open");
+  if (!in) throw BadInput(name + ": cannot open");
   char magic[8];
   std::uint32_t version = 0, n = 0, m = 0, flags = 0;
   if (!in.read(magic, sizeof magic) || std::memcmp(magic, kMagic, sizeof magic) != 0) {
-    throw std::runtime_error(name + ": not a clothcmp states file (bad magic)");
+    throw BadInput(name + ": not a clothcmp states file (bad magic)");
   }
   if (!get(in, version) || version != kVersion) {
-    throw std::runtime_error(name + ": unsupported states version " + std::to_string(version));
+    throw BadInput(name + ": unsupported states version " + std::to_string(version));
   }
   if (!get(in, n) || !get(in, m) || !get(in, flags)) {
-    throw std::runtime_error(name + ": truncated header");
+    throw BadInput(name + ": truncated header");
   }
   const bool with_velocities = (flags & 1u) != 0;
   const std::uintmax_t record = 16 + std::uintmax_t{n} * 24 * (with_velocities ? 2 : 1);
   if (std::filesystem::file_size(path) != 24 + record * m) {
-    throw std::runtime_error(name + ": size does not match its header");
+    throw BadInput(name + ": size does not match its header");
   }
   std::vector<StoredFrame> frames(m);
   for (StoredFrame& frame : frames) {
@@ -124,7 +126,7 @@ std::vector<StoredFrame> read_states(const std::filesystem::path& path) {
       in.read(reinterpret_cast<char*>(frame.velocities.data()), std::streamsize{n} * 24);
     }
   }
-  if (!in) throw std::runtime_error(name + ": truncated");
+  if (!in) throw BadInput(name + ": truncated");
   return frames;
 }
 

@@ -163,7 +163,7 @@ std::string to_text(const RunSpec& spec) {
   std::vector<std::pair<std::string, json>> overrides;
   leaves(spec.scene_patch, "", overrides);
   for (const auto& [path, value] : overrides) text += ":" + path + "=" + value.dump();
-  if (!spec.label.empty()) text += ":label=" + spec.label;
+  if (!spec.label.empty() && spec.label != automatic_label(spec)) text += ":label=" + spec.label;
   return text;
 }
 

@@ -39,7 +39,8 @@ RunSpec run_spec_from_json(const nlohmann::json& entry, const std::string& origi
 // overrides as KEY=VALUE joined by ':' (a scene path's '/' written as '.').
 std::string automatic_label(const RunSpec& spec);
 
-// The spec in command-line form (reads back to the same spec).
+// The spec in command-line form (reads back to the same spec); label= only when the label
+// is not the automatic one.
 std::string to_text(const RunSpec& spec);
 
 // True when `label` is usable as a run's name and directory: 1 to 120 characters of

@@ -38,6 +38,13 @@ std::string closest_name(std::string_view name, std::span<const std::string_view
   if (!best.empty() && best_distance <= std::max<std::size_t>(2, best.size() / 3)) {
     return std::string(best);
   }
+  // A prefix of a longer name ("bullet" for "bullet-classic") is a typo too.
+  for (const std::string_view candidate : candidates) {
+    if (name.size() >= 3 && candidate.size() > name.size() &&
+        edit_distance(name, candidate.substr(0, name.size())) <= 1) {
+      return std::string(candidate);
+    }
+  }
   return "";
 }
 

@@ -1,16 +1,55 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# What each test program links, by the start of its name: "PREFIX:LIBRARY,LIBRARY...".
+# The first row whose prefix matches wins, so the more specific rows come first. A test
+# links only what it tests; "clothcmp" in a row means the test runs the clothcmp binary
+# (it is built first and its path given as CLOTHCMP_BINARY). A test no row matches is a
+# configure error: give it a row.
+set(test_links
+  "mycloth_:mycloth"
+  "core_:clothcmp_core"
+  "scene_:clothcmp_core"
+  "energy_:clothcmp_core"
+  "metrics_:clothcmp_core"
+  "bullet_sag_:bullet_ref,mycloth"  # compares Bullet's sag with mycloth's
+  "bullet_:bullet_ref"
+  "compare_:clothcmp_compare,clothcmp"
+  "cli_:clothcmp_compare,clothcmp"
+  "run_test:clothcmp_compare,clothcmp"
+  "report_test:clothcmp_compare,clothcmp"
+  "render_test:clothcmp_compare,clothcmp"
+)
+
 # One test program per stage or component: tests/<name>_test.cpp.
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(source ${test_sources})
   get_filename_component(name ${source} NAME_WE)
+  set(libraries "")
+  foreach(row ${test_links})
+    string(FIND "${row}" ":" colon)
+    string(SUBSTRING "${row}" 0 ${colon} prefix)
+    string(FIND "${name}" "${prefix}" at)
+    if(at EQUAL 0)
+      math(EXPR start "${colon} + 1")
+      string(SUBSTRING "${row}" ${start} -1 libraries)
+      string(REPLACE "," ";" libraries "${libraries}")
+      break()
+    endif()
+  endforeach()
+  if(NOT libraries)
+    message(FATAL_ERROR "tests/${name}.cpp: no row of test_links in tests/CMakeLists.txt "
+                        "matches its name; add one naming the libraries it tests")
+  endif()
+
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE clothcmp_compare GTest::gtest_main)
-  target_compile_definitions(${name} PRIVATE
-    CLOTHCMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    CLOTHCMP_BINARY="$<TARGET_FILE:clothcmp>")
-  add_dependencies(${name} clothcmp)
+  target_compile_definitions(${name} PRIVATE CLOTHCMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if("clothcmp" IN_LIST libraries)
+    list(REMOVE_ITEM libraries clothcmp)
+    target_compile_definitions(${name} PRIVATE CLOTHCMP_BINARY="$<TARGET_FILE:clothcmp>")
+    add_dependencies(${name} clothcmp)
+  endif()
+  target_link_libraries(${name} PRIVATE ${libraries} GTest::gtest_main)
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
     DISCOVERY_TIMEOUT 30)
 endforeach()

@@ -28,8 +28,8 @@ void expect_blocked_cap_is_exact(SceneDef scene, int steps, int min_steps_with_c
   for (int i = 0; i < steps; ++i) {
     for (mycloth::State* state : {&blocked, &plain}) {
       mycloth::accumulate_forces(model, setup, *state);
-      mycloth::integrate_verlet(model, *state);
-      mycloth::collide(model, *state);
+      mycloth::integrate_verlet(model, setup, *state);
+      mycloth::collide(model, setup, *state);
     }
     const std::vector<Vec3> before = plain.position;
     mycloth::limit_deformation(model, setup, blocked);

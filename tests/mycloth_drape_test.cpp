@@ -36,11 +36,11 @@ struct SceneRun {
         state(mycloth::make_state(model, setup.options)) {}
 
   void frame() {
-    for (int s = 0; s < model.steps_per_frame; ++s) mycloth::step(model, setup, state);
+    for (int s = 0; s < setup.options.steps_per_frame; ++s) mycloth::step(model, setup, state);
   }
   double kinetic() const {
     std::vector<Vec3> v(model.vertex_count());
-    mycloth::verlet_velocities(model, state, v);
+    mycloth::velocities(setup, state, v);
     return clothcmp::kinetic_energy(model, v);
   }
 };
@@ -92,7 +92,7 @@ TEST(DrapePlane, NoVertexEverBelowThePlane) {
   SceneRun run(scene);
   double lowest = 1.0;
   for (int f = 0; f < run.model.frame_count; ++f) {
-    for (int s = 0; s < run.model.steps_per_frame; ++s) {
+    for (int s = 0; s < run.setup.options.steps_per_frame; ++s) {
       mycloth::step(run.model, run.setup, run.state);
       for (const Vec3& x : run.state.position)
         lowest = std::min(lowest, plane.normal.dot(x - plane.point));

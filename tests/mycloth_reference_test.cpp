@@ -65,7 +65,7 @@ TEST_P(Cs184Mesh, EqualsReferenceExactly) {
   const cs184_reference::Cloth reference(scene, model);
 
   ASSERT_EQ(model.vertex_count(), static_cast<int>(reference.point_masses().size()));
-  EXPECT_EQ(model.dt, reference.dt());
+  EXPECT_EQ(mycloth::options_from(scene).dt, reference.dt());
   for (int i = 0; i < model.vertex_count(); ++i) {
     const cs184_reference::PointMass& pm = reference.point_masses()[i];
     EXPECT_EQ(model.initial_positions[i], pm.position) << "vertex " << i;

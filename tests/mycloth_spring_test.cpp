@@ -67,12 +67,12 @@ TEST_P(OneSpring, PeriodAndEnergy) {
 
   std::vector<Vec3> velocity(2);
   const auto total_energy = [&] {
-    mycloth::verlet_velocities(model, state, velocity);
+    mycloth::velocities(setup, state, velocity);
     return clothcmp::energies(model, state.position, velocity).total();
   };
   const double initial_energy = total_energy();
 
-  const int steps = static_cast<int>(std::ceil(100.0 * period / model.dt));
+  const int steps = static_cast<int>(std::ceil(100.0 * period / setup.dt));
   std::vector<double> crossings;  // s, zero crossings of the displacement
   double previous = start - equilibrium;
   double worst_energy = 0.0, largest_displacement = 0.0;
@@ -82,7 +82,7 @@ TEST_P(OneSpring, PeriodAndEnergy) {
     const double u = state.position[1].x() - equilibrium;
     if ((u < 0.0) != (previous < 0.0)) {
       // Linear interpolation between the two steps around the crossing.
-      crossings.push_back((n - 1 + previous / (previous - u)) * model.dt);
+      crossings.push_back((n - 1 + previous / (previous - u)) * setup.dt);
     }
     previous = u;
     largest_displacement = std::max(largest_displacement, std::fabs(u));

@@ -1,14 +1,12 @@
 // Scene loading: the CS184 starter scenes load with CS184's meaning, our sections
 // default to CS184's constants, and every bad input is one SceneError line naming the
-// file, the JSON path and what was expected, from the library and from the CLI.
+// file, the JSON path and what was expected (the same files through the clothcmp command:
+// cli_scene_test.cpp).
 #include "core/scene.h"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <cctype>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -16,6 +14,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "tests/bad_scenes.h"
 
 namespace clothcmp {
 namespace {
@@ -25,8 +25,6 @@ namespace fs = std::filesystem;
 std::string scene_path(const std::string& name) {
   return std::string(CLOTHCMP_SOURCE_DIR) + "/scenes/" + name;
 }
-
-fs::path bad_scene_dir() { return fs::path(CLOTHCMP_SOURCE_DIR) / "tests/data/bad_scenes"; }
 
 std::string read_text(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -155,6 +153,8 @@ TEST(SceneDefaults, EmptyClothGetsEveryCs184Default) {
   EXPECT_FALSE(scene.simulation.dt.has_value());
   EXPECT_EQ(scene.simulation.duration, 3.0);
   EXPECT_EQ(scene.mycloth.integrator, Integrator::verlet);
+  EXPECT_EQ(scene.mycloth.damping_model, StepLaw::per_step);   // CS184's percent per step
+  EXPECT_EQ(scene.mycloth.friction_model, StepLaw::per_step);  // CS184's (1 - f) per step
   EXPECT_TRUE(scene.mycloth.deformation_cap);
   EXPECT_EQ(scene.mycloth.deformation_cap_ratio, 1.1);
   EXPECT_EQ(scene.mycloth.bending_scale, 0.2);
@@ -162,7 +162,9 @@ TEST(SceneDefaults, EmptyClothGetsEveryCs184Default) {
   EXPECT_FALSE(scene.bullet.dt.has_value());
   EXPECT_FALSE(scene.bullet.substeps_per_frame.has_value());
   EXPECT_EQ(scene.bullet.deformable_mode, DeformableMode::explicit_);
+  EXPECT_TRUE(scene.compare.runs.empty());
   EXPECT_EQ(scene.source, "defaults.json");
+  EXPECT_EQ(scene.text, R"({"cloth": {}})");  // kept for scene overrides
 }
 
 TEST(SceneExtensions, OurSectionsAreRead) {
@@ -171,7 +173,8 @@ TEST(SceneExtensions, OurSectionsAreRead) {
               "enable_bending": false, "pinned": [[7, 3]]},
     "simulation": {"frames_per_second": 60, "steps_per_frame": 10, "duration": 0.5,
                    "gravity": [0, 0, -1]},
-    "mycloth": {"integrator": "verlet", "deformation_cap": false,
+    "mycloth": {"integrator": "symplectic_euler", "damping_model": "per_second",
+                "friction_model": "per_second", "deformation_cap": false,
                 "deformation_cap_ratio": 1.5, "bending_scale": 0, "self_collision": false},
     "bullet": {"position_iterations": 10, "margin": 0, "sdf_voxel": 0.05,
                "contact_hardness": 0.5, "deformable_mode": "implicit"},
@@ -187,6 +190,9 @@ TEST(SceneExtensions, OurSectionsAreRead) {
   EXPECT_DOUBLE_EQ(scene.step_dt(), 1.0 / 600.0);
   EXPECT_EQ(scene.frame_count(), 30);
   EXPECT_EQ(scene.simulation.gravity, Vec3(0, 0, -1));
+  EXPECT_EQ(scene.mycloth.integrator, Integrator::symplectic_euler);
+  EXPECT_EQ(scene.mycloth.damping_model, StepLaw::per_second);
+  EXPECT_EQ(scene.mycloth.friction_model, StepLaw::per_second);
   EXPECT_FALSE(scene.mycloth.deformation_cap);
   EXPECT_EQ(scene.mycloth.deformation_cap_ratio, 1.5);
   EXPECT_EQ(scene.mycloth.bending_scale, 0.0);
@@ -211,6 +217,59 @@ TEST(SceneExtensions, ExplicitDtSetsTheStepsPerFrame) {
       R"({"cloth": {}, "simulation": {"dt": 0.0005555555555555556, "steps_per_frame": 20}})",
       "both.json");
   EXPECT_EQ(both.steps_per_frame(), 20);
+
+  // A given dt that divides the frame within the tolerance (here 1e-12 off) is converted:
+  // the scene's step is exactly the frame interval over the steps, as with steps_per_frame.
+  const SceneDef rounded =
+      parse_scene(R"({"cloth": {}, "simulation": {"dt": 0.000555555555556}})", "dt.json");
+  EXPECT_EQ(*rounded.simulation.dt, 0.000555555555556);
+  EXPECT_EQ(rounded.steps_per_frame(), 20);
+  EXPECT_EQ(rounded.step_dt(), rounded.frame_interval() / 20);
+  EXPECT_NE(rounded.step_dt(), 0.000555555555556);
+}
+
+TEST(SceneExtensions, EveryIntegratorAndStepLawIsNamed) {
+  const std::pair<const char*, Integrator> integrators[] = {
+      {"verlet", Integrator::verlet},
+      {"symplectic_euler", Integrator::symplectic_euler},
+      {"implicit_euler", Integrator::implicit_euler},
+      {"xpbd", Integrator::xpbd}};
+  for (const auto& [name, integrator] : integrators) {
+    const SceneDef scene = parse_scene(
+        std::string(R"({"cloth": {}, "mycloth": {"integrator": ")") + name + "\"}}", "i.json");
+    EXPECT_EQ(scene.mycloth.integrator, integrator) << name;
+    EXPECT_STREQ(integrator_name(integrator), name);
+  }
+  EXPECT_STREQ(step_law_name(StepLaw::per_step), "per_step");
+  EXPECT_STREQ(step_law_name(StepLaw::per_second), "per_second");
+}
+
+// compare.runs: each entry a RunSpec in either form, its origin naming the file and the
+// entry's JSON path (core_run_spec_test tests the parsing itself).
+TEST(SceneExtensions, CompareRunsAreReadInOrder) {
+  const SceneDef scene = parse_scene(R"({"cloth": {}, "compare": {"runs": [
+    "mycloth:integrator=\"xpbd\":/cloth/ks=50000",
+    {"solver": "bullet-classic", "label": "classic", "options": {"position_iterations": 8},
+     "scene": {"cloth": {"damping": 0.5}}}
+  ]}})",
+                                     "runs.json");
+  ASSERT_EQ(scene.compare.runs.size(), 2u);
+  const RunSpec& first = scene.compare.runs[0];
+  EXPECT_EQ(first.solver, "mycloth");
+  EXPECT_EQ(first.label, "");
+  ASSERT_EQ(first.options.size(), 1u);
+  EXPECT_EQ(first.options[0].first, "integrator");
+  EXPECT_EQ(first.options[0].second, "xpbd");
+  EXPECT_EQ(first.scene_patch, nlohmann::json::parse(R"({"cloth": {"ks": 50000}})"));
+  EXPECT_EQ(first.origin, "runs.json: /compare/runs/0");
+  const RunSpec& second = scene.compare.runs[1];
+  EXPECT_EQ(second.solver, "bullet-classic");
+  EXPECT_EQ(second.label, "classic");
+  ASSERT_EQ(second.options.size(), 1u);
+  EXPECT_EQ(second.options[0].first, "position_iterations");
+  EXPECT_EQ(second.options[0].second, 8);
+  EXPECT_EQ(second.scene_patch, nlohmann::json::parse(R"({"cloth": {"damping": 0.5}})"));
+  EXPECT_EQ(second.origin, "runs.json: /compare/runs/1");
 }
 
 TEST(SceneExtensions, BulletDtAndSubstepsFillEachOther) {
@@ -258,66 +317,10 @@ TEST(SceneExtensions, IntegralFloatsCountAsIntegers) {
   EXPECT_EQ(scene.cloth.pinned[0][0], 10);
 }
 
-// One malformed scene file: the JSON path its message must name and a fragment of what
-// it must say was expected.
-struct BadScene {
-  const char* file;
-  const char* path;
-  const char* expectation;
-};
-
-const BadScene kBadScenes[] = {
-    {"ks_string.json", "/cloth/ks", "expected a number > 0, got \"5000\""},
-    {"ks_zero.json", "/cloth/ks", "expected a number > 0, got 0"},
-    {"fractional_points.json", "/cloth/num_width_points",
-     "expected an integer in [1, 16777216], got 50.5"},
-    {"one_point.json", "/cloth", "expected at least 2 grid points, got 1 x 1"},
-    {"zero_normal.json", "/plane/normal", "expected a non-zero vector, got [0, 0, 0]"},
-    {"friction_above_one.json", "/sphere/friction", "expected a number in [0, 1], got 1.5"},
-    {"pin_outside_grid.json", "/cloth/pinned/2/0", "expected an integer in [0, 49], got 50"},
-    {"pin_not_pair.json", "/cloth/pinned/0", "expected an [x, y] pair"},
-    {"damping_above_100.json", "/cloth/damping", "expected a number in [0, 100], got 150"},
-    {"overflow_to_inf.json", "/cloth/ks", "expected a finite number, got 1e400"},
-    {"nan_literal.json", "/", "expected valid JSON, got an error at line 1, column 18 (byte 17)"},
-    {"grid_too_large.json", "/cloth", "expected at most 16777216 grid points, got 5000 x 5000"},
-    {"unknown_key.json", "/cloth/kss", "unknown key; did you mean \"ks\"?"},
-    {"misspelt_section.json", "/spehre", "unknown key; did you mean \"sphere\"?"},
-    {"compare_unknown_key.json", "/compare/metric", "unknown key; expected \"frames\""},
-    {"missing_cloth.json", "/cloth", "expected a \"cloth\" object"},
-    {"malformed.json", "/", "expected valid JSON, got an error at line 4, column 3 (byte 33)"},
-    {"empty.json", "/", "expected valid JSON, got an error at line 1, column 1"},
-    {"top_level_array.json", "/", "expected an object, got an array"},
-    {"duplicate_key.json", "/cloth/ks", "expected each key once"},
-    {"bool_as_number.json", "/cloth/enable_bending", "expected true or false, got 1"},
-    {"orientation_two.json", "/cloth/orientation", "expected an integer in [0, 1], got 2"},
-    {"second_sphere_radius.json", "/spheres/1/radius", "expected a number > 0, got -1"},
-    {"sphere_missing_radius.json", "/sphere/radius", "expected a number > 0, got nothing"},
-    {"gravity_two_numbers.json", "/simulation/gravity", "expected an array of 3 numbers"},
-    {"dt_not_dividing.json", "/simulation/dt", "expected a step dividing the frame interval"},
-    {"dt_steps_conflict.json", "/simulation/dt",
-     "expected the frame interval divided by steps_per_frame (30)"},
-    {"duration_under_a_frame.json", "/simulation/duration", "expected a duration of between 1 and"},
-    {"unknown_integrator.json", "/mycloth/integrator", "expected \"verlet\", got \"rk4\""},
-    {"cap_ratio_one.json", "/mycloth/deformation_cap_ratio", "expected a number > 1, got 1"},
-    {"contact_hardness.json", "/bullet/contact_hardness", "expected a number in [0, 1], got 2"},
-    {"bullet_negative_iterations.json", "/bullet/position_iterations",
-     "expected an integer >= 1, got -3"},
-    {"bullet_unknown_key.json", "/bullet/sdf_voxels", "unknown key; did you mean \"sdf_voxel\"?"},
-    {"deformable_mode.json", "/bullet/deformable_mode",
-     "expected one of \"explicit\", \"implicit\""},
-    {"bullet_substeps_zero.json", "/bullet/substeps_per_frame", "expected an integer >= 1, got 0"},
-    {"compare_negative_frame.json", "/compare/frames/1", "expected an integer >= 0, got -1"},
-};
-
-void PrintTo(const BadScene& bad, std::ostream* out) { *out << bad.file; }
-
-std::string test_name(const testing::TestParamInfo<BadScene>& info) {
-  std::string name = fs::path(info.param.file).stem().string();
-  for (char& c : name) {
-    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-  }
-  return name;
-}
+using testing_data::bad_scene_dir;
+using testing_data::bad_scene_name;
+using testing_data::BadScene;
+using testing_data::kBadScenes;
 
 class SceneBadFile : public testing::TestWithParam<BadScene> {};
 
@@ -335,7 +338,7 @@ TEST_P(SceneBadFile, IsRejectedWithItsPathAndExpectation) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Files, SceneBadFile, testing::ValuesIn(kBadScenes), test_name);
+INSTANTIATE_TEST_SUITE_P(Files, SceneBadFile, testing::ValuesIn(kBadScenes), bad_scene_name);
 
 TEST(SceneBadFiles, EveryFileIsInTheTable) {
   std::set<std::string> listed;
@@ -488,58 +491,6 @@ TEST(SceneRobustness, WeirdDocumentsFailCleanly) {
             std::string::npos);
   expect_clean("\xef\xbb\xbf{\"cloth\": {}}");
   expect_clean(R"({"cloth": {"ks": "\ud800"}})");
-}
-
-// The real CLI on every bad scene: exit 2, one line on stderr naming the file and the
-// JSON path, and no output directory.
-class SceneCliRun : public testing::Test {
- protected:
-  void SetUp() override {
-    std::string pattern = (fs::temp_directory_path() / "scene_cli_XXXXXX").string();
-    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
-    dir_ = pattern;
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
-
-  // Runs `clothcmp run FILE -o DIR/out --quiet`; returns the exit code, stderr in `err`.
-  int run(const std::string& file, std::string& err) const {
-    const std::string command = std::string("'") + CLOTHCMP_BINARY + "' run '" + file + "' -o '" +
-                                (dir_ / "out").string() + "' --quiet >/dev/null 2>'" +
-                                (dir_ / "stderr").string() + "'";
-    const int status = std::system(command.c_str());
-    err = read_text(dir_ / "stderr");
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-
-  fs::path dir_;
-};
-
-class SceneCli : public SceneCliRun, public testing::WithParamInterface<BadScene> {};
-
-TEST_P(SceneCli, ExitsTwoWithOneLineAndWritesNothing) {
-  const BadScene& bad = GetParam();
-  const std::string file = (bad_scene_dir() / bad.file).string();
-  std::string err;
-  EXPECT_EQ(run(file, err), 2) << err;
-  ASSERT_FALSE(err.empty());
-  EXPECT_EQ(err.find('\n'), err.size() - 1) << err;
-  EXPECT_NE(err.find(file + ": " + bad.path + ": "), std::string::npos) << err;
-  EXPECT_NE(err.find(bad.expectation), std::string::npos) << err;
-  EXPECT_FALSE(fs::exists(dir_ / "out"));
-}
-
-INSTANTIATE_TEST_SUITE_P(Files, SceneCli, testing::ValuesIn(kBadScenes), test_name);
-
-TEST_F(SceneCliRun, MissingFileExitsTwo) {
-  const std::string file = (dir_ / "no_such_scene.json").string();
-  std::string err;
-  EXPECT_EQ(run(file, err), 2) << err;
-  EXPECT_EQ(err.find('\n'), err.size() - 1) << err;
-  EXPECT_NE(err.find(file + ": cannot open: "), std::string::npos) << err;
-  EXPECT_FALSE(fs::exists(dir_ / "out"));
 }
 
 }  // namespace

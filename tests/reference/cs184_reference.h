@@ -69,8 +69,9 @@ class Cloth {
     deformation_cap_ = scene.mycloth.deformation_cap;
     cap_ratio_ = scene.mycloth.deformation_cap_ratio;
     gravity_ = scene.simulation.gravity;
+    // CS184's dt = 1 / frames_per_sec / simulation_steps. A scene's given dt is only a
+    // way of choosing the steps per frame (the loader checks that it divides the frame).
     dt_ = 1.0 / scene.simulation.frames_per_second / scene.simulation.steps_per_frame;
-    if (scene.simulation.dt) dt_ = *scene.simulation.dt;
     mass_ = width_ * height_ * c.density / (nw_ * nh_);
     for (const auto& s : scene.spheres) spheres_.push_back({s.origin, s.radius, s.friction});
     for (const auto& p : scene.planes) {

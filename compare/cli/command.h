@@ -1,0 +1,65 @@
+#pragma once
+// The shared preamble of every clothcmp command: exit codes, loading the scene and the
+// run specifications, and turning exceptions into one clear line.
+//
+// Exit codes: 0 done; 1 an I/O failure or an internal error; 2 bad input (flags, scene
+// files, paths, run specifications), nothing written; 3 a run stopped on numerical
+// trouble (its outputs up to that point are written).
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "compare/solvers.h"
+#include "core/scene.h"
+
+namespace clothcmp::cli {
+
+inline constexpr int kDone = 0;
+inline constexpr int kFailed = 1;
+inline constexpr int kBadInput = 2;
+inline constexpr int kRunFailed = 3;
+
+// Flags every command shares.
+struct GlobalFlags {
+  bool quiet = false;
+  bool progress() const;  // a progress bar: on a terminal and not --quiet
+};
+
+// A subcommand: its CLI11 node and what runs when it was chosen.
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+};
+
+// Runs `body`, mapping BadInput to exit 2 and any other exception (I/O, out of memory,
+// internal errors) to exit 1, each with one line on standard error.
+int guarded(const std::function<int()>& body);
+
+// Prints "clothcmp: error: MESSAGE" (one line) and returns kBadInput.
+int bad_input(const std::string& message);
+
+// Splits a --solvers value at the commas that separate runs (not those inside a JSON
+// array, object or string of an option value).
+std::vector<std::string> split_runs(const std::string& text);
+
+// The runs a command was asked for: the --solvers texts when given, else the scene's
+// compare.runs, else `fallback`. Throws BadInput.
+std::vector<RunSpec> requested_runs(const std::vector<std::string>& solvers_flag,
+                                    const SceneDef& scene,
+                                    const std::vector<std::string>& fallback);
+
+// out/<scene stem>/<name>.
+std::filesystem::path default_output_dir(const std::string& scene_path, const std::string& name);
+
+// Throws BadInput when `dir` exists and is not a directory.
+void check_output_dir(const std::filesystem::path& dir);
+
+Command add_run(CLI::App& app, GlobalFlags& flags);
+Command add_compare(CLI::App& app, GlobalFlags& flags);
+Command add_render(CLI::App& app, GlobalFlags& flags);
+Command add_solvers(CLI::App& app, GlobalFlags& flags);
+
+}  // namespace clothcmp::cli

@@ -1,0 +1,29 @@
+// clothcmp: validate a cloth solver against Bullet on the same scene. One file per
+// command in compare/cli/; exit codes in command.h.
+#include <vector>
+
+#include "compare/cli/command.h"
+
+int main(int argc, char** argv) {
+  using namespace clothcmp::cli;
+  CLI::App app{"clothcmp: validate a cloth solver against Bullet on the same scene"};
+  app.require_subcommand(1);
+  GlobalFlags flags;
+  app.add_flag("-q,--quiet", flags.quiet, "No progress bars or summaries");
+
+  const std::vector<Command> commands = {add_run(app, flags), add_compare(app, flags),
+                                         add_render(app, flags), add_solvers(app, flags)};
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& help) {
+    return app.exit(help);
+  } catch (const CLI::CallForAllHelp& help) {
+    return app.exit(help);
+  } catch (const CLI::ParseError& error) {
+    return bad_input(error.what());
+  }
+  for (const Command& command : commands) {
+    if (command.app->parsed()) return guarded(command.run);
+  }
+  return bad_input("expected a subcommand");
+}

@@ -1,0 +1,64 @@
+// `clothcmp render RUN_DIR...`: draws saved runs side by side again, without simulating.
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+#include "compare/cli/command.h"
+#include "compare/cli/picture_flags.h"
+#include "compare/compare.h"
+
+namespace clothcmp::cli {
+namespace {
+
+struct RenderArguments {
+  std::vector<std::string> runs;
+  std::string scene;
+  std::string output_dir;
+  PictureFlags pictures;
+};
+
+// The scene a saved run came from, as its summary.json names it.
+std::string scene_of_run(const std::filesystem::path& run_dir) {
+  std::ifstream file(run_dir / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(file, nullptr, false);
+  if (summary.is_discarded() || !summary.is_object() || !summary.contains("scene") ||
+      !summary["scene"].is_string()) {
+    throw BadInput((run_dir / "summary.json").string() +
+                   ": expected a clothcmp run summary naming its scene");
+  }
+  return summary["scene"].get<std::string>();
+}
+
+int render(const RenderArguments& args, const GlobalFlags& flags) {
+  const std::filesystem::path output_dir = args.output_dir.empty()
+                                               ? std::filesystem::path(args.runs.front()) / "render"
+                                               : std::filesystem::path(args.output_dir);
+  PictureOptions picture_options = args.pictures.options(flags.progress());
+  const SceneDef scene =
+      load_scene(args.scene.empty() ? scene_of_run(args.runs.front()) : args.scene);
+  const Model model = build_model(scene);
+  if (picture_options.frames.empty()) picture_options.frames = scene.compare.picture_frames;
+  std::vector<SampledRun> runs;
+  for (const std::string& dir : args.runs) runs.push_back(load_run(dir, model));
+  check_output_dir(output_dir);
+  std::filesystem::create_directories(output_dir);
+  const std::vector<ReportImage> images = draw_pictures(model, runs, picture_options, output_dir);
+  if (!flags.quiet) std::printf("drew %zu pictures into %s\n", images.size(), output_dir.string().c_str());
+  return kDone;
+}
+
+}  // namespace
+
+Command add_render(CLI::App& app, GlobalFlags& flags) {
+  auto args = std::make_shared<RenderArguments>();
+  CLI::App* cmd =
+      app.add_subcommand("render", "Draw saved runs side by side again, without simulating");
+  cmd->add_option("runs", args->runs, "Run directories written by `clothcmp run`")->required();
+  cmd->add_option("--scene", args->scene, "Scene file (default: the one the first run names)");
+  cmd->add_option("-o,--output", args->output_dir, "Output directory (default RUN_DIR/render)");
+  args->pictures.add_to(cmd);
+  cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar");
+  return {cmd, [args, &flags] { return render(*args, flags); }};
+}
+
+}  // namespace clothcmp::cli
