@@ -4,6 +4,7 @@ add_library(clothcmp_compare STATIC
   run.cpp
   progress.cpp
   compare.cpp
+  figures.cpp
   render.cpp
   report.cpp
   pictures.cpp

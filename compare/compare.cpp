@@ -117,9 +117,8 @@ SampledRun load_run(const std::filesystem::path& run_dir, const Model& model) {
     if (frame.frame != static_cast<std::int64_t>(k) || frame.velocities.empty() ||
         frame.positions.size() != static_cast<std::size_t>(model.vertex_count())) {
       throw BadInput((run_dir / "states.bin").string() +
-                               ": expected every frame from 0 with velocities, for " +
-                               std::to_string(model.vertex_count()) +
-                               " vertices (run it with --frames all)");
+                     ": expected every frame from 0 with velocities, for " +
+                     std::to_string(model.vertex_count()) + " vertices (run it with --frames all)");
     }
     run.record.samples.push_back({frame.frame, frame.time,
                                   energies(model, frame.positions, frame.velocities),
@@ -178,82 +177,62 @@ std::vector<PairSeries> compare_runs(const Model& model, const std::vector<Sampl
 
 namespace {
 
-// The figures of one frame of a pair as named columns; metrics.csv and the summary's
-// maxima both come from this one list.
-using Columns = std::vector<std::pair<std::string, double>>;
-
-void add_state_columns(const StateMetrics& s, double initial_total, const std::string& suffix,
-                       Columns& columns) {
-  columns.emplace_back("kinetic_" + suffix, s.energies.kinetic);
-  columns.emplace_back("gravitational_" + suffix, s.energies.gravitational);
-  columns.emplace_back("elastic_" + suffix, s.energies.elastic);
-  columns.emplace_back("total_" + suffix, s.energies.total());
-  columns.emplace_back("dissipated_" + suffix, initial_total - s.energies.total());
-  for (std::size_t i = 0; i < s.penetration.spheres.size(); ++i) {
-    columns.emplace_back("penetration_sphere" + std::to_string(i) + "_" + suffix,
-                         s.penetration.spheres[i].depth);
-  }
-  for (std::size_t i = 0; i < s.penetration.planes.size(); ++i) {
-    columns.emplace_back("penetration_plane" + std::to_string(i) + "_" + suffix,
-                         s.penetration.planes[i].depth);
-  }
-  for (int kind = 0; kind < kSpringKindCount; ++kind) {
-    if (!s.strain[kind].enabled) continue;
-    const std::string name = spring_kind_name(static_cast<SpringKind>(kind));
-    columns.emplace_back("strain_max_" + name + "_" + suffix, s.strain[kind].max);
-    columns.emplace_back("strain_mean_" + name + "_" + suffix, s.strain[kind].mean);
-  }
-}
-
-Columns pair_columns(const PairSeries& series, std::size_t k) {
-  const PairMetrics& m = series.metrics[k];
-  const double initial_a = series.metrics.front().a.energies.total();
-  const double initial_b = series.metrics.front().b.energies.total();
-  Columns columns = {
-      {"rms", m.vertex.rms},
-      {"mean", m.vertex.mean},
-      {"max", m.vertex.max},
-      {"max_vertex", m.vertex.max_vertex},
-      {"chamfer", m.surface.chamfer},
-      {"hausdorff", m.surface.hausdorff},
-      {"centre_offset", m.centre_offset},
-  };
-  add_state_columns(m.a, initial_a, "a", columns);
-  add_state_columns(m.b, initial_b, "b", columns);
-  const double dk = m.b.energies.kinetic - m.a.energies.kinetic;
-  const double dg = m.b.energies.gravitational - m.a.energies.gravitational;
-  const double de = m.b.energies.elastic - m.a.energies.elastic;
-  const double dt = m.b.energies.total() - m.a.energies.total();
-  columns.insert(columns.end(), {{"kinetic_diff", dk},
-                                 {"gravitational_diff", dg},
-                                 {"elastic_diff", de},
-                                 {"total_diff", dt},
-                                 {"total_diff_relative", initial_a != 0.0 ? dt / initial_a : 0.0}});
-  return columns;
+PairFrame pair_frame(const PairSeries& series, std::size_t k) {
+  return {series.metrics[k], series.metrics.front().a.energies.total(),
+          series.metrics.front().b.energies.total()};
 }
 
 }  // namespace
 
+std::vector<MetricsColumn> metrics_columns(const std::vector<PairSeries>& pairs) {
+  // Every state of a comparison is measured with one model: any state gives the layout.
+  for (const PairSeries& series : pairs) {
+    if (!series.metrics.empty()) return metrics_columns(series.metrics.front().a);
+  }
+  return {};
+}
+
 std::string metrics_csv(const std::vector<PairSeries>& pairs) {
-  std::string text;
+  const std::vector<MetricsColumn> columns = metrics_columns(pairs);
+  if (columns.empty()) return {};
+  std::vector<std::string> fields = {"frame", "time", "a", "b"};
+  for (const MetricsColumn& column : columns) fields.push_back(column.name);
+  std::string text = csv_row(fields);
   for (const PairSeries& series : pairs) {
     for (std::size_t k = 0; k < series.metrics.size(); ++k) {
-      const Columns columns = pair_columns(series, k);
-      if (text.empty()) {
-        text = "frame,time,a,b";
-        for (const auto& [name, value] : columns) text += ',' + name;
-        text += '\n';
+      const PairFrame frame = pair_frame(series, k);
+      fields = {std::to_string(series.frames[k]), format_double(series.times[k]), series.a,
+                series.b};
+      for (const MetricsColumn& column : columns) {
+        fields.push_back(format_value(column.text(), column.value(frame)));
       }
-      text += std::to_string(series.frames[k]) + ',' + format_double(series.times[k]) + ',' +
-              series.a + ',' + series.b;
-      for (const auto& [name, value] : columns) {
-        text += ',';
-        text += name == "max_vertex" ? std::to_string(static_cast<int>(value)) : format_double(value);
-      }
-      text += '\n';
+      text += csv_row(fields);
     }
   }
   return text;
+}
+
+std::vector<FigureExtent> figure_extents(const PairSeries& series,
+                                         const std::vector<MetricsColumn>& columns) {
+  std::vector<FigureExtent> extents(columns.size());
+  if (series.metrics.empty()) return extents;
+  for (FigureExtent& extent : extents) {
+    extent.max = NAN;
+    extent.max_frame = series.frames.front();
+  }
+  for (std::size_t k = 0; k < series.metrics.size(); ++k) {
+    const PairFrame frame = pair_frame(series, k);
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      const double value = columns[c].value(frame);
+      FigureExtent& extent = extents[c];
+      extent.last = value;
+      if (!std::isnan(value) && (std::isnan(extent.max) || value > extent.max)) {
+        extent.max = value;
+        extent.max_frame = series.frames[k];
+      }
+    }
+  }
+  return extents;
 }
 
 nlohmann::json compare_summary(const SceneDef& scene, const Model& model,
@@ -275,68 +254,100 @@ nlohmann::json compare_summary(const SceneDef& scene, const Model& model,
          {"steps", run.record.steps},
          {"wall_seconds", run.record.wall_seconds},
          {"status", f.failed ? "failed" : "ok"},
-         {"failure", f.failed ? nlohmann::json{{"time", f.time}, {"vertex", f.vertex}, {"reason", f.reason}}
-                              : nlohmann::json(nullptr)}});
+         {"failure",
+          f.failed ? nlohmann::json{{"time", f.time}, {"vertex", f.vertex}, {"reason", f.reason}}
+                   : nlohmann::json(nullptr)}});
   }
+  const std::vector<MetricsColumn> columns = metrics_columns(pairs);
   for (const PairSeries& series : pairs) {
     nlohmann::json pair = {{"a", series.a}, {"b", series.b}};
     if (series.metrics.empty()) {
       summary["pairs"].push_back(pair);
       continue;
     }
-    const std::size_t last = series.metrics.size() - 1;
-    Columns maxima = pair_columns(series, 0);
-    std::vector<std::int64_t> max_frames(maxima.size(), series.frames[0]);
-    for (std::size_t k = 1; k < series.metrics.size(); ++k) {
-      const Columns columns = pair_columns(series, k);
-      for (std::size_t c = 0; c < columns.size(); ++c) {
-        if (columns[c].second > maxima[c].second) {
-          maxima[c].second = columns[c].second;
-          max_frames[c] = series.frames[k];
-        }
-      }
+    const std::vector<FigureExtent> extents = figure_extents(series, columns);
+    pair["last_frame"] = series.frames.back();
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      if (columns[c].text().is_index) continue;
+      pair["figures"][columns[c].name] = {{"last", extents[c].last},
+                                          {"max", extents[c].max},
+                                          {"max_frame", extents[c].max_frame},
+                                          {"unit", columns[c].unit().si}};
     }
-    const Columns final_columns = pair_columns(series, last);
-    pair["last_frame"] = series.frames[last];
-    for (std::size_t c = 0; c < final_columns.size(); ++c) {
-      if (final_columns[c].first == "max_vertex") continue;
-      pair["figures"][final_columns[c].first] = {{"last", final_columns[c].second},
-                                                 {"max", maxima[c].second},
-                                                 {"max_frame", max_frames[c]}};
-    }
-    pair["last_max_vertex"] = series.metrics[last].vertex.max_vertex;
+    pair["last_max_vertex"] = series.metrics.back().vertex.max_vertex;
     summary["pairs"].push_back(pair);
   }
   return summary;
 }
 
+namespace {
+
+// printf into a std::string.
+template <class... Args>
+std::string printf_text(const char* format, Args... args) {
+  char buffer[512];
+  std::snprintf(buffer, sizeof buffer, format, args...);
+  return buffer;
+}
+
+// A column's header in the terminal: its name and the unit it is shown in.
+std::string header(const std::string& name, const FigureUnit& unit) {
+  return name + " " + std::string(unit.shown);
+}
+
+}  // namespace
+
 std::string summary_table(const std::vector<SampledRun>& runs,
                           const std::vector<PairSeries>& pairs) {
-  std::string text;
-  char line[256];
-  std::snprintf(line, sizeof line, "%-18s %8s %10s %12s %12s %12s\n", "run", "status",
-                "wall s", "kinetic J", "total J", "max pen mm");
-  text += line;
-  for (const SampledRun& run : runs) {
-    const FrameSample& last = run.record.samples.back();
-    std::snprintf(line, sizeof line, "%-18s %8s %10.2f %12.4g %12.6g %12.3f\n",
-                  run.record.label.c_str(), run.record.failure.failed ? "failed" : "ok",
-                  run.record.wall_seconds, last.energies.kinetic, last.energies.total(),
-                  1e3 * last.figures.max_penetration);
-    text += line;
+  std::vector<RunColumn> run_headline;
+  for (RunColumn& column : run_columns(RunView::record)) {
+    if (column.row->headline) run_headline.push_back(std::move(column));
+  }
+  int width = 18;
+  for (const SampledRun& run : runs)
+    width = std::max(width, static_cast<int>(run.record.label.size()));
+  std::string text = printf_text("%-*s %8s %10s", width, "run", "status", "wall s");
+  for (const RunColumn& column : run_headline) {
+    text += printf_text(" %12s", header(column.name, column.row->text.unit).c_str());
   }
   text += '\n';
-  std::snprintf(line, sizeof line, "%-36s %9s %9s %11s %13s %9s\n", "pair (last frame)", "rms mm",
-                "max mm", "chamfer mm", "hausdorff mm", "com mm");
-  text += line;
+  for (const SampledRun& run : runs) {
+    text += printf_text("%-*s %8s %10.2f", width, run.record.label.c_str(),
+                        run.record.failure.failed ? "failed" : "ok", run.record.wall_seconds);
+    const FrameSample& last = run.record.samples.back();
+    const RunFrame frame{last.energies, run.record.samples.front().energies.total(), &last.figures,
+                         nullptr};
+    for (const RunColumn& column : run_headline) {
+      const std::string name = header(column.name, column.row->text.unit);
+      text += printf_text(" %*.6g", std::max(12, static_cast<int>(name.size())),
+                          column.row->text.unit.scale * column.value(frame));
+    }
+    text += '\n';
+  }
+  text += '\n';
+
+  std::vector<const PairFigure*> shown;
+  for (const PairFigure& figure : pair_figures()) {
+    if (figure.shown) shown.push_back(&figure);
+  }
+  width = 36;
+  for (const PairSeries& series : pairs) {
+    width = std::max(width, static_cast<int>(series.a.size() + series.b.size() + 4));
+  }
+  text += printf_text("%-*s", width, "pair (last frame)");
+  for (const PairFigure* figure : shown) {
+    text += printf_text(" %9s", header(std::string(figure->text.name), figure->text.unit).c_str());
+  }
+  text += '\n';
   for (const PairSeries& series : pairs) {
     if (series.metrics.empty()) continue;
-    const PairMetrics& m = series.metrics.back();
-    const std::string name = series.a + " vs " + series.b;
-    std::snprintf(line, sizeof line, "%-36s %9.2f %9.2f %11.2f %13.2f %9.2f\n", name.c_str(),
-                  1e3 * m.vertex.rms, 1e3 * m.vertex.max, 1e3 * m.surface.chamfer,
-                  1e3 * m.surface.hausdorff, 1e3 * m.centre_offset);
-    text += line;
+    text += printf_text("%-*s", width, (series.a + " vs " + series.b).c_str());
+    for (const PairFigure* figure : shown) {
+      const std::string name = header(std::string(figure->text.name), figure->text.unit);
+      text += printf_text(" %*.2f", std::max(9, static_cast<int>(name.size())),
+                          figure->text.unit.scale * figure->value(series.metrics.back()));
+    }
+    text += '\n';
   }
   return text;
 }

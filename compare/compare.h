@@ -4,11 +4,11 @@
 // metrics.csv and summary.json.
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "compare/figures.h"
 #include "compare/run.h"
 #include "core/metrics.h"
 #include "core/model.h"
@@ -42,10 +42,10 @@ SampledRun load_run(const std::filesystem::path& run_dir, const Model& model);
 
 // Figures of run `b` against run `a` at every frame both reached.
 struct PairSeries {
-  std::string a, b;                   // run labels
-  std::vector<std::int64_t> frames;   // frame indices
-  std::vector<double> times;          // s
-  std::vector<PairMetrics> metrics;   // one per frame
+  std::string a, b;                  // run labels
+  std::vector<std::int64_t> frames;  // frame indices
+  std::vector<double> times;         // s
+  std::vector<PairMetrics> metrics;  // one per frame
 };
 // runs[0] against every other run, frames spread over up to `threads` threads. Each
 // frame indexes runs[0]'s surface once for all pairs. The result does not depend on
@@ -53,16 +53,34 @@ struct PairSeries {
 std::vector<PairSeries> compare_runs(const Model& model, const std::vector<SampledRun>& runs,
                                      int threads);
 
-// metrics.csv: one row per frame and pair.
+// The metrics.csv columns of these pairs (compare/figures.h), laid out for the colliders
+// and spring kinds their states were measured with; empty when no pair has a frame.
+std::vector<MetricsColumn> metrics_columns(const std::vector<PairSeries>& pairs);
+
+// metrics.csv: one row per frame and pair, frame, time, a and b then metrics_columns().
+// Fields holding a comma, a quote or a line break are quoted (RFC 4180).
 std::string metrics_csv(const std::vector<PairSeries>& pairs);
 
+// One figure of a pair over its frames: the last frame's value and the maximum over time
+// (the first frame of the maximum; NaN frames are skipped unless every frame is NaN).
+struct FigureExtent {
+  double last = 0.0;
+  double max = 0.0;
+  std::int64_t max_frame = 0;
+};
+// One extent per column, in the columns' order; summary.json and the report's tables.
+std::vector<FigureExtent> figure_extents(const PairSeries& series,
+                                         const std::vector<MetricsColumn>& columns);
+
 // summary.json: per pair the last frame's figures and each figure's maximum over time
-// with its frame; per run its solver, settings, wall time and status.
+// with its frame and unit (every metrics column but the indices); per run its solver,
+// settings, wall time and status.
 nlohmann::json compare_summary(const SceneDef& scene, const Model& model,
                                const std::vector<SampledRun>& runs,
                                const std::vector<PairSeries>& pairs);
 
-// The short table printed at the end of `clothcmp compare`.
+// The short table printed at the end of `clothcmp compare`: each run's headline figures
+// at its last frame, each pair's shown figures at its last frame (compare/figures.h).
 std::string summary_table(const std::vector<SampledRun>& runs,
                           const std::vector<PairSeries>& pairs);
 

@@ -9,6 +9,7 @@
 #include <span>
 #include <tuple>
 
+#include "compare/figures.h"
 #include "core/metrics.h"
 
 namespace clothcmp {
@@ -338,22 +339,10 @@ RunSeries run_series(const Model& model, const SampledRun& run) {
   return series;
 }
 
-// One line per run of a per-state figure.
-template <class Figure>
-Plot run_plot(std::string title, std::string y_label, const std::vector<RunSeries>& series,
-              const std::vector<std::string>& labels, const std::vector<SampledRun>& runs,
-              Figure figure) {
-  Plot plot{std::move(title), std::move(y_label), {}};
-  for (std::size_t r = 0; r < series.size(); ++r) {
-    Line line{labels[r],
-              kPalette[r % kPalette.size()],
-              series[r].times,
-              {},
-              runs[r].record.failure.failed};
-    for (const StateMetrics& s : series[r].states) line.y.push_back(figure(s));
-    plot.lines.push_back(std::move(line));
-  }
-  return plot;
+// Frame k of a run as the run figures read it.
+RunFrame run_frame(const RunSeries& series, std::size_t k) {
+  return {series.states[k].energies, series.states.front().energies.total(), nullptr,
+          &series.states[k]};
 }
 
 // A pair is drawn in the colour of the run it compares against the first.
@@ -365,78 +354,58 @@ std::string pair_colour(const PairSeries& pair, std::size_t index,
   return kPalette[(index + 1) % kPalette.size()];
 }
 
-// How the summary table names, scales and orders one summary.json figure.
-struct FigureInfo {
-  int group = 99;
-  std::string stem;  // the name without its _a / _b / _diff suffix
-  int who = -1;      // 0 = run a, 1 = run b, 2 = b - a, -1 = the pair
-  std::string label;
-  std::string unit;
-  double scale = 1.0;
+// "label (unit)", the unit being the one people are shown.
+std::string with_unit(const std::string& label, const FigureUnit& unit) {
+  return label + " (" + std::string(unit.shown) + ")";
+}
+
+// One plot of a run figure column, a line per run.
+Plot run_plot(const RunColumn& column, const std::vector<RunSeries>& series,
+              const std::vector<std::string>& labels, const std::vector<SampledRun>& runs) {
+  const FigureText& text = column.row->text;
+  Plot plot{capitalised(column.label), with_unit(std::string(text.quantity), text.unit), {}};
+  for (std::size_t r = 0; r < series.size(); ++r) {
+    Line line{labels[r],
+              kPalette[r % kPalette.size()],
+              series[r].times,
+              {},
+              runs[r].record.failure.failed};
+    for (std::size_t k = 0; k < series[r].states.size(); ++k) {
+      line.y.push_back(text.unit.scale * column.value(run_frame(series[r], k)));
+    }
+    plot.lines.push_back(std::move(line));
+  }
+  return plot;
+}
+
+// One plot of a pair figure, a line per pair.
+Plot pair_plot(const PairFigure& figure, const std::vector<PairSeries>& pairs,
+               const std::vector<std::string>& pair_labels, const std::vector<SampledRun>& runs) {
+  const FigureText& text = figure.text;
+  Plot plot{capitalised(text.label), with_unit(std::string(text.quantity), text.unit), {}};
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    Line line{pair_labels[p], pair_colour(pairs[p], p, runs), pairs[p].times, {}, false};
+    for (const PairMetrics& m : pairs[p].metrics)
+      line.y.push_back(text.unit.scale * figure.value(m));
+    plot.lines.push_back(std::move(line));
+  }
+  return plot;
+}
+
+// The report's sections of plots: each shows the plotted figures of its group (pair
+// figures, a line per pair, then run figures, a line per run).
+struct PlotSection {
+  FigureGroup group;
+  const char* id;
+  const char* title;
+  const char* none;  // said when the section has no plot
 };
-
-bool ends_with(const std::string& s, std::string_view suffix) {
-  return s.size() >= suffix.size() &&
-         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-bool starts_with(const std::string& s, std::string_view prefix) { return s.rfind(prefix, 0) == 0; }
-
-FigureInfo figure_info(const std::string& name) {
-  FigureInfo info;
-  info.stem = name;
-  if (name == "total_diff_relative") {
-    return {9, "total", 3, "total energy difference / initial total energy of a", "%", 100.0};
-  }
-  for (const auto& [suffix, who] :
-       {std::pair<std::string_view, int>{"_diff", 2}, {"_a", 0}, {"_b", 1}}) {
-    if (ends_with(name, suffix)) {
-      info.stem = name.substr(0, name.size() - suffix.size());
-      info.who = who;
-      break;
-    }
-  }
-  static const std::array<std::tuple<const char*, const char*, const char*, double>, 11> kNames = {{
-      {"rms", "RMS vertex distance", "mm", 1e3},
-      {"mean", "mean vertex distance", "mm", 1e3},
-      {"max", "max vertex distance", "mm", 1e3},
-      {"chamfer", "Chamfer distance", "mm", 1e3},
-      {"hausdorff", "Hausdorff distance", "mm", 1e3},
-      {"centre_offset", "centre-of-mass offset", "mm", 1e3},
-      {"kinetic", "kinetic energy", "J", 1.0},
-      {"gravitational", "gravitational energy", "J", 1.0},
-      {"elastic", "elastic energy", "J", 1.0},
-      {"total", "total energy", "J", 1.0},
-      {"dissipated", "dissipated energy (initial total - total)", "J", 1.0},
-  }};
-  for (std::size_t g = 0; g < kNames.size(); ++g) {
-    if (info.stem == std::get<0>(kNames[g])) {
-      info.group = static_cast<int>(g);
-      info.label = std::get<1>(kNames[g]);
-      info.unit = std::get<2>(kNames[g]);
-      info.scale = std::get<3>(kNames[g]);
-      return info;
-    }
-  }
-  if (starts_with(info.stem, "penetration_")) {
-    info.group = 20;
-    // "penetration_sphere0" -> "penetration, sphere 0"
-    std::string collider = info.stem.substr(12);
-    const std::size_t digit = collider.find_first_of("0123456789");
-    if (digit != std::string::npos) collider.insert(digit, " ");
-    info.label = "penetration, " + collider;
-    info.unit = "mm";
-    info.scale = 1e3;
-  } else if (starts_with(info.stem, "strain_max_") || starts_with(info.stem, "strain_mean_")) {
-    const bool max = starts_with(info.stem, "strain_max_");
-    info.group = max ? 21 : 22;
-    info.label = std::string(max ? "max" : "mean") + " strain, " + info.stem.substr(max ? 11 : 12);
-    info.unit = "%";
-    info.scale = 100.0;
-  } else {
-    info.label = info.stem;
-  }
-  return info;
-}
+constexpr std::array<PlotSection, 4> kPlotSections = {{
+    {FigureGroup::energy, "energy", "Energy", "No energy to plot."},
+    {FigureGroup::distance, "differences", "Position differences", "No pair of runs to compare."},
+    {FigureGroup::contact, "penetration", "Penetration", "The scene has no collider."},
+    {FigureGroup::strain, "strain", "Strain", "No spring carries force."},
+}};
 
 // ---- sections ------------------------------------------------------------------------
 
@@ -536,7 +505,8 @@ std::string runs_section(const std::vector<SampledRun>& runs, const std::vector<
                          const std::vector<std::string>& labels) {
   std::string html =
       "<section id=\"runs\"><h2>Runs</h2>\n<table class=\"data\">\n<tr><th>run</th>"
-      "<th>solver</th><th>specification</th><th>status</th><th>wall time (s)</th><th>steps</th><th>frames</th></tr>\n";
+      "<th>solver</th><th>specification</th><th>status</th><th>wall time "
+      "(s)</th><th>steps</th><th>frames</th></tr>\n";
   std::string cards = "<div class=\"cards\">\n";
   for (std::size_t r = 0; r < runs.size(); ++r) {
     const RunRecord& record = runs[r].record;
@@ -578,157 +548,142 @@ std::string pictures_section(const std::vector<ReportImage>& images) {
   return html;
 }
 
-std::string plots_section(const Model& model, const std::vector<SampledRun>& runs,
-                          const std::vector<PairSeries>& pairs,
+std::string plots_section(const std::vector<SampledRun>& runs, const std::vector<PairSeries>& pairs,
                           const std::vector<RunSeries>& series,
                           const std::vector<std::string>& labels) {
-  std::string html = "<section id=\"energy\"><h2>Energy</h2>\n<div class=\"plots\">\n";
-  html += svg_plot(run_plot("Kinetic energy", "energy (J)", series, labels, runs,
-                            [](const StateMetrics& s) { return s.energies.kinetic; }));
-  html += svg_plot(run_plot("Gravitational energy", "energy (J)", series, labels, runs,
-                            [](const StateMetrics& s) { return s.energies.gravitational; }));
-  html += svg_plot(run_plot("Elastic energy", "energy (J)", series, labels, runs,
-                            [](const StateMetrics& s) { return s.energies.elastic; }));
-  html += svg_plot(run_plot("Total energy", "energy (J)", series, labels, runs,
-                            [](const StateMetrics& s) { return s.energies.total(); }));
-  html += "</div></section>\n";
+  std::vector<std::string> names;
+  for (const PairSeries& p : pairs) names.push_back(p.b + " vs " + p.a);
+  const std::vector<std::string> pair_labels = unique_labels(names);
+  // Every state is measured with one model: any of them gives the colliders and kinds.
+  const StateMetrics layout =
+      !series.empty() && !series[0].states.empty() ? series[0].states.front() : StateMetrics{};
+  const std::vector<RunColumn> run_figure_columns = run_columns(RunView::metrics, layout);
 
-  html += "<section id=\"differences\"><h2>Position differences</h2>\n";
-  if (pairs.empty()) {
-    html += "<p>No pair of runs to compare.</p>\n";
-  } else {
-    std::vector<std::string> names;
-    for (const PairSeries& p : pairs) names.push_back(p.b + " vs " + p.a);
-    const std::vector<std::string> pair_labels = unique_labels(names);
-    const auto pair_plot = [&](const char* title, auto figure) {
-      Plot plot{title, "distance (mm)", {}};
-      for (std::size_t p = 0; p < pairs.size(); ++p) {
-        Line line{pair_labels[p], pair_colour(pairs[p], p, runs), pairs[p].times, {}, false};
-        for (const PairMetrics& m : pairs[p].metrics) line.y.push_back(1e3 * figure(m));
-        plot.lines.push_back(std::move(line));
+  std::string html;
+  for (const PlotSection& section : kPlotSections) {
+    std::string plots;
+    if (!pairs.empty()) {
+      for (const PairFigure& figure : pair_figures()) {
+        if (figure.shown && figure.text.group == section.group) {
+          plots += svg_plot(pair_plot(figure, pairs, pair_labels, runs));
+        }
       }
-      return svg_plot(plot);
-    };
-    html += "<div class=\"plots\">\n";
-    html += pair_plot("RMS vertex distance", [](const PairMetrics& m) { return m.vertex.rms; });
-    html += pair_plot("Max vertex distance", [](const PairMetrics& m) { return m.vertex.max; });
-    html += pair_plot("Chamfer distance", [](const PairMetrics& m) { return m.surface.chamfer; });
-    html +=
-        pair_plot("Hausdorff distance", [](const PairMetrics& m) { return m.surface.hausdorff; });
-    html +=
-        pair_plot("Centre-of-mass offset", [](const PairMetrics& m) { return m.centre_offset; });
-    html += "</div>\n";
+    }
+    for (const RunColumn& column : run_figure_columns) {
+      if (column.row->plotted && column.row->text.group == section.group) {
+        plots += svg_plot(run_plot(column, series, labels, runs));
+      }
+    }
+    html += printf_string("<section id=\"%s\"><h2>%s</h2>\n", section.id, section.title);
+    html += plots.empty() ? "<p>" + std::string(section.none) + "</p>\n"
+                          : "<div class=\"plots\">\n" + plots + "</div>\n";
+    html += "</section>\n";
   }
-  html += "</section>\n";
-
-  html += "<section id=\"penetration\"><h2>Penetration</h2>\n";
-  if (model.spheres.empty() && model.planes.empty()) html += "<p>The scene has no collider.</p>\n";
-  html += "<div class=\"plots\">\n";
-  for (std::size_t i = 0; i < model.spheres.size(); ++i) {
-    html += svg_plot(run_plot("Deepest vertex inside sphere " + std::to_string(i), "depth (mm)",
-                              series, labels, runs, [i](const StateMetrics& s) {
-                                return i < s.penetration.spheres.size()
-                                           ? 1e3 * s.penetration.spheres[i].depth
-                                           : NAN;
-                              }));
-  }
-  for (std::size_t i = 0; i < model.planes.size(); ++i) {
-    html += svg_plot(run_plot("Deepest vertex below plane " + std::to_string(i), "depth (mm)",
-                              series, labels, runs, [i](const StateMetrics& s) {
-                                return i < s.penetration.planes.size()
-                                           ? 1e3 * s.penetration.planes[i].depth
-                                           : NAN;
-                              }));
-  }
-  html += "</div></section>\n";
-
-  html += "<section id=\"strain\"><h2>Strain</h2>\n<div class=\"plots\">\n";
-  for (int k = 0; k < kSpringKindCount; ++k) {
-    if (!model.kind_enabled[k]) continue;
-    const std::string kind = spring_kind_name(static_cast<SpringKind>(k));
-    html += svg_plot(run_plot("Max strain |x_a - x_b| / L - 1 of " + kind + " springs",
-                              "strain (%)", series, labels, runs, [k](const StateMetrics& s) {
-                                return s.strain[k].enabled ? 100.0 * s.strain[k].max : NAN;
-                              }));
-  }
-  html += "</div></section>\n";
   return html;
 }
 
-std::string summary_section(const SceneDef& scene, const Model& model,
-                            const std::vector<SampledRun>& runs,
+// The runs at their last frame: the headline figures of their records.
+std::string runs_table(const std::vector<SampledRun>& runs, const std::vector<RunSeries>& series,
+                       const std::vector<std::string>& labels) {
+  std::vector<RunColumn> columns;
+  for (RunColumn& column : run_columns(RunView::record)) {
+    if (column.row->headline) columns.push_back(std::move(column));
+  }
+  std::string html =
+      "<h3>Runs at their last frame</h3>\n<table class=\"data\">\n"
+      "<tr><th>run</th><th>last frame</th><th>time (s)</th>";
+  for (const RunColumn& column : columns) {
+    html += "<th>" + html_escape(with_unit(column.label, column.row->text.unit)) + "</th>";
+  }
+  html += "</tr>\n";
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const std::vector<FrameSample>& samples = runs[r].record.samples;
+    const std::size_t frames = std::min(series[r].states.size(), samples.size());
+    if (frames == 0) {
+      html += "<tr><td>" + html_escape(labels[r]) + "</td><td colspan=\"" +
+              std::to_string(2 + columns.size()) + "\">no frame</td></tr>\n";
+      continue;
+    }
+    const FrameSample& last = samples[frames - 1];
+    const RunFrame frame{last.energies, samples.front().energies.total(), &last.figures, nullptr};
+    html += "<tr><td>" + html_escape(labels[r]) + "</td><td class=\"num\">" +
+            std::to_string(last.frame) + "</td><td class=\"num\">" + number(last.time) + "</td>";
+    for (const RunColumn& column : columns) {
+      html += "<td class=\"num\">" + number(column.row->text.unit.scale * column.value(frame)) +
+              "</td>";
+    }
+    html += "</tr>\n";
+  }
+  html += "</table>\n";
+  return html;
+}
+
+// Whom a metrics column is of, in a pair's table.
+std::string of_text(const MetricsColumn& column, const PairSeries& pair) {
+  switch (column.of) {
+    case Of::pair:
+      return "";
+    case Of::a:
+      return pair.a;
+    case Of::b:
+      return pair.b;
+    case Of::difference:
+      return "b - a";
+    case Of::relative_difference:
+      return "(b - a) / initial total energy of a";
+  }
+  return "";
+}
+
+// A pair's figures as summary.json has them (the same columns and extents), each row
+// beside its other runs' and differences: pair figures first, then run figures in table
+// order, per instance, of a, of b, b - a.
+std::string pair_table(const PairSeries& pair, const std::vector<MetricsColumn>& columns,
+                       const Model& model) {
+  std::string html = "<h3>" + html_escape(pair.b) + " against " + html_escape(pair.a) + "</h3>\n";
+  if (pair.metrics.empty()) return html + "<p>No common frame.</p>\n";
+  const std::vector<FigureExtent> extents = figure_extents(pair, columns);
+  const auto key = [&](std::size_t c) {
+    const MetricsColumn& column = columns[c];
+    const std::ptrdiff_t row =
+        column.pair ? column.pair - pair_figures().data() : column.run.row - run_figures().data();
+    return std::make_tuple(column.pair ? 0 : 1, row, column.run.instance,
+                           static_cast<int>(column.of));
+  };
+  std::vector<std::size_t> order;
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    if (!columns[c].text().is_index) order.push_back(c);
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t x, std::size_t y) { return key(x) < key(y); });
+  html += printf_string(
+      "<table class=\"data\">\n<tr><th>figure</th><th>of</th><th>unit</th><th>last frame "
+      "(%lld)</th><th>max over time</th><th>at frame</th><th>at time (s)</th></tr>\n",
+      static_cast<long long>(pair.frames.back()));
+  for (const std::size_t c : order) {
+    const MetricsColumn& column = columns[c];
+    const FigureUnit unit = column.unit();
+    const FigureExtent& extent = extents[c];
+    html += "<tr><td>" + html_escape(column.label()) + "</td><td>" +
+            html_escape(of_text(column, pair)) + "</td><td>" +
+            html_escape(std::string(unit.shown)) + "</td><td class=\"num\">" +
+            number(unit.scale * extent.last) + "</td><td class=\"num\">" +
+            number(unit.scale * extent.max) + "</td><td class=\"num\">" +
+            std::to_string(extent.max_frame) + "</td><td class=\"num\">" +
+            number(static_cast<double>(extent.max_frame) * model.frame_interval) + "</td></tr>\n";
+  }
+  html += "</table>\n";
+  return html;
+}
+
+std::string summary_section(const Model& model, const std::vector<SampledRun>& runs,
                             const std::vector<PairSeries>& pairs,
                             const std::vector<RunSeries>& series,
                             const std::vector<std::string>& labels) {
-  std::string html =
-      "<section id=\"summary\"><h2>Summary</h2>\n<h3>Runs at their last frame</h3>\n<table "
-      "class=\"data\">\n"
-      "<tr><th>run</th><th>last frame</th><th>time (s)</th><th>kinetic (J)</th><th>total "
-      "(J)</th>"
-      "<th>max penetration (mm)</th><th>max strain (%)</th></tr>\n";
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    if (series[r].states.empty()) {
-      html += "<tr><td>" + html_escape(labels[r]) + "</td><td colspan=\"6\">no frame</td></tr>\n";
-      continue;
-    }
-    const StateMetrics& s = series[r].states.back();
-    double strain = -INFINITY;
-    for (const KindStrain& k : s.strain) {
-      if (k.enabled) strain = std::max(strain, k.max);
-    }
-    html += "<tr><td>" + html_escape(labels[r]) + "</td><td class=\"num\">" +
-            std::to_string(runs[r].record.samples[series[r].states.size() - 1].frame) +
-            "</td><td class=\"num\">" + number(series[r].times.back()) + "</td><td class=\"num\">" +
-            number(s.energies.kinetic) + "</td><td class=\"num\">" + number(s.energies.total()) +
-            "</td><td class=\"num\">" + number(1e3 * s.penetration.max()) +
-            "</td><td class=\"num\">" +
-            (std::isfinite(strain) ? number(100.0 * strain) : std::string("-")) + "</td></tr>\n";
-  }
-  html += "</table>\n";
-
-  // The pairs' figures exactly as summary.json has them, so the page and the file agree.
-  const nlohmann::json summary = compare_summary(scene, model, runs, pairs);
-  if (summary.contains("pairs")) {
-    for (const nlohmann::json& pair : summary["pairs"]) {
-      const std::string a = pair.value("a", std::string());
-      const std::string b = pair.value("b", std::string());
-      html += "<h3>" + html_escape(b) + " against " + html_escape(a) + "</h3>\n";
-      if (!pair.contains("figures")) {
-        html += "<p>No common frame.</p>\n";
-        continue;
-      }
-      struct Row {
-        FigureInfo info;
-        const nlohmann::json* values;
-      };
-      std::vector<Row> rows;
-      for (const auto& [name, values] : pair["figures"].items())
-        rows.push_back({figure_info(name), &values});
-      std::stable_sort(rows.begin(), rows.end(), [](const Row& x, const Row& y) {
-        return std::tie(x.info.group, x.info.stem, x.info.who) <
-               std::tie(y.info.group, y.info.stem, y.info.who);
-      });
-      html += printf_string(
-          "<table class=\"data\">\n<tr><th>figure</th><th>of</th><th>unit</th><th>last frame "
-          "(%lld)</th>"
-          "<th>max over time</th><th>at frame</th><th>at time (s)</th></tr>\n",
-          static_cast<long long>(pair.value("last_frame", std::int64_t{0})));
-      for (const Row& r : rows) {
-        const std::string who = r.info.who == 0   ? a
-                                : r.info.who == 1 ? b
-                                : r.info.who == 2 ? "b - a"
-                                                  : "";
-        const std::int64_t frame = r.values->value("max_frame", std::int64_t{0});
-        html += "<tr><td>" + html_escape(r.info.label) + "</td><td>" + html_escape(who) +
-                "</td><td>" + html_escape(r.info.unit) + "</td><td class=\"num\">" +
-                number(r.info.scale * r.values->value("last", 0.0)) + "</td><td class=\"num\">" +
-                number(r.info.scale * r.values->value("max", 0.0)) + "</td><td class=\"num\">" +
-                std::to_string(frame) + "</td><td class=\"num\">" +
-                number(static_cast<double>(frame) * model.frame_interval) + "</td></tr>\n";
-      }
-      html += "</table>\n";
-    }
-  }
+  std::string html = "<section id=\"summary\"><h2>Summary</h2>\n";
+  html += runs_table(runs, series, labels);
+  const std::vector<MetricsColumn> columns = metrics_columns(pairs);
+  for (const PairSeries& pair : pairs) html += pair_table(pair, columns, model);
   html += "</section>\n";
   return html;
 }
@@ -793,15 +748,16 @@ std::string report_html(const SceneDef& scene, const Model& model,
           " vertices, frames every " + number(model.frame_interval) + " s.</p>\n";
   html +=
       "<nav><a href=\"#scene\">scene</a> | <a href=\"#runs\">solvers</a> | <a "
-      "href=\"#pictures\">pictures</a>"
-      " | <a href=\"#energy\">energy</a> | <a href=\"#differences\">differences</a> | "
-      "<a href=\"#penetration\">penetration</a> | <a href=\"#strain\">strain</a> | "
-      "<a href=\"#summary\">summary</a></nav>\n";
+      "href=\"#pictures\">pictures</a>";
+  for (const PlotSection& section : kPlotSections) {
+    html += printf_string(" | <a href=\"#%s\">%s</a>", section.id, section.id);
+  }
+  html += " | <a href=\"#summary\">summary</a></nav>\n";
   html += scene_section(scene, model);
   html += runs_section(runs, series, labels);
   html += pictures_section(images);
-  html += plots_section(model, runs, pairs, series, labels);
-  html += summary_section(scene, model, runs, pairs, series, labels);
+  html += plots_section(runs, pairs, series, labels);
+  html += summary_section(model, runs, pairs, series, labels);
   html += "</body>\n</html>\n";
   return html;
 }

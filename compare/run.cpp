@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "compare/figures.h"
 #include "compare/progress.h"
 #include "compare/solvers.h"
 #include "core/run_files.h"
@@ -116,23 +117,18 @@ FrameSelection parse_frame_selection(const std::vector<std::string>& values,
 }
 
 std::string frames_csv(const RunRecord& run) {
-  std::string text =
-      "frame,time,kinetic,gravitational,elastic,total,dissipated,min_height,max_strain,"
-      "max_penetration\n";
+  const std::vector<RunColumn> columns = run_columns(RunView::record);
+  std::vector<std::string> fields = {"frame", "time"};
+  for (const RunColumn& column : columns) fields.push_back(column.name);
+  std::string text = csv_row(fields);
   const double initial_total = run.samples.empty() ? 0.0 : run.samples.front().energies.total();
   for (const FrameSample& s : run.samples) {
-    const double values[] = {s.time,
-                             s.energies.kinetic,
-                             s.energies.gravitational,
-                             s.energies.elastic,
-                             s.energies.total(),
-                             initial_total - s.energies.total(),
-                             s.figures.min_height,
-                             s.figures.max_strain,
-                             s.figures.max_penetration};
-    text += std::to_string(s.frame);
-    for (double v : values) text += ',' + format_double(v);
-    text += '\n';
+    const RunFrame frame{s.energies, initial_total, &s.figures, nullptr};
+    fields = {std::to_string(s.frame), format_double(s.time)};
+    for (const RunColumn& column : columns) {
+      fields.push_back(format_value(column.row->text, column.value(frame)));
+    }
+    text += csv_row(fields);
   }
   return text;
 }

@@ -81,7 +81,8 @@ struct RunCommandOptions {
 // obj/frame_NNNN.obj), summary.json into output_dir, each file atomically.
 RunRecord run_command(const PreparedRun& run, Solver& solver, const RunCommandOptions& options);
 
-// The frames.csv text of a run.
+// The frames.csv text of a run: frame, time, then the run figures of a run's record
+// (run_columns(RunView::record) of compare/figures.h).
 std::string frames_csv(const RunRecord& run);
 
 }  // namespace clothcmp

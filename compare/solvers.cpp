@@ -174,7 +174,7 @@ std::unique_ptr<Solver> make_mycloth(const PreparedRun& run) {
   const OptionValues& v = run.options;
   mycloth::Options o = mycloth::options_from(run.scene);
   o.integrator = static_cast<Integrator>(choice_index(v.at("integrator"), kIntegratorNames));
-  o.steps_per_frame = resolve_steps(run, "steps_per_frame");
+  o.steps_per_frame = v.at("steps_per_frame").get<int>();
   o.dt = run.scene.frame_interval() / o.steps_per_frame;
   o.damping_model = static_cast<StepLaw>(choice_index(v.at("damping_model"), kStepLawNames));
   o.damping_percent = v.at("damping").get<double>();
@@ -225,7 +225,7 @@ std::function<std::unique_ptr<Solver>(const PreparedRun&)> make_bullet(bullet_re
   return [path](const PreparedRun& run) -> std::unique_ptr<Solver> {
     SceneDef scene = run.scene;
     BulletDef& b = scene.bullet;
-    const int steps = resolve_steps(run, "substeps_per_frame");
+    const int steps = run.options.at("substeps_per_frame").get<int>();
     b.substeps_per_frame = steps;
     b.dt = scene.frame_interval() / steps;
     b.margin = run.options.at("margin").get<double>();
@@ -326,13 +326,15 @@ SceneDef scene_with_overrides(const SceneDef& scene, const RunSpec& spec, const 
 const std::vector<SolverEntry>& solver_registry() {
   static const std::vector<SolverEntry> registry = {
       {"mycloth", "our mass-spring solver; its verlet integrator is CS184's ClothSim exactly",
-       mycloth_options(), make_mycloth},
+       mycloth_options(), "steps_per_frame", make_mycloth},
       {"bullet-classic",
        "Bullet 3.24 btSoftBody in a btSoftRigidDynamicsWorld (position-based links, kLST)",
-       bullet_options(bullet_ref::Path::classic), make_bullet(bullet_ref::Path::classic)},
+       bullet_options(bullet_ref::Path::classic), "substeps_per_frame",
+       make_bullet(bullet_ref::Path::classic)},
       {"bullet-deformable",
        "Bullet 3.24 btDeformableMultiBodyDynamicsWorld with btDeformableMassSpringForce (N/m)",
-       bullet_options(bullet_ref::Path::deformable), make_bullet(bullet_ref::Path::deformable)},
+       bullet_options(bullet_ref::Path::deformable), "substeps_per_frame",
+       make_bullet(bullet_ref::Path::deformable)},
   };
   return registry;
 }
@@ -385,6 +387,11 @@ PreparedRun prepare_run(const RunSpec& spec, const SceneDef& scene) {
   run.scene = scene_with_overrides(scene, spec, run.spec.label);
   for (const OptionSpec& o : run.entry->options) {
     if (!run.options.contains(o.name)) run.options[o.name] = o.default_of(run.scene);
+  }
+  if (!run.entry->steps_option.empty()) {
+    const int steps = resolve_steps(run, run.entry->steps_option);
+    run.options[run.entry->steps_option] = steps;
+    run.options["dt"] = run.scene.frame_interval() / steps;
   }
   run.model = std::make_shared<const Model>(build_model(run.scene));
   return run;

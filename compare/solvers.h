@@ -41,6 +41,9 @@ struct SolverEntry {
   std::string name;
   std::string description;
   std::vector<OptionSpec> options;
+  // The option counting steps per output frame; with "dt" it is resolved once in
+  // prepare_run, so both hold the run's step.
+  std::string steps_option;
   // Builds the solver for a prepared run (its model must outlive the solver). Throws
   // BadInput when the combination of options cannot be run.
   std::function<std::unique_ptr<Solver>(const PreparedRun&)> make;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/metrics.h"
+
 namespace clothcmp {
 
 double kinetic_energy(const Model& model, std::span<const Vec3> velocities) {
@@ -58,11 +60,7 @@ StateFigures state_figures(const Model& model, std::span<const Vec3> positions) 
       figures.max_penetration = std::max(figures.max_penetration, plane_penetration(plane, x));
     }
   }
-  for (const Spring& s : model.springs) {
-    if (model.stiffness(s) == 0.0) continue;
-    const double strain = (positions[s.a] - positions[s.b]).norm() / s.rest_length - 1.0;
-    figures.max_strain = std::max(figures.max_strain, strain);
-  }
+  figures.max_strain = max_strain(strain_figures(model, positions));
   return figures;
 }
 

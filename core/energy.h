@@ -24,7 +24,8 @@ Energies energies(const Model& model, std::span<const Vec3> positions,
 // Simple per-frame figures of one state.
 struct StateFigures {
   double min_height = 0.0;       // m, min y over vertices
-  double max_strain = 0.0;       // max(0, max over enabled springs of |xa - xb| / L - 1): stretch only
+  double max_strain = 0.0;       // max_strain(strain_figures()) of core/metrics.h: the largest
+                                 // |xa - xb| / L - 1 over springs that carry force
   double max_penetration = 0.0;  // m, deepest vertex inside any collider, 0 if none
 };
 StateFigures state_figures(const Model& model, std::span<const Vec3> positions);

@@ -277,7 +277,8 @@ StrainFigures strain_figures(const Model& model, std::span<const Vec3> positions
   StrainFigures figures;
   std::array<double, kSpringKindCount> sum{};
   for (int k = 0; k < kSpringKindCount; ++k) {
-    figures[k].enabled = model.kind_enabled[k];
+    // The kind carries force: exactly the springs with Model::stiffness(s) > 0.
+    figures[k].enabled = model.kind_enabled[k] && model.kind_stiffness[k] > 0.0;
     figures[k].max = -kInfinity;
   }
   for (const Spring& s : model.springs) {
@@ -297,6 +298,14 @@ StrainFigures strain_figures(const Model& model, std::span<const Vec3> positions
     }
   }
   return figures;
+}
+
+double max_strain(const StrainFigures& strain) {
+  double largest = -kInfinity;
+  for (const KindStrain& kind : strain) {
+    if (kind.enabled && kind.count > 0) largest = std::max(largest, kind.max);
+  }
+  return largest == -kInfinity ? 0.0 : largest;
 }
 
 StateMetrics state_metrics(const Model& model, const StateView& state) {

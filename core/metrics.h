@@ -96,16 +96,23 @@ struct ColliderPenetrations {
 };
 ColliderPenetrations collider_penetrations(const Model& model, std::span<const Vec3> positions);
 
-// Strain |x_a - x_b| / L - 1 per spring kind, over that kind's springs; only enabled
-// kinds are measured (others keep enabled = false and zeros).
+// Strain: the one definition every output uses (metrics.csv's strain_max_<kind> and
+// strain_mean_<kind>, frames.csv's and a run summary's max_strain, the report).
+// The strain of a spring is |x_a - x_b| / L - 1: signed, positive when stretched and
+// negative when compressed (not its absolute value). Only springs that carry force are
+// measured: Model::stiffness(s) > 0, i.e. springs of an enabled kind of non-zero stiffness. A kind
+// that does not carry force is not measured (enabled = false, zeros).
 struct KindStrain {
-  bool enabled = false;
-  double max = 0.0;  // largest strain (negative when every spring is compressed)
+  bool enabled = false;  // the kind carries force (enabled, stiffness > 0)
+  double max = 0.0;      // largest strain (negative when every spring is compressed)
   double mean = 0.0;
-  int count = 0;  // springs of that kind
+  int count = 0;  // springs of that kind that carry force
 };
 using StrainFigures = std::array<KindStrain, kSpringKindCount>;  // indexed by SpringKind
 StrainFigures strain_figures(const Model& model, std::span<const Vec3> positions);
+// The largest strain over every measured kind (of every spring that carries force), 0
+// when no spring carries force.
+double max_strain(const StrainFigures& strain);
 
 // One state as the metrics read it. Velocities may be empty (kinetic energy is then 0).
 struct StateView {

@@ -100,10 +100,11 @@ TEST_F(RunCommand, WritesFilesThatReadBackToTheInProcessRun) {
   const clothcmp::Model model = clothcmp::build_model(scene);
   ASSERT_EQ(model.frame_count, 9);
   ASSERT_TRUE(scene.mycloth.self_collision);
-  const auto solver = mycloth::make_solver(model, mycloth::options_from(scene));
+  const mycloth::Options options = mycloth::options_from(scene);
+  const auto solver = mycloth::make_solver(model, options);
   std::vector<std::vector<Vec3>> expected = {model.initial_positions};
   for (int f = 1; f <= model.frame_count; ++f) {
-    for (int s = 0; s < model.steps_per_frame; ++s) solver->step();
+    for (int s = 0; s < options.steps_per_frame; ++s) solver->step();
     expected.emplace_back(solver->positions().begin(), solver->positions().end());
   }
   std::vector<Vec3> velocity(model.vertex_count());
@@ -131,6 +132,10 @@ TEST_F(RunCommand, WritesFilesThatReadBackToTheInProcessRun) {
   const nlohmann::json summary = nlohmann::json::parse(read_text(out / "summary.json"));
   EXPECT_EQ(summary["status"], "ok");
   EXPECT_EQ(summary["solver"], "mycloth");
+  EXPECT_EQ(summary["label"], "mycloth");
+  EXPECT_EQ(summary["spec"], "mycloth");
+  EXPECT_EQ(summary["options"]["integrator"], "verlet");
+  EXPECT_EQ(summary["options"]["steps_per_frame"], 30);
   EXPECT_EQ(summary["steps"], 270);
   EXPECT_EQ(summary["frames"], 9);
 }
