@@ -306,8 +306,13 @@ json checked_value(const OptionSpec& o, const json& value, const std::string& wh
   return value;
 }
 
+}  // namespace
+
 SceneDef scene_with_overrides(const SceneDef& scene, const RunSpec& spec, const std::string& label) {
   if (spec.scene_patch.empty()) return scene;
+  if (!spec.scene_patch.is_object()) {
+    throw BadInput(spec.origin + ": " + label + ": expected the scene overrides as an object");
+  }
   if (scene.text.empty()) {
     throw BadInput(spec.origin + ": " + label + ": scene overrides need a scene read from a file");
   }
@@ -320,8 +325,6 @@ SceneDef scene_with_overrides(const SceneDef& scene, const RunSpec& spec, const 
   patched.source = scene.source;
   return patched;
 }
-
-}  // namespace
 
 const std::vector<SolverEntry>& solver_registry() {
   static const std::vector<SolverEntry> registry = {

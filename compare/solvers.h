@@ -80,6 +80,10 @@ std::vector<RunSpec> parse_run_specs(const std::vector<std::string>& texts,
 
 std::unique_ptr<Solver> make_solver(const PreparedRun& run);
 
+// The scene with a spec's overrides (its JSON merge patch) applied and validated again;
+// the scene itself when there are none. Throws BadInput naming `label`.
+SceneDef scene_with_overrides(const SceneDef& scene, const RunSpec& spec, const std::string& label);
+
 // `clothcmp solvers`: every solver and its options with defaults (for `scene`), ranges
 // and units, as text.
 std::string describe_solvers(const SceneDef& scene);

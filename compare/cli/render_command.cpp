@@ -17,8 +17,8 @@ struct RenderArguments {
   PictureFlags pictures;
 };
 
-// The scene a saved run came from, as its summary.json names it.
-std::string scene_of_run(const std::filesystem::path& run_dir) {
+// A saved run's summary.json, checked to name its scene.
+nlohmann::json summary_of_run(const std::filesystem::path& run_dir) {
   std::ifstream file(run_dir / "summary.json");
   const nlohmann::json summary = nlohmann::json::parse(file, nullptr, false);
   if (summary.is_discarded() || !summary.is_object() || !summary.contains("scene") ||
@@ -26,7 +26,18 @@ std::string scene_of_run(const std::filesystem::path& run_dir) {
     throw BadInput((run_dir / "summary.json").string() +
                    ": expected a clothcmp run summary naming its scene");
   }
-  return summary["scene"].get<std::string>();
+  return summary;
+}
+
+// The scene of the first run, with that run's scene overrides, unless --scene names one.
+SceneDef scene_of(const RenderArguments& args) {
+  if (!args.scene.empty()) return load_scene(args.scene);
+  const nlohmann::json summary = summary_of_run(args.runs.front());
+  const SceneDef scene = load_scene(summary["scene"].get<std::string>());
+  RunSpec spec;
+  spec.origin = (std::filesystem::path(args.runs.front()) / "summary.json").string();
+  spec.scene_patch = summary.value("scene_overrides", nlohmann::json::object());
+  return scene_with_overrides(scene, spec, summary.value("label", std::string("run")));
 }
 
 int render(const RenderArguments& args, const GlobalFlags& flags) {
@@ -34,8 +45,7 @@ int render(const RenderArguments& args, const GlobalFlags& flags) {
                                                ? std::filesystem::path(args.runs.front()) / "render"
                                                : std::filesystem::path(args.output_dir);
   PictureOptions picture_options = args.pictures.options(flags.progress());
-  const SceneDef scene =
-      load_scene(args.scene.empty() ? scene_of_run(args.runs.front()) : args.scene);
+  const SceneDef scene = scene_of(args);
   const Model model = build_model(scene);
   if (picture_options.frames.empty()) picture_options.frames = scene.compare.picture_frames;
   std::vector<SampledRun> runs;
