@@ -21,6 +21,7 @@ void step(const Model& model, const Setup& setup, State& state) {
     case Integrator::implicit_euler: integrate_implicit_euler(model, setup, state); break;
     case Integrator::xpbd: integrate_xpbd(model, setup, state); break;
   }
+  if (state.failure.failed) return;  // the integrator's own reason stands
   if (options.self_collision) self_collide(model, options, state);
   if (!model.spheres.empty() || !model.planes.empty()) collide(model, setup, state);
   if (options.deformation_cap) limit_deformation(model, setup, state);

@@ -6,7 +6,8 @@
 // position-based simulation of compliant constrained dynamics", MIG 2016, eqs. 18, 17):
 //   delta_lambda = (-C - alpha_tilde lambda) / (w_a + w_b + alpha_tilde),
 //   alpha_tilde = alpha / dt^2,   x_a += w_a delta_lambda n,   x_b -= w_b delta_lambda n,
-// n = (x_a - x_b) / |x_a - x_b|. As dt -> 0 this is the force-based Hooke springs.
+// n = (x_a - x_b) / |x_a - x_b|. As dt -> 0 this is the force-based Hooke springs; for
+// one linear constraint a projection is exactly a backward Euler step of its spring.
 // The velocity v = (x - x_prev) / dt comes later, after collisions and the cap
 // (update_velocities, integrate.cpp).
 #include <cassert>
@@ -45,7 +46,8 @@ struct XpbdSetup {
   std::vector<Group> groups;
 };
 
-// Mutable: one Lagrange multiplier per constraint (N s^2), reset at every step.
+// Mutable: one Lagrange multiplier per constraint (N s^2), reset at every step. The
+// first pass writes each before any is read, so State copies may share it in one thread.
 struct XpbdWorkspace {
   std::vector<double> lambda;
 };
@@ -109,7 +111,10 @@ void predict(const Model& model, const Setup& setup, State& state) {
 //
 // Per constraint, with d = x_a - x_b and L' = L - alpha_tilde lambda:
 //   delta_lambda / |d| = (L' / |d| - 1) / (w_a + w_b + alpha_tilde),
-// so x_a += share_a (L'/|d| - 1) d and x_b -= share_b (L'/|d| - 1) d.
+// so x_a += (share_a L' / |d| - share_a) d and x_b -= (share_b L' / |d| - share_b) d.
+// In the model's order the pass is one serial chain (each constraint reads the x_a or
+// x_b its predecessor wrote), so it costs the latency of a sqrt, a division and a few
+// adds per constraint: this form puts one subtraction between the division and d.
 template <bool kUseLambda, bool kStoreLambda>
 int solve_pass(const XpbdSetup& xpbd, double* __restrict x, double* __restrict lambda) {
   const XpbdSetup::Constraint* __restrict constraint = xpbd.constraints.data();
@@ -127,7 +132,6 @@ int solve_pass(const XpbdSetup& xpbd, double* __restrict x, double* __restrict l
       const double length = std::sqrt(length2);
       double rest = c.rest_length;
       if constexpr (kUseLambda) rest -= compliance[j].alpha_tilde * lambda[j];
-      const double q = rest / length - 1.0;  // -(C + alpha_tilde lambda) / |d|
       if constexpr (kStoreLambda) {
         const double delta = (rest - length) * compliance[j].inverse_denominator;
         if constexpr (kUseLambda) {
@@ -136,7 +140,8 @@ int solve_pass(const XpbdSetup& xpbd, double* __restrict x, double* __restrict l
           lambda[j] = delta;  // the reset multiplier plus this pass's change
         }
       }
-      const double sa = c.share_a * q, sb = c.share_b * q;
+      const double sa = (c.share_a * rest) / length - c.share_a;
+      const double sb = (c.share_b * rest) / length - c.share_b;
       ax += sa * dx;
       ay += sa * dy;
       az += sa * dz;
@@ -178,6 +183,10 @@ void integrate_xpbd(const Model& model, const Setup& setup, State& state) {
     state.failure = {true, state.time, -1, "xpbd: the setup was not made for xpbd"};
     return;
   }
+  if (state.velocity.size() != state.position.size()) {
+    state.failure = {true, state.time, -1, "xpbd: the state was not made for xpbd"};
+    return;
+  }
   const XpbdSetup& xpbd = *setup.xpbd;
   if (!state.xpbd) state.xpbd = std::make_shared<XpbdWorkspace>();
   std::vector<double>& lambda = state.xpbd->lambda;
@@ -185,14 +194,14 @@ void integrate_xpbd(const Model& model, const Setup& setup, State& state) {
   if (lambda.size() != xpbd.constraints.size()) lambda.assign(xpbd.constraints.size(), 0.0);
 
   predict(model, setup, state);
-  const int bad = solve(xpbd, setup.options.xpbd_iterations, state.position.data()->data(),
-                        lambda.data());
+  const int bad =
+      solve(xpbd, setup.options.xpbd_iterations, state.position.data()->data(), lambda.data());
   if (bad >= 0) {
     const int a = vertex_a(xpbd, bad);
     const Vec3 d = state.position[a] - state.position[xpbd.constraints[bad].b];
-    state.failure = {true, state.time, a,
-                     d.squaredNorm() == 0.0 ? "xpbd: spring of zero length"
-                                            : "xpbd: non-finite position"};
+    state.failure = {
+        true, state.time, a,
+        d.squaredNorm() == 0.0 ? "xpbd: spring of zero length" : "xpbd: non-finite position"};
     return;
   }
   // Corrections of a pinned end are zero (w = 0); putting it back keeps it exact even so.
