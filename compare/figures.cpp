@@ -222,7 +222,8 @@ std::vector<MetricsColumn> metrics_columns(const StateMetrics& layout) {
 
 std::string format_value(const FigureText& text, double value) {
   if (text.is_index) {
-    return std::isfinite(value) ? std::to_string(static_cast<long long>(value)) : "-1";
+    return std::isfinite(value) ? std::to_string(static_cast<long long>(value))
+                                : format_double(value);
   }
   return format_double(value);
 }

@@ -1,8 +1,9 @@
 // clothcmp compare: a solver against itself gives zero differences on a real scene; a
 // solver step that does not divide the frame interval is refused; saved runs compare
 // like fresh ones.
-#include <gtest/gtest.h>
+#include "compare/compare.h"
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -10,14 +11,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
-#include <nlohmann/json.hpp>
-
-#include "compare/compare.h"
 #include "compare/run.h"
+#include "compare/solvers.h"
 #include "core/model.h"
+#include "core/run_spec.h"
 #include "core/scene.h"
 
 namespace {
@@ -34,10 +35,17 @@ SceneDef short_sphere_scene() {
   return scene;
 }
 
+// The same solver twice, the second labelled "copy" (labels name runs, so must differ).
+std::vector<PreparedRun> mycloth_twice(const SceneDef& scene) {
+  return prepare_runs(
+      {parse_run_spec("mycloth", "test"), parse_run_spec("mycloth:label=copy", "test")}, scene);
+}
+
 TEST(Compare, SolverAgainstItselfIsZeroEverywhere) {
   const SceneDef scene = short_sphere_scene();
-  const Model model = build_model(scene);
-  const std::vector<SampledRun> runs = run_solvers(scene, model, {"mycloth", "mycloth"}, 2, false);
+  const std::vector<PreparedRun> prepared = mycloth_twice(scene);
+  const Model& model = *prepared.front().model;
+  const std::vector<SampledRun> runs = run_solvers(prepared, 2, false);
   ASSERT_EQ(runs.size(), 2u);
   const PairSeries pair = compare_runs(model, runs, 2).at(0);
   ASSERT_EQ(pair.metrics.size(), static_cast<std::size_t>(model.frame_count + 1));
@@ -55,8 +63,9 @@ TEST(Compare, SolverAgainstItselfIsZeroEverywhere) {
 
 TEST(Compare, MetricsDoNotDependOnTheThreadCount) {
   const SceneDef scene = short_sphere_scene();
-  const Model model = build_model(scene);
-  std::vector<SampledRun> runs = run_solvers(scene, model, {"mycloth", "mycloth"}, 1, false);
+  const std::vector<PreparedRun> prepared = mycloth_twice(scene);
+  const Model& model = *prepared.front().model;
+  std::vector<SampledRun> runs = run_solvers(prepared, 1, false);
   // Make the second run differ, vertex by vertex and frame by frame.
   for (std::size_t k = 0; k < runs[1].positions.size(); ++k) {
     for (std::size_t i = 0; i < runs[1].positions[k].size(); ++i) {
@@ -67,7 +76,7 @@ TEST(Compare, MetricsDoNotDependOnTheThreadCount) {
   const std::string one = metrics_csv(compare_runs(model, runs, 1));
   const std::string three = metrics_csv(compare_runs(model, runs, 3));
   EXPECT_EQ(one, three);
-  EXPECT_NE(one.find(",mycloth,mycloth,"), std::string::npos);
+  EXPECT_NE(one.find(",mycloth,copy,"), std::string::npos);
 }
 
 // A solver with a 1 ms step, which does not divide the 1/90 s frame interval.
@@ -121,7 +130,8 @@ int run_cli(const std::string& arguments) {
 }
 
 TEST(CompareCli, SavedRunsOfTheSameSolverCompareToZeroAndWriteEveryOutput) {
-  const fs::path dir = fs::temp_directory_path() / ("clothcmp_compare_test_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("clothcmp_compare_test_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const fs::path scene = dir / "scene.json";
@@ -129,7 +139,9 @@ TEST(CompareCli, SavedRunsOfTheSameSolverCompareToZeroAndWriteEveryOutput) {
     "sphere": {"origin": [0.5, 0.2, 0.5], "radius": 0.2, "friction": 0.3},
     "simulation": {"duration": 0.2}, "mycloth": {"self_collision": false}})";
   ASSERT_EQ(run_cli("run " + scene.string() + " -q -o " + (dir / "a").string()), 0);
-  ASSERT_EQ(run_cli("run " + scene.string() + " -q -o " + (dir / "b").string()), 0);
+  ASSERT_EQ(run_cli("run " + scene.string() + " -q --solver mycloth:label=copy -o " +
+                    (dir / "b").string()),
+            0);
   ASSERT_EQ(run_cli("compare " + scene.string() + " -q --runs " + (dir / "a").string() + "," +
                     (dir / "b").string() + " -o " + (dir / "cmp").string()),
             0);
@@ -143,7 +155,8 @@ TEST(CompareCli, SavedRunsOfTheSameSolverCompareToZeroAndWriteEveryOutput) {
     EXPECT_EQ(figures[name]["max"].get<double>(), 0.0) << name;
   }
   // A fresh comparison of the same solver twice gives the same metrics file, bit for bit.
-  ASSERT_EQ(run_cli("compare " + scene.string() + " -q --no-pictures --solvers mycloth,mycloth -o " +
+  ASSERT_EQ(run_cli("compare " + scene.string() +
+                    " -q --no-pictures --solvers mycloth,mycloth:label=copy -o " +
                     (dir / "fresh").string()),
             0);
   EXPECT_EQ(read_text(dir / "fresh" / "metrics.csv"), read_text(dir / "cmp" / "metrics.csv"));
@@ -151,7 +164,8 @@ TEST(CompareCli, SavedRunsOfTheSameSolverCompareToZeroAndWriteEveryOutput) {
 }
 
 TEST(CompareCli, UnknownSolverIsBadInputAndWritesNothing) {
-  const fs::path out = fs::temp_directory_path() / ("clothcmp_compare_bad_" + std::to_string(::getpid()));
+  const fs::path out =
+      fs::temp_directory_path() / ("clothcmp_compare_bad_" + std::to_string(::getpid()));
   fs::remove_all(out);
   EXPECT_EQ(run_cli("compare " + std::string(CLOTHCMP_SOURCE_DIR) +
                     "/scenes/drape_sphere.json -q --solvers mycloth,nosuch -o " + out.string()),

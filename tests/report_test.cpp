@@ -41,11 +41,15 @@ SceneDef small_scene() {
 // an x wave so the strain changes; `frames` output frames from 0.
 SampledRun falling_run(const Model& model, const std::string& solver, double fall_scale,
                        int frames) {
+  constexpr int kStepsPerFrame = 10;
   SampledRun run;
+  run.record.label = solver;
   run.record.solver = solver;
-  run.record.settings = {{"dt", model.dt}, {"note", "<b>bold</b> & more"}};
+  run.record.spec = solver;
+  run.record.settings = {{"dt", model.frame_interval / kStepsPerFrame},
+                         {"note", "<b>bold</b> & more"}};
   run.record.wall_seconds = 0.25 * fall_scale;
-  run.record.steps = static_cast<std::int64_t>(frames - 1) * model.steps_per_frame;
+  run.record.steps = static_cast<std::int64_t>(frames - 1) * kStepsPerFrame;
   for (int k = 0; k < frames; ++k) {
     const double t = k * model.frame_interval;
     std::vector<Vec3> x = model.initial_positions;
@@ -113,8 +117,13 @@ struct Fixture {
   std::string html() const { return report_html(scene, model, runs, pairs, images); }
 };
 
+// Spring kinds that carry force: those whose strain is measured and plotted.
 int enabled_kinds(const Model& model) {
-  return static_cast<int>(std::count(model.kind_enabled.begin(), model.kind_enabled.end(), true));
+  int kinds = 0;
+  for (int k = 0; k < kSpringKindCount; ++k) {
+    if (model.kind_enabled[k] && model.kind_stiffness[k] > 0.0) ++kinds;
+  }
+  return kinds;
 }
 
 std::size_t count(const std::string& text, const std::string& what) {
@@ -190,7 +199,7 @@ TEST(Report, ShowsEverySolverSettingsAndSummaryRows) {
   // One summary table per pair, each with the pair's figures.
   EXPECT_EQ(count(html, "<td>RMS vertex distance</td>"), f.pairs.size());
   EXPECT_EQ(count(html, "<td>Hausdorff distance</td>"), f.pairs.size());
-  EXPECT_EQ(count(html, "<td>penetration, sphere 0</td>"), 2 * f.pairs.size());  // of a and of b
+  EXPECT_EQ(count(html, "<td>penetration into sphere 0</td>"), 2 * f.pairs.size());  // of a, of b
 }
 
 TEST(Report, IsDeterministic) {
@@ -257,6 +266,7 @@ TEST(Report, IdenticalRunsGiveFlatDifferencesOnFiniteAxes) {
   f.runs.resize(1);
   f.runs.push_back(f.runs[0]);
   f.runs[1].record.solver = "copy";
+  f.runs[1].record.label = "copy";
   f.pairs = compare_runs(f.model, f.runs, 1);
   const std::string html = f.html();
   EXPECT_EQ(check_plots(html).size(),
