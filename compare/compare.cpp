@@ -61,6 +61,7 @@ std::vector<SampledRun> run_solvers(const std::vector<PreparedRun>& prepared, in
         run.velocities.emplace_back(v.begin(), v.end());
         frames_done.fetch_add(1, std::memory_order_relaxed);
       };
+      run.model = prepared[k].model;
       run.record = simulate(prepared[k].scene, *prepared[k].model, *built[k], options);
       run.record.spec = to_text(prepared[k].spec);
       built[k].reset();  // free Bullet's world as soon as it is done
@@ -164,6 +165,10 @@ std::vector<PairSeries> compare_runs(const Model& model, const std::vector<Sampl
           pairs[r - 1].metrics[k] = pair_metrics(model, a, *surface_a, b, surface_b);
         } else {
           pairs[r - 1].metrics[k] = pair_metrics(model, a, b);  // NaN surface figures
+        }
+        // A run with its own springs (a scene override) is measured with them.
+        if (runs[r].model && runs[r].model.get() != &model) {
+          pairs[r - 1].metrics[k].b = state_metrics(*runs[r].model, b);
         }
       }
     }

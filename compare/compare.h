@@ -4,6 +4,7 @@
 // metrics.csv and summary.json.
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -19,6 +20,9 @@ namespace clothcmp {
 // One solver's run kept in memory: the record and the state at every output frame.
 struct SampledRun {
   RunRecord record;
+  // The run's own model when its scene overrides differ from the reference's (its
+  // energies and strains are measured with its own springs); null: the reference model.
+  std::shared_ptr<const Model> model;
   std::vector<std::vector<Vec3>> positions;   // [frame][vertex], m
   std::vector<std::vector<Vec3>> velocities;  // [frame][vertex], m/s
 };

@@ -56,8 +56,8 @@ std::vector<std::vector<double>> frame_heat(const std::vector<SampledRun>& runs,
 render::Image frame_picture(render::Renderer& renderer, const Model& model,
                             const std::vector<SampledRun>& runs, std::size_t k, bool heatmap,
                             const render::Camera& camera) {
-  const std::vector<std::vector<double>> heat = heatmap ? frame_heat(runs, k)
-                                                        : std::vector<std::vector<double>>(runs.size());
+  const std::vector<std::vector<double>> heat =
+      heatmap ? frame_heat(runs, k) : std::vector<std::vector<double>>(runs.size());
   std::vector<render::Panel> panels;
   for (std::size_t r = 0; r < runs.size(); ++r) {
     char label[160];
@@ -99,13 +99,14 @@ void write_animation(render::Renderer& renderer, const Model& model,
   }
   bar.finish();
   if (!encode) {
-    std::cerr << "clothcmp: ffmpeg not found: the animation's frames are in "
-              << frames_dir.string() << "\n";
+    std::cerr << "clothcmp: ffmpeg not found: the animation's frames are in " << frames_dir.string()
+              << "\n";
     return;
   }
-  const double fps = 1.0 / (runs.front().record.samples.size() > 1
-                                ? runs.front().record.samples[1].time - runs.front().record.samples[0].time
-                                : 1.0 / 30.0);
+  const double fps =
+      1.0 / (runs.front().record.samples.size() > 1
+                 ? runs.front().record.samples[1].time - runs.front().record.samples[0].time
+                 : 1.0 / 30.0);
   const fs::path temporary = dir / "animation.tmp.mp4";
   // yuv420p needs even sizes; the pad keeps any panel size playable everywhere.
   const std::string command =

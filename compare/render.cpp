@@ -270,7 +270,7 @@ Shading parse_shading(std::string_view name) {
     if (name == shading_name(s)) return s;
   }
   throw clothcmp::BadInput("unknown shading '" + std::string(name) +
-                              "' (expected normals, phong, texture or wireframe)");
+                           "' (expected normals, phong, texture or wireframe)");
 }
 
 const char* shading_name(Shading shading) {

@@ -16,9 +16,10 @@ namespace clothcmp {
 int steps_per_output_frame(const SceneDef& scene, const Model& model, const Solver& solver) {
   const int steps = steps_in_interval(model.frame_interval, solver.dt());
   if (steps == 0) {
-    throw SceneError(scene.source + ": " + solver.name() + " step " +
-                     format_double(solver.dt()) + " s: expected a step that divides the frame "
-                     "interval " + format_double(model.frame_interval) + " s");
+    throw SceneError(scene.source + ": " + solver.name() + " step " + format_double(solver.dt()) +
+                     " s: expected a step that divides the frame "
+                     "interval " +
+                     format_double(model.frame_interval) + " s");
   }
   return steps;
 }
@@ -47,8 +48,8 @@ RunRecord simulate(const SceneDef& scene, const Model& model, Solver& solver,
   const auto record = [&](std::int64_t frame) {
     const std::span<const Vec3> positions = solver.positions();
     solver.velocities(velocities);
-    run.samples.push_back(
-        {frame, solver.time(), energies(model, positions, velocities), state_figures(model, positions)});
+    run.samples.push_back({frame, solver.time(), energies(model, positions, velocities),
+                           state_figures(model, positions)});
     if (options.observer) options.observer(frame, solver.time(), positions, velocities);
   };
 
@@ -108,7 +109,7 @@ FrameSelection parse_frame_selection(const std::vector<std::string>& values,
       }
       if (used != value.size() || frame < 0 || frame > last_frame) {
         throw BadInput("--frames: expected all, last or a frame number in [0, " +
-                                    std::to_string(last_frame) + "], got \"" + value + "\"");
+                       std::to_string(last_frame) + "], got \"" + value + "\"");
       }
       selection.frames.push_back(frame);
     }
@@ -215,8 +216,7 @@ RunRecord run_command(const PreparedRun& prepared, Solver& solver,
         {"max_penetration", final_sample.figures.max_penetration}}},
       {"wall_seconds", run.wall_seconds},
       {"microseconds_per_step", run.steps > 0 ? 1e6 * run.wall_seconds / run.steps : 0.0},
-      {"files",
-       {{"states", "states.bin"}, {"frames", "frames.csv"}, {"final_mesh", "final.obj"}}},
+      {"files", {{"states", "states.bin"}, {"frames", "frames.csv"}, {"final_mesh", "final.obj"}}},
   };
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
   return run;

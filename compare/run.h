@@ -4,11 +4,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "core/energy.h"
 #include "core/model.h"
@@ -30,7 +29,7 @@ struct RunRecord {
   std::string solver;  // registry name
   std::string spec;    // the RunSpec in command-line form
   nlohmann::json settings;
-  nlohmann::json counters;  // the solver's work counters at the end
+  nlohmann::json counters;           // the solver's work counters at the end
   std::vector<FrameSample> samples;  // frame 0 (initial state) first
   Failure failure;                   // failed = the run stopped early
   double wall_seconds = 0.0;         // stepping only, not measuring or writing
@@ -44,9 +43,9 @@ int steps_per_output_frame(const SceneDef& scene, const Model& model, const Solv
 struct PreparedRun;
 
 // Called at each output frame (frame 0 included) with the positions and velocities.
-using FrameObserver = std::function<void(std::int64_t frame, double time,
-                                         std::span<const Vec3> positions,
-                                         std::span<const Vec3> velocities)>;
+using FrameObserver =
+    std::function<void(std::int64_t frame, double time, std::span<const Vec3> positions,
+                       std::span<const Vec3> velocities)>;
 
 struct SimulateOptions {
   std::string label;      // the run's name, for the record and the progress bar

@@ -84,33 +84,32 @@ void add_step_options(std::vector<OptionSpec>& options, const std::string& steps
   options.push_back(integer(steps_name, 1, 1e7,
                             "steps per output frame; the step is the frame interval / this",
                             [default_steps](const SceneDef& s) { return default_steps(s); }));
-  options.push_back(number("dt", "s", 0.0, true, kInfinity,
-                           "the step, instead of " + steps_name +
-                               "; must divide the frame interval",
-                           [default_steps](const SceneDef& s) {
-                             return s.frame_interval() / default_steps(s);
-                           }));
+  options.push_back(
+      number("dt", "s", 0.0, true, kInfinity,
+             "the step, instead of " + steps_name + "; must divide the frame interval",
+             [default_steps](const SceneDef& s) { return s.frame_interval() / default_steps(s); }));
 }
 
 // Steps per frame from the options: dt when it was given (it must divide the frame
 // interval, and agree with steps_per_frame when both were given), else the steps.
 int resolve_steps(const PreparedRun& run, const std::string& steps_name) {
-  const bool dt_given =
-      std::find(run.given.begin(), run.given.end(), "dt") != run.given.end();
+  const bool dt_given = std::find(run.given.begin(), run.given.end(), "dt") != run.given.end();
   const int steps = run.options.at(steps_name).get<int>();
   if (!dt_given) return steps;
   const double dt = run.options.at("dt").get<double>();
   const int dt_steps = steps_in_interval(run.scene.frame_interval(), dt);
   if (dt_steps == 0) {
-    throw BadInput(run.spec.origin + ": " + run.label() + ": option \"dt\": expected a step "
-                   "dividing the frame interval " + format_double(run.scene.frame_interval()) +
+    throw BadInput(run.spec.origin + ": " + run.label() +
+                   ": option \"dt\": expected a step "
+                   "dividing the frame interval " +
+                   format_double(run.scene.frame_interval()) +
                    " s into a whole number of steps, got " + format_double(dt) + " s");
   }
   const bool steps_given =
       std::find(run.given.begin(), run.given.end(), steps_name) != run.given.end();
   if (steps_given && dt_steps != steps) {
-    throw BadInput(run.spec.origin + ": " + run.label() + ": options \"dt\" and \"" +
-                   steps_name + "\" disagree: " + std::to_string(dt_steps) + " against " +
+    throw BadInput(run.spec.origin + ": " + run.label() + ": options \"dt\" and \"" + steps_name +
+                   "\" disagree: " + std::to_string(dt_steps) + " against " +
                    std::to_string(steps) + " steps per frame");
   }
   return dt_steps;
@@ -147,20 +146,20 @@ std::vector<OptionSpec> mycloth_options() {
                      [](const SceneDef& s) { return s.mycloth.deformation_cap_ratio; }));
   o.push_back(boolean("self_collision", "CS184's spatial-hash self-collision",
                       [](const SceneDef& s) { return s.mycloth.self_collision; }));
-  o.push_back(integer("newton_iterations", 1, 100, "implicit_euler: Newton iterations per step, at most",
+  o.push_back(integer("newton_iterations", 1, 100,
+                      "implicit_euler: Newton iterations per step, at most",
                       [](const SceneDef& s) { return options_from(s).newton_iterations; }));
   o.push_back(number("newton_tolerance", "", 0.0, true, 1.0,
                      "implicit_euler: Newton stops when the residual is this small, relative "
                      "to the weight of the cloth over one step",
                      [](const SceneDef& s) { return options_from(s).newton_tolerance; }));
-  o.push_back(choice("linear_solver", kLinearSolverNames,
-                     "implicit_euler: conjugate gradient or sparse Cholesky",
-                     [](const SceneDef& s) {
-                       return options_from(s).linear_solver == mycloth::LinearSolver::cholesky
-                                  ? "cholesky"
-                                  : "cg";
-                     }));
-  o.push_back(integer("cg_iterations", 1, 1e6, "implicit_euler: conjugate gradient iterations per solve, at most",
+  o.push_back(choice(
+      "linear_solver", kLinearSolverNames, "implicit_euler: conjugate gradient or sparse Cholesky",
+      [](const SceneDef& s) {
+        return options_from(s).linear_solver == mycloth::LinearSolver::cholesky ? "cholesky" : "cg";
+      }));
+  o.push_back(integer("cg_iterations", 1, 1e6,
+                      "implicit_euler: conjugate gradient iterations per solve, at most",
                       [](const SceneDef& s) { return options_from(s).cg_iterations; }));
   o.push_back(number("cg_tolerance", "", 0.0, true, 1.0,
                      "implicit_euler: relative residual of each linear solve",
@@ -206,17 +205,17 @@ std::vector<OptionSpec> bullet_options(bullet_ref::Path path) {
   o.push_back(number("sdf_voxel", "m", 0.0, true, kInfinity, "sparse SDF voxel size",
                      [](const SceneDef& s) { return s.bullet.sdf_voxel; }));
   if (path == bullet_ref::Path::classic) {
-    o.push_back(integer("position_iterations", 1, 1e6, "position solver passes per step (piterations)",
+    o.push_back(integer("position_iterations", 1, 1e6,
+                        "position solver passes per step (piterations)",
                         [](const SceneDef& s) { return s.bullet.position_iterations; }));
     o.push_back(number("contact_hardness", "", 0.0, false, 1.0, "kKHR and kCHR",
                        [](const SceneDef& s) { return s.bullet.contact_hardness; }));
   } else {
-    o.push_back(choice("deformable_mode", kDeformableModeNames,
-                       "explicit (symplectic Euler) or implicit with velocity projection",
-                       [](const SceneDef& s) {
-                         return s.bullet.deformable_mode == DeformableMode::implicit ? "implicit"
-                                                                                     : "explicit";
-                       }));
+    o.push_back(choice(
+        "deformable_mode", kDeformableModeNames,
+        "explicit (symplectic Euler) or implicit with velocity projection", [](const SceneDef& s) {
+          return s.bullet.deformable_mode == DeformableMode::implicit ? "implicit" : "explicit";
+        }));
   }
   return o;
 }
@@ -234,10 +233,9 @@ std::function<std::unique_ptr<Solver>(const PreparedRun&)> make_bullet(bullet_re
       b.position_iterations = run.options.at("position_iterations").get<int>();
       b.contact_hardness = run.options.at("contact_hardness").get<double>();
     } else {
-      b.deformable_mode =
-          choice_index(run.options.at("deformable_mode"), kDeformableModeNames) == 1
-              ? DeformableMode::implicit
-              : DeformableMode::explicit_;
+      b.deformable_mode = choice_index(run.options.at("deformable_mode"), kDeformableModeNames) == 1
+                              ? DeformableMode::implicit
+                              : DeformableMode::explicit_;
     }
     return bullet_ref::make_solver(path, *run.model, scene);
   };
@@ -245,7 +243,8 @@ std::function<std::unique_ptr<Solver>(const PreparedRun&)> make_bullet(bullet_re
 
 std::string range_text(const OptionSpec& o) {
   switch (o.type) {
-    case OptionType::boolean: return "true or false";
+    case OptionType::boolean:
+      return "true or false";
     case OptionType::choice: {
       std::string text = "one of ";
       for (std::size_t i = 0; i < o.choices.size(); ++i) {
@@ -284,8 +283,8 @@ json checked_value(const OptionSpec& o, const json& value, const std::string& wh
       const std::string& text = value.get_ref<const std::string&>();
       if (std::find(o.choices.begin(), o.choices.end(), text) == o.choices.end()) {
         const std::string best = closest_name(text, o.choices);
-        throw BadInput(where + ": option \"" + o.name + "\": expected " + range_text(o) +
-                       ", got " + value_text(value) +
+        throw BadInput(where + ": option \"" + o.name + "\": expected " + range_text(o) + ", got " +
+                       value_text(value) +
                        (best.empty() ? "" : "; did you mean \"" + best + "\"?"));
       }
       return value;
@@ -308,7 +307,8 @@ json checked_value(const OptionSpec& o, const json& value, const std::string& wh
 
 }  // namespace
 
-SceneDef scene_with_overrides(const SceneDef& scene, const RunSpec& spec, const std::string& label) {
+SceneDef scene_with_overrides(const SceneDef& scene, const RunSpec& spec,
+                              const std::string& label) {
   if (spec.scene_patch.empty()) return scene;
   if (!spec.scene_patch.is_object()) {
     throw BadInput(spec.origin + ": " + label + ": expected the scene overrides as an object");
@@ -403,8 +403,13 @@ PreparedRun prepare_run(const RunSpec& spec, const SceneDef& scene) {
 std::vector<PreparedRun> prepare_runs(const std::vector<RunSpec>& specs, const SceneDef& scene) {
   std::vector<PreparedRun> runs;
   std::set<std::string> labels;
+  std::shared_ptr<const Model> scene_model;  // one model for every run without overrides
   for (const RunSpec& spec : specs) {
     runs.push_back(prepare_run(spec, scene));
+    if (spec.scene_patch.empty()) {
+      if (!scene_model) scene_model = runs.back().model;
+      runs.back().model = scene_model;
+    }
     if (!labels.insert(runs.back().label()).second) {
       throw BadInput(spec.origin + ": two runs are labelled \"" + runs.back().label() +
                      "\"; give one a label=NAME");
@@ -430,12 +435,13 @@ std::string describe_solvers(const SceneDef& scene) {
       const json value = o.default_of(scene);
       std::string unit = o.unit.empty() ? "" : " " + o.unit;
       char line[512];
-      std::snprintf(line, sizeof line, "  %-22s default %-18s %s%s\n", o.name.c_str(),
-                    (value.is_string() ? value.get<std::string>()
-                                       : (value.is_number_float() ? format_double(value.get<double>())
-                                                                  : value.dump()))
-                        .c_str(),
-                    range_text(o).c_str(), unit.c_str());
+      std::snprintf(
+          line, sizeof line, "  %-22s default %-18s %s%s\n", o.name.c_str(),
+          (value.is_string()
+               ? value.get<std::string>()
+               : (value.is_number_float() ? format_double(value.get<double>()) : value.dump()))
+              .c_str(),
+          range_text(o).c_str(), unit.c_str());
       text += line;
       text += "      " + o.description + "\n";
     }

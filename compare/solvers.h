@@ -5,11 +5,10 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "core/model.h"
 #include "core/run_spec.h"
@@ -27,8 +26,8 @@ struct OptionSpec {
   std::string description;
   double min = 0.0;  // integer and number options: the allowed range
   double max = 0.0;
-  bool min_open = false;  // min itself not allowed
-  std::vector<std::string_view> choices;  // choice options
+  bool min_open = false;                                      // min itself not allowed
+  std::vector<std::string_view> choices;                      // choice options
   std::function<nlohmann::json(const SceneDef&)> default_of;  // from the scene
 };
 

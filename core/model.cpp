@@ -7,9 +7,12 @@ namespace clothcmp {
 
 const char* spring_kind_name(SpringKind kind) {
   switch (kind) {
-    case SpringKind::structural: return "structural";
-    case SpringKind::shearing: return "shearing";
-    case SpringKind::bending: return "bending";
+    case SpringKind::structural:
+      return "structural";
+    case SpringKind::shearing:
+      return "shearing";
+    case SpringKind::bending:
+      return "bending";
   }
   return "unknown";
 }

@@ -1,7 +1,7 @@
 #pragma once
 // The read-only cloth model every solver simulates: one mesh, the same vertex order,
-// the same springs, masses, pins, colliders and gravity. Built once from a SceneDef; never changed by a
-// step. Vertex i is grid point (x, y) with i = y * nw + x (CS184's convention).
+// the same springs, masses, pins, colliders and gravity. Built once from a SceneDef; never changed
+// by a step. Vertex i is grid point (x, y) with i = y * nw + x (CS184's convention).
 #include <array>
 #include <cstdint>
 #include <vector>

@@ -1,13 +1,13 @@
 #include "core/run_files.h"
 
-#include "core/text.h"
-
 #include <unistd.h>
 
 #include <bit>
 #include <charconv>
 #include <cstring>
 #include <stdexcept>
+
+#include "core/text.h"
 
 namespace clothcmp {
 
@@ -140,8 +140,8 @@ std::string mesh_obj(const Model& model, std::span<const Vec3> positions) {
   std::string text = "# clothcmp mesh: " + std::to_string(positions.size()) + " vertices, " +
                      std::to_string(model.triangles.size()) + " triangles\n";
   for (const Vec3& x : positions) {
-    text += "v " + format_double(x.x()) + ' ' + format_double(x.y()) + ' ' +
-            format_double(x.z()) + '\n';
+    text += "v " + format_double(x.x()) + ' ' + format_double(x.y()) + ' ' + format_double(x.z()) +
+            '\n';
   }
   for (const auto& t : model.triangles) {
     text += "f " + std::to_string(t[0] + 1) + ' ' + std::to_string(t[1] + 1) + ' ' +

@@ -25,7 +25,8 @@ void add_override(json& patch, const std::string& pointer, json value, const std
   while (true) {
     const std::size_t slash = pointer.find('/', begin);
     const std::string key = pointer.substr(begin, slash - begin);
-    if (key.empty()) fail(origin, "scene override \"" + pointer + "\": expected a path like /cloth/ks");
+    if (key.empty())
+      fail(origin, "scene override \"" + pointer + "\": expected a path like /cloth/ks");
     if (slash == std::string::npos) {
       (*node)[key] = std::move(value);
       return;
@@ -130,8 +131,9 @@ RunSpec run_spec_from_json(const json& entry, const std::string& origin) {
   }
   if (spec.solver.empty()) fail(origin + "/solver", "expected the solver's name");
   if (!spec.label.empty() && !valid_label(spec.label)) {
-    fail(origin + "/label", "expected 1 to 120 characters of A-Z a-z 0-9 . _ - + = :, not "
-                            "starting with . or -");
+    fail(origin + "/label",
+         "expected 1 to 120 characters of A-Z a-z 0-9 . _ - + = :, not "
+         "starting with . or -");
   }
   return spec;
 }

@@ -12,11 +12,10 @@
 // Scene form: "compare": {"runs": [ "mycloth:integrator=xpbd", {"solver": "mycloth",
 //   "label": "stiff", "options": {"integrator": "implicit_euler"},
 //   "scene": {"cloth": {"ks": 50000}}} ]}   ("scene" is a JSON merge patch, RFC 7386).
+#include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace clothcmp {
 

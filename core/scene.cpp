@@ -6,10 +6,6 @@
 // a duplicate key is caught, and nothing here lets a nlohmann exception escape.
 #include "core/scene.h"
 
-#include "core/run_files.h"
-#include "core/text.h"
-#include "core/timing.h"
-
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
@@ -23,6 +19,10 @@
 #include <span>
 #include <string_view>
 #include <utility>
+
+#include "core/run_files.h"
+#include "core/text.h"
+#include "core/timing.h"
 
 namespace clothcmp {
 
@@ -482,7 +482,7 @@ constexpr std::string_view kPlaneKeys[] = {"point", "normal", "friction"};
 constexpr std::string_view kSimulationKeys[] = {"frames_per_second", "steps_per_frame", "dt",
                                                 "duration", "gravity"};
 constexpr std::string_view kMyClothKeys[] = {
-    "integrator",    "damping_model",  "friction_model", "deformation_cap", "deformation_cap_ratio",
+    "integrator",    "damping_model", "friction_model", "deformation_cap", "deformation_cap_ratio",
     "bending_scale", "self_collision"};
 constexpr std::string_view kIntegrators[] = {"verlet", "symplectic_euler", "implicit_euler",
                                              "xpbd"};

@@ -48,9 +48,9 @@ struct PlaneDef {
 
 struct SimulationDef {
   double frames_per_second = 90.0;
-  int steps_per_frame = 30;     // derived from dt when dt is given
-  std::optional<double> dt;     // s; must divide 1/frames_per_second
-  double duration = 3.0;        // s of simulated time
+  int steps_per_frame = 30;      // derived from dt when dt is given
+  std::optional<double> dt;      // s; must divide 1/frames_per_second
+  double duration = 3.0;         // s of simulated time
   Vec3 gravity{0.0, -9.8, 0.0};  // m/s^2
 };
 
@@ -79,18 +79,19 @@ enum class DeformableMode { explicit_, implicit };
 // so that a bad section is rejected at load like any other bad input.
 struct BulletDef {
   // The loader fills both when either is given; neither given: the scene's dt.
-  std::optional<double> dt;            // s
+  std::optional<double> dt;  // s
   std::optional<int> substeps_per_frame;
-  int position_iterations = 4;         // classic piterations
-  double margin = 0.005;               // m, collision margin (compensated on colliders)
-  double sdf_voxel = 0.01;             // m, sparse SDF voxel size (both paths)
-  double contact_hardness = 1.0;       // kKHR / kCHR in [0, 1]
+  int position_iterations = 4;    // classic piterations
+  double margin = 0.005;          // m, collision margin (compensated on colliders)
+  double sdf_voxel = 0.01;        // m, sparse SDF voxel size (both paths)
+  double contact_hardness = 1.0;  // kKHR / kCHR in [0, 1]
   DeformableMode deformable_mode = DeformableMode::explicit_;
 };
 
 // Settings of `clothcmp compare`.
 struct CompareDef {
-  std::vector<std::int64_t> picture_frames;  // frames drawn side by side; empty = first, middle, last
+  std::vector<std::int64_t>
+      picture_frames;         // frames drawn side by side; empty = first, middle, last
   std::vector<RunSpec> runs;  // the runs compared; empty = the default solvers
 };
 
@@ -110,7 +111,7 @@ struct SceneDef {
   // (a given dt is validated to divide the frame interval and converted to steps).
   double step_dt() const { return frame_interval() / simulation.steps_per_frame; }
   int steps_per_frame() const { return simulation.steps_per_frame; }
-  int frame_count() const;      // output frames after the initial one: round(duration * fps)
+  int frame_count() const;  // output frames after the initial one: round(duration * fps)
 };
 
 // Bad input: a message of the form "FILE: JSON_PATH: expected ..., got ..." (one line).

@@ -4,10 +4,9 @@
 // state; the Model it was built from is read-only and outlives it. Solvers share no
 // global state, so many can run at once in one process.
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "core/model.h"
 #include "core/vec.h"

@@ -12,8 +12,8 @@ int steps_in_interval(double interval, double dt) {
   const double ratio = interval / dt;
   if (!(ratio >= 0.5 && ratio < static_cast<double>(INT_MAX))) return 0;
   const long long steps = std::llround(ratio);
-  const bool divides = std::abs(static_cast<double>(steps) * dt - interval) <=
-                       kStepDivideTolerance * interval;
+  const bool divides =
+      std::abs(static_cast<double>(steps) * dt - interval) <= kStepDivideTolerance * interval;
   return divides ? static_cast<int>(steps) : 0;
 }
 

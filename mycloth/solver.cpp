@@ -158,9 +158,7 @@ class MyClothSolver final : public clothcmp::Solver {
   void step() override { mycloth::step(model_, setup_, state_); }
   double time() const override { return state_.time; }
   std::span<const Vec3> positions() const override { return state_.position; }
-  void velocities(std::span<Vec3> out) const override {
-    mycloth::velocities(setup_, state_, out);
-  }
+  void velocities(std::span<Vec3> out) const override { mycloth::velocities(setup_, state_, out); }
   const clothcmp::Failure& failure() const override { return state_.failure; }
   nlohmann::json counters() const override {
     return {{"newton_iterations", state_.counters.newton_iterations},

@@ -18,8 +18,12 @@ void step(const Model& model, const Setup& setup, State& state) {
       accumulate_forces(model, setup, state);
       integrate_symplectic_euler(model, setup, state);
       break;
-    case Integrator::implicit_euler: integrate_implicit_euler(model, setup, state); break;
-    case Integrator::xpbd: integrate_xpbd(model, setup, state); break;
+    case Integrator::implicit_euler:
+      integrate_implicit_euler(model, setup, state);
+      break;
+    case Integrator::xpbd:
+      integrate_xpbd(model, setup, state);
+      break;
   }
   if (state.failure.failed) return;  // the integrator's own reason stands
   if (options.self_collision) self_collide(model, options, state);

@@ -2,13 +2,13 @@
 // SOLVER:KEY=VALUE form of --solver/--solvers, labels in every output, the scene form
 // (compare.runs), scene overrides, and bad specifications (exit 2, one line naming the
 // option, the allowed values and the closest known name, nothing written).
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <fcntl.h>
-
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -53,8 +53,8 @@ class CliRunSpec : public ::testing::Test {
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     // The canonical sphere drape for 2 frames at 16x16: quick, with contact ahead.
-    nlohmann::json scene =
-        nlohmann::json::parse(read_text(fs::path(CLOTHCMP_SOURCE_DIR) / "scenes/drape_sphere.json"));
+    nlohmann::json scene = nlohmann::json::parse(
+        read_text(fs::path(CLOTHCMP_SOURCE_DIR) / "scenes/drape_sphere.json"));
     scene["cloth"]["num_width_points"] = 16;
     scene["cloth"]["num_height_points"] = 16;
     scene["simulation"]["duration"] = 2.0 / 90.0;
@@ -130,7 +130,9 @@ TEST_F(CliRunSpec, BadValuesNameTheAllowedValues) {
     const char* spec;
     const char* expected;
   } cases[] = {
-      {"mycloth:integrator=xpdb", "one of verlet, symplectic_euler, implicit_euler, xpbd, got \"xpdb\"; did you mean \"xpbd\""},
+      {"mycloth:integrator=xpdb",
+       "one of verlet, symplectic_euler, implicit_euler, xpbd, got \"xpdb\"; did you mean "
+       "\"xpbd\""},
       {"mycloth:steps_per_frame=0", "an integer in [1, 10000000], got 0"},
       {"mycloth:steps_per_frame=2.5", "an integer in [1, 10000000], got 2.5"},
       {"mycloth:dt=0.001", "dividing the frame interval"},
@@ -157,10 +159,10 @@ TEST_F(CliRunSpec, BadValuesNameTheAllowedValues) {
 
 TEST_F(CliRunSpec, LabelsNameTheRunInEveryOutput) {
   const fs::path out = dir_ / "cmp";
-  const Result r = clothcmp(
-      {"-q", "compare", scene_.string(), "-o", out.string(), "--no-pictures", "--solvers",
-       "mycloth,mycloth:integrator=symplectic_euler:damping_model=per_second,"
-       "mycloth:/sphere/origin=[0.5,0.1,0.5]:label=low-sphere"});
+  const Result r =
+      clothcmp({"-q", "compare", scene_.string(), "-o", out.string(), "--no-pictures", "--solvers",
+                "mycloth,mycloth:integrator=symplectic_euler:damping_model=per_second,"
+                "mycloth:/sphere/origin=[0.5,0.1,0.5]:label=low-sphere"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string csv = read_text(out / "metrics.csv");
   EXPECT_NE(csv.find(",mycloth,mycloth:integrator=symplectic_euler:damping_model=per_second,"),
@@ -168,7 +170,8 @@ TEST_F(CliRunSpec, LabelsNameTheRunInEveryOutput) {
   EXPECT_NE(csv.find(",mycloth,low-sphere,"), std::string::npos);
   const nlohmann::json summary = nlohmann::json::parse(read_text(out / "summary.json"));
   ASSERT_EQ(summary["runs"].size(), 3u);
-  EXPECT_EQ(summary["runs"][1]["label"], "mycloth:integrator=symplectic_euler:damping_model=per_second");
+  EXPECT_EQ(summary["runs"][1]["label"],
+            "mycloth:integrator=symplectic_euler:damping_model=per_second");
   EXPECT_EQ(summary["runs"][1]["settings"]["integrator"], "symplectic_euler");
   EXPECT_EQ(summary["runs"][1]["settings"]["damping_model"], "per_second");
   EXPECT_EQ(summary["runs"][2]["label"], "low-sphere");
@@ -182,8 +185,8 @@ TEST_F(CliRunSpec, LabelsNameTheRunInEveryOutput) {
 TEST_F(CliRunSpec, RunDirectoryIsNamedByTheLabel) {
   const fs::path cwd = fs::current_path();
   fs::current_path(dir_);
-  const Result r = clothcmp({"-q", "run", scene_.string(), "--solver",
-                             "mycloth:integrator=symplectic_euler:label=semi"});
+  const Result r = clothcmp(
+      {"-q", "run", scene_.string(), "--solver", "mycloth:integrator=symplectic_euler:label=semi"});
   fs::current_path(cwd);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const fs::path run_dir = dir_ / "out" / "small" / "semi";
@@ -208,9 +211,10 @@ TEST_F(CliRunSpec, SceneFormEqualsCommandLineForm) {
   const Result from_scene =
       clothcmp({"-q", "compare", with_runs.string(), "-o", (dir_ / "a").string(), "--no-pictures"});
   ASSERT_EQ(from_scene.exit_code, 0) << from_scene.err;
-  const Result from_flags = clothcmp(
-      {"-q", "compare", scene_.string(), "-o", (dir_ / "b").string(), "--no-pictures", "--solvers",
-       "mycloth,mycloth:integrator=symplectic_euler:steps_per_frame=60:/cloth/ks=20000:label=stiff"});
+  const Result from_flags = clothcmp({"-q", "compare", scene_.string(), "-o", (dir_ / "b").string(),
+                                      "--no-pictures", "--solvers",
+                                      "mycloth,mycloth:integrator=symplectic_euler:steps_per_frame="
+                                      "60:/cloth/ks=20000:label=stiff"});
   ASSERT_EQ(from_flags.exit_code, 0) << from_flags.err;
   const std::string a = read_text(dir_ / "a" / "metrics.csv");
   EXPECT_FALSE(a.empty());
@@ -218,6 +222,53 @@ TEST_F(CliRunSpec, SceneFormEqualsCommandLineForm) {
   // The override took effect: the stiff run is not the default one.
   const nlohmann::json summary = nlohmann::json::parse(read_text(dir_ / "a" / "summary.json"));
   EXPECT_GT(summary["pairs"][0]["figures"]["rms"]["last"].get<double>(), 0.0);
+}
+
+// The values of one CSV column, by header name.
+std::vector<std::string> csv_column(const std::string& csv, const std::string& name) {
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  std::stringstream cells(line);
+  for (std::string cell; std::getline(cells, cell, ',');) header.push_back(cell);
+  const auto column = std::find(header.begin(), header.end(), name) - header.begin();
+  std::vector<std::string> values;
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::string cell;
+    for (long c = 0; c <= column && std::getline(row, cell, ','); ++c) {
+    }
+    values.push_back(cell);
+  }
+  return values;
+}
+
+// A run with its own stiffness is measured with its own springs in the comparison, as
+// `clothcmp run` measures it.
+TEST_F(CliRunSpec, OverriddenRunIsMeasuredWithItsOwnModel) {
+  // Pinned at two corners, so the springs stretch from the first frame on.
+  nlohmann::json scene = nlohmann::json::parse(read_text(scene_));
+  scene["cloth"]["pinned"] = {{0, 0}, {15, 0}};
+  const fs::path pinned = dir_ / "pinned.json";
+  write_text(pinned, scene.dump(2));
+  const std::string stiff = "mycloth:/cloth/ks=20000";
+  ASSERT_EQ(clothcmp({"-q", "compare", pinned.string(), "-o", (dir_ / "cmp").string(),
+                      "--no-pictures", "--solvers", "mycloth," + stiff})
+                .exit_code,
+            0);
+  ASSERT_EQ(
+      clothcmp({"-q", "run", pinned.string(), "-o", (dir_ / "run").string(), "--solver", stiff})
+          .exit_code,
+      0);
+  const std::vector<std::string> compared =
+      csv_column(read_text(dir_ / "cmp" / "metrics.csv"), "elastic_b");
+  const std::vector<std::string> alone =
+      csv_column(read_text(dir_ / "run" / "frames.csv"), "elastic");
+  ASSERT_EQ(compared.size(), 3u);
+  EXPECT_EQ(compared, alone);
+  EXPECT_NE(compared.back(),
+            csv_column(read_text(dir_ / "cmp" / "metrics.csv"), "elastic_a").back());
 }
 
 TEST_F(CliRunSpec, RunsThatChangeTheGridAreNotCompared) {

@@ -37,7 +37,9 @@ TEST(SolverRegistry, DefaultsComeFromTheSceneAndLieInTheirRanges) {
         ASSERT_TRUE(run.options.contains(o.name)) << entry.name << " " << o.name;
         const nlohmann::json& v = run.options.at(o.name);
         switch (o.type) {
-          case OptionType::boolean: EXPECT_TRUE(v.is_boolean()) << o.name; break;
+          case OptionType::boolean:
+            EXPECT_TRUE(v.is_boolean()) << o.name;
+            break;
           case OptionType::choice:
             ASSERT_TRUE(v.is_string()) << o.name;
             EXPECT_NE(std::find(o.choices.begin(), o.choices.end(), v.get<std::string>()),
@@ -67,10 +69,10 @@ TEST(SolverRegistry, DefaultsComeFromTheSceneAndLieInTheirRanges) {
 
 TEST(SolverRegistry, GivenOptionsOverrideAndReachTheSolver) {
   const SceneDef scene = scene_file("drape_sphere.json");
-  const PreparedRun run =
-      prepared("mycloth:integrator=symplectic_euler:steps_per_frame=3:damping_model=per_second",
-               scene);
-  EXPECT_EQ(run.label(), "mycloth:integrator=symplectic_euler:steps_per_frame=3:damping_model=per_second");
+  const PreparedRun run = prepared(
+      "mycloth:integrator=symplectic_euler:steps_per_frame=3:damping_model=per_second", scene);
+  EXPECT_EQ(run.label(),
+            "mycloth:integrator=symplectic_euler:steps_per_frame=3:damping_model=per_second");
   const auto solver = clothcmp::make_solver(run);
   EXPECT_DOUBLE_EQ(solver->dt(), scene.frame_interval() / 3);
   const nlohmann::json settings = solver->settings();

@@ -5,12 +5,11 @@
 // Exit codes: 0 done; 1 an I/O failure or an internal error; 2 bad input (flags, scene
 // files, paths, run specifications), nothing written; 3 a run stopped on numerical
 // trouble (its outputs up to that point are written).
+#include <CLI/CLI.hpp>
 #include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "compare/solvers.h"
 #include "core/scene.h"

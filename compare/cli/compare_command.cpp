@@ -58,7 +58,8 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
                         compare_summary(scene, *model, runs, pairs).dump(2) + "\n");
   std::vector<ReportImage> images;
   if (!args.pictures.no_pictures) images = draw_pictures(*model, runs, picture_options, output_dir);
-  write_file_atomically(output_dir / "report.html", report_html(scene, *model, runs, pairs, images));
+  write_file_atomically(output_dir / "report.html",
+                        report_html(scene, *model, runs, pairs, images));
   if (!flags.quiet) {
     std::printf("%s\nwrote %s\n", summary_table(runs, pairs).c_str(), output_dir.string().c_str());
   }
@@ -80,7 +81,8 @@ Command add_compare(CLI::App& app, GlobalFlags& flags) {
   CLI::App* cmd = app.add_subcommand(
       "compare", "Run several solvers on a scene (or read saved runs) and compare them");
   cmd->add_option("scene", args->scene, "Scene JSON file")->required();
-  cmd->add_option("-o,--output", args->output_dir, "Output directory (default out/<scene>/compare)");
+  cmd->add_option("-o,--output", args->output_dir,
+                  "Output directory (default out/<scene>/compare)");
   cmd->add_option("--solvers", args->solvers,
                   "Runs, comma-separated, each SOLVER[:KEY=VALUE]... (see `clothcmp solvers`); "
                   "the first is the one the others are compared with. Default: the scene's "

@@ -1,11 +1,10 @@
 #pragma once
 // Flags shared by `compare` and `render`: what the pictures look like.
+#include <CLI/CLI.hpp>
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "compare/pictures.h"
 

@@ -53,7 +53,8 @@ int render(const RenderArguments& args, const GlobalFlags& flags) {
   check_output_dir(output_dir);
   std::filesystem::create_directories(output_dir);
   const std::vector<ReportImage> images = draw_pictures(model, runs, picture_options, output_dir);
-  if (!flags.quiet) std::printf("drew %zu pictures into %s\n", images.size(), output_dir.string().c_str());
+  if (!flags.quiet)
+    std::printf("drew %zu pictures into %s\n", images.size(), output_dir.string().c_str());
   return kDone;
 }
 

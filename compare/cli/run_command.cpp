@@ -32,12 +32,12 @@ int run(const RunArguments& args, const GlobalFlags& flags) {
   const RunRecord record = run_command(prepared, *solver, options);
   if (!flags.quiet) {
     const FrameSample& last = record.samples.back();
-    std::printf("%s: %lld steps, %.3f s simulated, %.2f s wall (%.1f us/step); final kinetic %.3g J, "
-                "max penetration %.3g m, max strain %.3g\nwrote %s\n",
-                record.label.c_str(), static_cast<long long>(record.steps), last.time,
-                record.wall_seconds, record.steps ? 1e6 * record.wall_seconds / record.steps : 0.0,
-                last.energies.kinetic, last.figures.max_penetration, last.figures.max_strain,
-                options.output_dir.string().c_str());
+    std::printf(
+        "%s: %lld steps, %.3f s simulated, %.2f s wall (%.1f us/step); final kinetic %.3g J, "
+        "max penetration %.3g m, max strain %.3g\nwrote %s\n",
+        record.label.c_str(), static_cast<long long>(record.steps), last.time, record.wall_seconds,
+        record.steps ? 1e6 * record.wall_seconds / record.steps : 0.0, last.energies.kinetic,
+        last.figures.max_penetration, last.figures.max_strain, options.output_dir.string().c_str());
   }
   if (record.failure.failed) {
     std::fprintf(stderr, "clothcmp: %s stopped at t = %.6f s (step %lld): vertex %d: %s\n",
@@ -54,14 +54,16 @@ Command add_run(CLI::App& app, GlobalFlags& flags) {
   auto args = std::make_shared<RunArguments>();
   CLI::App* cmd = app.add_subcommand("run", "Simulate a scene with one run and write its outputs");
   cmd->add_option("scene", args->scene, "Scene JSON file")->required();
-  cmd->add_option("-o,--output", args->output_dir, "Output directory (default out/<scene>/<label>)");
+  cmd->add_option("-o,--output", args->output_dir,
+                  "Output directory (default out/<scene>/<label>)");
   cmd->add_option("--solver", args->solver,
                   "The run: SOLVER[:KEY=VALUE]... (see `clothcmp solvers`), e.g. "
                   "mycloth:integrator=xpbd")
       ->capture_default_str();
   cmd->add_option("--frames", args->frames,
                   "Frames stored in states.bin: all (default), last, or frame numbers");
-  cmd->add_flag("--obj-sequence", args->obj_sequence, "Also write obj/frame_NNNN.obj for every frame");
+  cmd->add_flag("--obj-sequence", args->obj_sequence,
+                "Also write obj/frame_NNNN.obj for every frame");
   cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar or summary");
   return {cmd, [args, &flags] { return run(*args, flags); }};
 }
