@@ -7,6 +7,9 @@ namespace {
 
 using nlohmann::json;
 
+constexpr const char* kLabelRule =
+    "expected 1 to 120 characters of A-Z a-z 0-9 . _ - + =, not starting with . or -";
+
 [[noreturn]] void fail(const std::string& origin, const std::string& what) {
   throw BadInput(origin + ": " + what);
 }
@@ -38,8 +41,13 @@ void add_override(json& patch, const std::string& pointer, json value, const std
   }
 }
 
+// A value as typed: text as itself when it reads back as the same text, else as JSON.
 std::string value_text(const json& value) {
-  return value.is_string() ? value.get<std::string>() : value.dump();
+  if (!value.is_string()) return value.dump();
+  const std::string& text = value.get_ref<const std::string&>();
+  const bool plain = !text.empty() && value_of(text) == value &&
+                     text.find_first_of(":\"[]{}") == std::string::npos;
+  return plain ? text : value.dump();
 }
 
 // The patch's leaves as (path, value) in key order, paths written /a/b.
@@ -55,51 +63,63 @@ void leaves(const json& patch, const std::string& prefix,
   }
 }
 
+// Splits at the ':' that are outside JSON strings, arrays and objects.
+std::vector<std::string> split_parts(const std::string& text) {
+  std::vector<std::string> parts(1);
+  int depth = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\' && i + 1 < text.size()) {
+        parts.back() += c;
+        parts.back() += text[++i];
+        continue;
+      }
+      if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      ++depth;
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    } else if (c == ':' && depth == 0) {
+      parts.emplace_back();
+      continue;
+    }
+    parts.back() += c;
+  }
+  return parts;
+}
+
 }  // namespace
 
 RunSpec parse_run_spec(const std::string& text, const std::string& origin) {
   RunSpec spec;
   spec.origin = origin;
-  std::size_t begin = 0;
-  bool first = true;
-  while (begin <= text.size()) {
-    std::size_t end = text.find(':', begin);
-    // A JSON value may hold ':' (a quoted string); an option ends at the next ':KEY='.
-    if (!first) {
-      while (end != std::string::npos) {
-        const std::size_t eq = text.find('=', end + 1);
-        const std::size_t next = text.find(':', end + 1);
-        if (eq != std::string::npos && (next == std::string::npos || eq < next)) break;
-        end = text.find(':', end + 1);
-      }
+  const std::vector<std::string> parts = split_parts(text);
+  spec.solver = parts.front();
+  if (spec.solver.empty()) fail(origin, "\"" + text + "\": expected SOLVER[:KEY=VALUE]...");
+  bool labelled = false;
+  for (std::size_t i = 1; i < parts.size(); ++i) {
+    const std::string& part = parts[i];
+    const std::size_t eq = part.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      fail(origin, "\"" + part + "\" in \"" + text + "\": expected KEY=VALUE");
     }
-    const std::string part = text.substr(begin, end == std::string::npos ? end : end - begin);
-    if (first) {
-      if (part.empty()) fail(origin, "\"" + text + "\": expected SOLVER[:KEY=VALUE]...");
-      spec.solver = part;
-      first = false;
+    const std::string key = part.substr(0, eq);
+    const std::string value = part.substr(eq + 1);
+    if (key == "label") {
+      spec.label = value;
+      labelled = true;
+    } else if (key.front() == '/') {
+      add_override(spec.scene_patch, key, value_of(value), origin);
     } else {
-      const std::size_t eq = part.find('=');
-      if (eq == std::string::npos || eq == 0) {
-        fail(origin, "\"" + part + "\" in \"" + text + "\": expected KEY=VALUE");
-      }
-      const std::string key = part.substr(0, eq);
-      const std::string value = part.substr(eq + 1);
-      if (key == "label") {
-        spec.label = value;
-      } else if (key.front() == '/') {
-        add_override(spec.scene_patch, key, value_of(value), origin);
-      } else {
-        spec.options.emplace_back(key, value_of(value));
-      }
+      spec.options.emplace_back(key, value_of(value));
     }
-    if (end == std::string::npos) break;
-    begin = end + 1;
   }
-  if (!spec.label.empty() && !valid_label(spec.label)) {
-    fail(origin, "label \"" + spec.label +
-                     "\": expected 1 to 120 characters of A-Z a-z 0-9 . _ - + = :, not "
-                     "starting with . or -");
+  if (labelled && !valid_label(spec.label)) {
+    fail(origin, "label \"" + spec.label + "\": " + kLabelRule);
   }
   return spec;
 }
@@ -130,10 +150,8 @@ RunSpec run_spec_from_json(const json& entry, const std::string& origin) {
     }
   }
   if (spec.solver.empty()) fail(origin + "/solver", "expected the solver's name");
-  if (!spec.label.empty() && !valid_label(spec.label)) {
-    fail(origin + "/label",
-         "expected 1 to 120 characters of A-Z a-z 0-9 . _ - + = :, not "
-         "starting with . or -");
+  if (entry.contains("label") && !valid_label(spec.label)) {
+    fail(origin + "/label", "label \"" + spec.label + "\": " + kLabelRule);
   }
   return spec;
 }
@@ -175,7 +193,7 @@ bool valid_label(const std::string& label) {
   }
   for (const char c : label) {
     const bool plain = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                       c == '.' || c == '_' || c == '-' || c == '+' || c == '=' || c == ':';
+                       c == '.' || c == '_' || c == '-' || c == '+' || c == '=';
     if (!plain) return false;
   }
   return true;

@@ -4,7 +4,7 @@
 // summary and every table, plot legend and CSV row.
 //
 // Command-line form (one per run, runs separated by commas):
-//   SOLVER[:KEY=VALUE]...
+//   SOLVER[:KEY=VALUE]...   (a VALUE may hold ":" inside a JSON string, array or object)
 //   mycloth:integrator=implicit_euler:steps_per_frame=3
 //   bullet-deformable:substeps_per_frame=120:label=deformable-fine
 //   mycloth:/cloth/ks=50000          a KEY starting with / overrides that scene value
@@ -43,7 +43,7 @@ std::string automatic_label(const RunSpec& spec);
 std::string to_text(const RunSpec& spec);
 
 // True when `label` is usable as a run's name and directory: 1 to 120 characters of
-// A-Z a-z 0-9 . _ - + = : and not starting with '.' or '-'.
+// A-Z a-z 0-9 . _ - + = and not starting with '.' or '-' (automatic labels also hold ':').
 bool valid_label(const std::string& label);
 
 }  // namespace clothcmp

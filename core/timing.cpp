@@ -10,7 +10,7 @@ int steps_in_interval(double interval, double dt) {
     return 0;
   }
   const double ratio = interval / dt;
-  if (!(ratio >= 0.5 && ratio < static_cast<double>(INT_MAX))) return 0;
+  if (!(ratio >= 0.5 && ratio <= static_cast<double>(INT_MAX))) return 0;
   const long long steps = std::llround(ratio);
   const bool divides =
       std::abs(static_cast<double>(steps) * dt - interval) <= kStepDivideTolerance * interval;

@@ -25,15 +25,21 @@ void step(const Model& model, const Setup& setup, State& state) {
       integrate_xpbd(model, setup, state);
       break;
   }
-  if (state.failure.failed) return;  // the integrator's own reason stands
-  if (options.self_collision) self_collide(model, options, state);
-  if (!model.spheres.empty() || !model.planes.empty()) collide(model, setup, state);
-  if (options.deformation_cap) limit_deformation(model, setup, state);
-  if (has_velocity_state(options.integrator)) update_velocities(model, setup, state);
+  if (options.self_collision && !state.failure.failed) self_collide(model, options, state);
+  if (!state.failure.failed) {
+    if (!model.spheres.empty() || !model.planes.empty()) collide(model, setup, state);
+    if (options.deformation_cap) limit_deformation(model, setup, state);
+    if (has_velocity_state(options.integrator)) update_velocities(model, setup, state);
+  }
 
   state.step_count += 1;
   state.time = static_cast<double>(state.step_count) * setup.dt;
-  check_finite(model, state);
+  // A failure is dated at the end of the step it happened in, whichever stage found it.
+  if (state.failure.failed) {
+    state.failure.time = state.time;
+  } else {
+    check_finite(model, state);
+  }
 }
 
 }  // namespace mycloth

@@ -3,12 +3,12 @@
 // message must name and a fragment of what it must say was expected. Read by scene_test
 // (the library) and cli_scene_test (the clothcmp command); every file of the directory is
 // in the table (scene_test checks).
+#include <gtest/gtest.h>
+
 #include <cctype>
 #include <filesystem>
 #include <ostream>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace clothcmp::testing_data {
 

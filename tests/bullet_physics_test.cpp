@@ -22,8 +22,9 @@ using clothcmp::Vec3;
 constexpr double kG = 9.8;
 const Path kPaths[] = {Path::classic, Path::deformable};
 
-// A Model of free points (no springs), at the CS184 time step unless told.
-Model points(const std::vector<Vec3>& x, double mass, double damping_percent) {
+// A Model of free points (no springs). Bullet's step and damping come from the scene
+// (scene_with_damping below): CS184's step, 1/2700 s, unless told.
+Model points(const std::vector<Vec3>& x, double mass) {
   Model m;
   m.nw = static_cast<int>(x.size());
   m.nh = 1;
@@ -34,16 +35,21 @@ Model points(const std::vector<Vec3>& x, double mass, double damping_percent) {
   m.kind_enabled = {true, true, true};
   m.kind_stiffness = {0.0, 0.0, 0.0};
   m.gravity = Vec3(0.0, -kG, 0.0);
-  m.damping_percent = damping_percent;
   m.frame_interval = 1.0 / 90.0;
-  m.steps_per_frame = 30;
-  m.dt = m.frame_interval / m.steps_per_frame;
   return m;
+}
+
+// The default scene (90 frames per second, 30 steps per frame) with CS184's percent
+// damping per step.
+SceneDef scene_with_damping(double damping_percent) {
+  SceneDef scene;
+  scene.cloth.damping = damping_percent;
+  return scene;
 }
 
 // Vertex 0 pinned at the origin, vertex 1 hanging `rest` below it on a spring of ks.
 Model hanging_spring(double mass, double ks, double rest) {
-  Model m = points({Vec3(0.0, 0.0, 0.0), Vec3(0.0, -rest, 0.0)}, mass, 0.2);
+  Model m = points({Vec3(0.0, 0.0, 0.0), Vec3(0.0, -rest, 0.0)}, mass);
   m.pinned[0] = 1;
   m.inverse_mass[0] = 0.0;
   m.pinned_indices = {0};
@@ -81,7 +87,7 @@ TEST_P(BulletPhysics, HangingSpringStretchesByMgOverKs) {
     int substeps;  // 0: the scene's dt
   };
   for (const Case c : {Case{4, 0}, Case{1, 0}, Case{10, 0}, Case{4, 10}}) {
-    SceneDef scene;
+    SceneDef scene = scene_with_damping(0.2);
     scene.bullet.position_iterations = c.iterations;
     if (c.substeps > 0) scene.bullet.substeps_per_frame = c.substeps;
     auto solver = bullet_ref::make_solver(GetParam(), model, scene);
@@ -97,8 +103,8 @@ TEST_P(BulletPhysics, HangingSpringStretchesByMgOverKs) {
 // Undamped free fall from rest: symplectic Euler gives y = -g t^2 / 2 - g h t / 2, so the
 // stated tolerance against the parabola is g h t (first order in the step h).
 TEST_P(BulletPhysics, FreeFallFollowsTheParabola) {
-  const Model model = points({Vec3(0.3, 2.0, -0.1), Vec3(1.0, 5.0, 2.0)}, 0.06, 0.0);
-  SceneDef scene;
+  const Model model = points({Vec3(0.3, 2.0, -0.1), Vec3(1.0, 5.0, 2.0)}, 0.06);
+  const SceneDef scene = scene_with_damping(0.0);
   auto solver = bullet_ref::make_solver(GetParam(), model, scene);
   const double t = 1.0;
   run(*solver, t);
@@ -121,10 +127,11 @@ TEST_P(BulletPhysics, FreeFallFollowsTheParabola) {
 // 1e-7 m); the deformable path damps gravity's increment too (drag after forces), a
 // relative difference of d, so 0.5 % of the fall.
 TEST_P(BulletPhysics, DampedFallMatchesCs184Verlet) {
-  const Model model = points({Vec3(0.0, 1.0, 0.0)}, 0.06, 0.2);
-  SceneDef scene;
+  const Model model = points({Vec3(0.0, 1.0, 0.0)}, 0.06);
+  const SceneDef scene = scene_with_damping(0.2);
   auto solver = bullet_ref::make_solver(GetParam(), model, scene);
-  const double d = model.damping_percent / 100.0, h = model.dt;
+  const double d = scene.cloth.damping / 100.0, h = scene.step_dt();
+  ASSERT_EQ(solver->dt(), h);
   double y = 1.0, y_prev = 1.0;
   const int steps = 2700;
   for (int i = 0; i < steps; ++i) {
@@ -157,8 +164,8 @@ TEST_P(BulletPhysics, PinnedVerticesStayPut) {
 }
 
 TEST_P(BulletPhysics, NameAndSettings) {
-  const Model model = points({Vec3::Zero()}, 1.0, 0.2);
-  SceneDef scene;
+  const Model model = points({Vec3::Zero()}, 1.0);
+  const SceneDef scene = scene_with_damping(0.2);
   auto solver = bullet_ref::make_solver(GetParam(), model, scene);
   EXPECT_EQ(solver->name(), path_name());
   const nlohmann::json s = solver->settings();
@@ -169,8 +176,8 @@ TEST_P(BulletPhysics, NameAndSettings) {
 
 // A Bullet step that does not divide the frame interval is refused, not rounded.
 TEST_P(BulletPhysics, RejectsAStepNotDividingTheFrame) {
-  const Model model = points({Vec3::Zero()}, 1.0, 0.2);
-  SceneDef scene;
+  const Model model = points({Vec3::Zero()}, 1.0);
+  SceneDef scene = scene_with_damping(0.2);
   scene.bullet.dt = 1.0 / 1000.0;
   EXPECT_THROW(bullet_ref::make_solver(GetParam(), model, scene), clothcmp::SceneError);
 }

@@ -52,7 +52,8 @@ TEST(BlockedCap, SoftPinnedClothMatchesThePlainLoopBitForBit) {
 }
 
 TEST(BlockedCap, OddGridsMatchThePlainLoopBitForBit) {
-  for (const auto& [nw, nh] : {std::pair{3, 7}, std::pair{17, 5}, std::pair{2, 40}, std::pair{40, 2}}) {
+  for (const auto& [nw, nh] :
+       {std::pair{3, 7}, std::pair{17, 5}, std::pair{2, 40}, std::pair{40, 2}}) {
     SceneDef scene = scene_named("cs184/pinned4.json");
     scene.cloth.num_width_points = nw;
     scene.cloth.num_height_points = nh;
