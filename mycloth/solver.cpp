@@ -150,6 +150,8 @@ class MyClothSolver final : public clothcmp::Solver {
       j["newton_iterations"] = o.newton_iterations;
       j["newton_tolerance"] = o.newton_tolerance;
       j["linear_solver"] = o.linear_solver == LinearSolver::cholesky ? "cholesky" : "cg";
+      j["cg_iterations"] = o.cg_iterations;
+      j["cg_tolerance"] = o.cg_tolerance;
     }
     if (o.integrator == Integrator::xpbd) j["xpbd_iterations"] = o.xpbd_iterations;
     return j;
