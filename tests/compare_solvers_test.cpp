@@ -52,7 +52,9 @@ TEST(SolverRegistry, DefaultsComeFromTheSceneAndLieInTheirRanges) {
             const double x = v.get<double>();
             EXPECT_GE(x, o.min) << entry.name << " " << o.name;
             EXPECT_LE(x, o.max) << entry.name << " " << o.name;
-            if (o.min_open) EXPECT_GT(x, o.min) << o.name;
+            if (o.min_open) {
+              EXPECT_GT(x, o.min) << o.name;
+            }
             break;
           }
         }
