@@ -192,7 +192,7 @@ TEST(Render, ShadingModesDiffer) {
       EXPECT_GT(count_differences(images[i], images[j]), kWidth * kHeight / 20) << i << " " << j;
     }
   }
-  EXPECT_THROW(parse_shading("toon"), std::invalid_argument);
+  EXPECT_THROW(parse_shading("toon"), clothcmp::BadInput);
 }
 
 TEST(Render, UserTextureColoursTheCloth) {
