@@ -63,8 +63,9 @@ void leaves(const json& patch, const std::string& prefix,
   }
 }
 
-// Splits at the ':' that are outside JSON strings, arrays and objects.
-std::vector<std::string> split_parts(const std::string& text) {
+}  // namespace
+
+std::vector<std::string> split_outside_json(const std::string& text, char separator) {
   std::vector<std::string> parts(1);
   int depth = 0;
   bool in_string = false;
@@ -83,7 +84,7 @@ std::vector<std::string> split_parts(const std::string& text) {
       ++depth;
     } else if ((c == ']' || c == '}') && depth > 0) {
       --depth;
-    } else if (c == ':' && depth == 0) {
+    } else if (c == separator && depth == 0) {
       parts.emplace_back();
       continue;
     }
@@ -92,12 +93,10 @@ std::vector<std::string> split_parts(const std::string& text) {
   return parts;
 }
 
-}  // namespace
-
 RunSpec parse_run_spec(const std::string& text, const std::string& origin) {
   RunSpec spec;
   spec.origin = origin;
-  const std::vector<std::string> parts = split_parts(text);
+  const std::vector<std::string> parts = split_outside_json(text, ':');
   spec.solver = parts.front();
   if (spec.solver.empty()) fail(origin, "\"" + text + "\": expected SOLVER[:KEY=VALUE]...");
   bool labelled = false;

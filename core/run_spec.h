@@ -27,6 +27,10 @@ struct RunSpec {
   std::string origin;  // where it was written, for messages: "--solvers" or "FILE: /compare/runs/1"
 };
 
+// Splits at each `separator` outside JSON strings, arrays and objects (runs at ',', a run's
+// parts at ':').
+std::vector<std::string> split_outside_json(const std::string& text, char separator);
+
 // Parses one command-line form. Throws BadInput naming `origin`.
 RunSpec parse_run_spec(const std::string& text, const std::string& origin);
 

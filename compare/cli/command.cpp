@@ -30,44 +30,13 @@ int guarded(const std::function<int()>& body) {
   return kFailed;
 }
 
-std::vector<std::string> split_runs(const std::string& text) {
-  std::vector<std::string> parts;
-  std::string current;
-  int depth = 0;
-  bool in_string = false;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (in_string) {
-      if (c == '\\' && i + 1 < text.size()) {
-        current += c;
-        current += text[++i];
-        continue;
-      }
-      if (c == '"') in_string = false;
-    } else if (c == '"') {
-      in_string = true;
-    } else if (c == '[' || c == '{') {
-      ++depth;
-    } else if ((c == ']' || c == '}') && depth > 0) {
-      --depth;
-    } else if (c == ',' && depth == 0) {
-      parts.push_back(current);
-      current.clear();
-      continue;
-    }
-    current += c;
-  }
-  parts.push_back(current);
-  return parts;
-}
-
 std::vector<RunSpec> requested_runs(const std::vector<std::string>& solvers_flag,
                                     const SceneDef& scene,
                                     const std::vector<std::string>& fallback) {
   std::vector<RunSpec> specs;
   if (!solvers_flag.empty()) {
     for (const std::string& value : solvers_flag) {
-      for (const std::string& text : split_runs(value)) {
+      for (const std::string& text : split_outside_json(value, ',')) {
         specs.push_back(parse_run_spec(text, "--solvers"));
       }
     }

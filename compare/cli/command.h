@@ -40,10 +40,6 @@ int guarded(const std::function<int()>& body);
 // Prints "clothcmp: error: MESSAGE" (one line) and returns kBadInput.
 int bad_input(const std::string& message);
 
-// Splits a --solvers value at the commas that separate runs (not those inside a JSON
-// array, object or string of an option value).
-std::vector<std::string> split_runs(const std::string& text);
-
 // The runs a command was asked for: the --solvers texts when given, else the scene's
 // compare.runs, else `fallback`. Throws BadInput.
 std::vector<RunSpec> requested_runs(const std::vector<std::string>& solvers_flag,
