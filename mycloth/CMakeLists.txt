@@ -18,4 +18,15 @@ target_compile_options(mycloth PRIVATE -fno-math-errno)
 # -ffp-contract=off and no -ffast-math the compiler neither fuses nor reorders sums.
 if(CLOTHCMP_NATIVE)
   target_compile_options(mycloth PRIVATE -march=native)
+  # The explicit stages' loops are bound by the divider (sqrt and division), whose
+  # throughput per double is twice as high on 512-bit vectors as on 256-bit ones on this
+  # machine (bench/step_bench.cpp measures it). GCC's tuning for AMD would choose 256 bits.
+  set_source_files_properties(forces.cpp integrate.cpp symplectic_euler.cpp constraints.cpp
+    self_collision.cpp check.cpp PROPERTIES COMPILE_OPTIONS "-mprefer-vector-width=512")
+  # GCC (12 here) takes the _mm512_undefined_pd() inside its own AVX-512 intrinsics for
+  # an uninitialised variable.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    set_property(SOURCE forces.cpp integrate.cpp symplectic_euler.cpp constraints.cpp
+      self_collision.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-maybe-uninitialized)
+  endif()
 endif()

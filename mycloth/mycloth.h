@@ -52,7 +52,10 @@ struct Options {
   double newton_tolerance = 1e-6;    // stop when |residual| <= tolerance * |m g dt| per vertex
   LinearSolver linear_solver = LinearSolver::conjugate_gradient;
   int cg_iterations = 200;           // at most, per linear solve
-  double cg_tolerance = 1e-6;        // relative residual of each linear solve
+  // Relative residual of each linear solve. Loose by design: Newton iterates on, and at
+  // 50x50, dt 1/90 the 1 s drape moves 21 mm from a converged solve at 0.1 against 19 mm
+  // at 1e-6, while halving dt moves it 54 mm; 0.1 costs 1.45 ms a step, 1e-6 7.5 ms.
+  double cg_tolerance = 0.1;
 
   // xpbd: constraint passes per step (each step is one XPBD substep).
   int xpbd_iterations = 1;
@@ -96,6 +99,7 @@ struct ImplicitEulerSetup;      // implicit_euler.cpp
 struct ImplicitEulerWorkspace;  // implicit_euler.cpp
 struct XpbdSetup;               // xpbd.cpp
 struct XpbdWorkspace;           // xpbd.cpp
+struct StageScratch;            // stage_scratch.h: buffers of the force, cap and hash stages
 
 // Read-only data of a mycloth run, derived once from the Model and the options; any
 // number of States can share it.
@@ -119,16 +123,16 @@ std::shared_ptr<const XpbdSetup> make_xpbd_setup(const Model& model, const Optio
 // Work counters of a run, for summaries and benchmarks (cumulative over the run).
 struct StepCounters {
   std::int64_t newton_iterations = 0;  // implicit_euler
-  std::int64_t linear_iterations = 0;  // implicit_euler: conjugate gradient iterations
+  std::int64_t linear_iterations = 0;  // implicit_euler: CG iterations (cholesky: 1 per solve)
   std::int64_t cap_corrections = 0;    // springs the deformation cap shortened
 };
 
 // Reusable buffers of the spatial hash; sized once, never reallocated in a step.
 struct SpatialHashScratch {
   std::vector<std::uint64_t> keys;        // per vertex: packed integer box coordinates
-  std::vector<std::int32_t> order;        // vertex indices sorted by (key, index)
-  std::vector<std::int32_t> bucket_begin;  // per vertex: first slot of its box in `order`
-  std::vector<std::int32_t> bucket_end;    // per vertex: one past the last slot
+  std::vector<std::int32_t> order;        // vertex indices by box, each box's in index order
+  std::vector<std::int32_t> bucket_begin;  // unused (boxes are in State::scratch)
+  std::vector<std::int32_t> bucket_end;    // unused
 };
 
 // The mutable state of one run. Arrays have one entry per vertex.
@@ -145,6 +149,7 @@ struct State {
   SpatialHashScratch hash;
   std::shared_ptr<ImplicitEulerWorkspace> implicit_euler;  // scratch; never shared by threads
   std::shared_ptr<XpbdWorkspace> xpbd;                     // scratch; never shared by threads
+  std::shared_ptr<StageScratch> scratch;  // made on first use; never shared by threads
   StepCounters counters;
   double time = 0.0;  // s
   std::int64_t step_count = 0;
