@@ -22,11 +22,11 @@ if(CLOTHCMP_NATIVE)
   # throughput per double is twice as high on 512-bit vectors as on 256-bit ones on this
   # machine (bench/step_bench.cpp measures it). GCC's tuning for AMD would choose 256 bits.
   set_source_files_properties(forces.cpp integrate.cpp symplectic_euler.cpp constraints.cpp
-    self_collision.cpp check.cpp PROPERTIES COMPILE_OPTIONS "-mprefer-vector-width=512")
+    self_collision.cpp collide.cpp check.cpp PROPERTIES COMPILE_OPTIONS "-mprefer-vector-width=512")
   # GCC (12 here) takes the _mm512_undefined_pd() inside its own AVX-512 intrinsics for
   # an uninitialised variable.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     set_property(SOURCE forces.cpp integrate.cpp symplectic_euler.cpp constraints.cpp
-      self_collision.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-maybe-uninitialized)
+      self_collision.cpp collide.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-maybe-uninitialized)
   endif()
 endif()

@@ -29,8 +29,8 @@ enum class LinearSolver { conjugate_gradient, cholesky };
 // from the scene: its step, its damping and friction laws, its `mycloth` section.
 struct Options {
   Integrator integrator = Integrator::verlet;
-  int steps_per_frame = 30;        // the step is the frame interval / steps_per_frame
-  double dt = 1.0 / 2700.0;        // s, derived: frame interval / steps_per_frame
+  int steps_per_frame = 30;  // the step is the frame interval / steps_per_frame
+  double dt = 1.0 / 2700.0;  // s, derived: frame interval / steps_per_frame
 
   // Velocity damping. per_step: CS184's, the Verlet velocity term loses damping_percent
   // per cent at every step. per_second: velocity decays as exp(-damping_rate t), a linear
@@ -48,10 +48,10 @@ struct Options {
   double friction_reference_dt = 1.0 / 2700.0;  // s, the scene's step
 
   // implicit_euler: Newton iterations on backward Euler (Baraff and Witkin 1998).
-  int newton_iterations = 4;         // at most, per step
-  double newton_tolerance = 1e-6;    // stop when |residual| <= tolerance * |m g dt| per vertex
+  int newton_iterations = 4;       // at most, per step
+  double newton_tolerance = 1e-6;  // stop when |residual| <= tolerance * |m g dt| per vertex
   LinearSolver linear_solver = LinearSolver::conjugate_gradient;
-  int cg_iterations = 200;           // at most, per linear solve
+  int cg_iterations = 200;  // at most, per linear solve
   // Relative residual of each linear solve. Loose by design: Newton iterates on, and at
   // 50x50, dt 1/90 the 1 s drape moves 21 mm from a converged solve at 0.1 against 19 mm
   // at 1e-6, while halving dt moves it 54 mm; 0.1 costs 1.45 ms a step, 1e-6 7.5 ms.
@@ -75,7 +75,7 @@ struct ForceBatch {
   int x_begin = 0;
   int x_end = 0;
   int y_begin = 0;
-  double stiffness = 0.0;            // N/m
+  double stiffness = 0.0;           // N/m
   std::vector<double> rest_length;  // m, row-major over the batch's points
 };
 
@@ -89,7 +89,8 @@ struct CapLayout {
   // Per direction and vertex: squared length a spring may safely have (m^2), +inf where
   // the vertex has no spring in that direction.
   std::array<std::vector<double>, kDirections> limit_squared;
-  std::vector<std::size_t> first_spring;  // per vertex (and one past): its springs in Model::springs
+  std::vector<std::size_t>
+      first_spring;  // per vertex (and one past): its springs in Model::springs
 };
 CapLayout make_cap_layout(const Model& model, double max_ratio);
 
@@ -110,8 +111,8 @@ struct Setup {
   // Per collider: the factor (1 - friction) of CS184's contact rule at this step.
   std::vector<double> sphere_keep;
   std::vector<double> plane_keep;
-  std::vector<ForceBatch> force_batches;  // enabled spring kinds only
-  CapLayout cap;                          // when the deformation cap is on
+  std::vector<ForceBatch> force_batches;                     // enabled spring kinds only
+  CapLayout cap;                                             // when the deformation cap is on
   std::shared_ptr<const ImplicitEulerSetup> implicit_euler;  // integrator implicit_euler
   std::shared_ptr<const XpbdSetup> xpbd;                     // integrator xpbd
 };
@@ -129,8 +130,8 @@ struct StepCounters {
 
 // Reusable buffers of the spatial hash; sized once, never reallocated in a step.
 struct SpatialHashScratch {
-  std::vector<std::uint64_t> keys;        // per vertex: packed integer box coordinates
-  std::vector<std::int32_t> order;        // vertex indices by box, each box's in index order
+  std::vector<std::uint64_t> keys;         // per vertex: packed integer box coordinates
+  std::vector<std::int32_t> order;         // vertex indices by box, each box's in index order
   std::vector<std::int32_t> bucket_begin;  // unused (boxes are in State::scratch)
   std::vector<std::int32_t> bucket_end;    // unused
 };
@@ -144,8 +145,8 @@ struct State {
   // m, positions as the integrator left them, before collisions and the cap (velocity
   // integrators only): a vertex those stages moved gets v = (x - x_prev) / dt.
   std::vector<Vec3> predicted_position;
-  std::vector<Vec3> force;              // N, scratch of the force stage
-  std::vector<Vec3> row_force;          // N, scratch: one batch row's spring forces (nw)
+  std::vector<Vec3> force;      // N, scratch of the force stage
+  std::vector<Vec3> row_force;  // N, scratch: one batch row's spring forces (nw)
   SpatialHashScratch hash;
   std::shared_ptr<ImplicitEulerWorkspace> implicit_euler;  // scratch; never shared by threads
   std::shared_ptr<XpbdWorkspace> xpbd;                     // scratch; never shared by threads
@@ -170,20 +171,19 @@ void integrate_verlet(const Model& model, const Setup& setup, State& state);  //
 void integrate_symplectic_euler(const Model& model, const Setup& setup,
                                 State& state);  // symplectic_euler.cpp
 void integrate_implicit_euler(const Model& model, const Setup& setup,
-                              State& state);                                  // implicit_euler.cpp
-void integrate_xpbd(const Model& model, const Setup& setup, State& state);    // xpbd.cpp
-void self_collide(const Model& model, const Options& options, State& state);  // self_collision.cpp
-void collide(const Model& model, const Setup& setup, State& state);           // collide.cpp
+                              State& state);                                   // implicit_euler.cpp
+void integrate_xpbd(const Model& model, const Setup& setup, State& state);     // xpbd.cpp
+void self_collide(const Model& model, const Options& options, State& state);   // self_collision.cpp
+void collide(const Model& model, const Setup& setup, State& state);            // collide.cpp
 void limit_deformation(const Model& model, const Setup& setup, State& state);  // constraints.cpp
 // Velocity integrators: velocities of the vertices that collisions or the cap moved
 // (xpbd: of every vertex) from their positions, v = (x - x_prev) / dt (integrate.cpp).
 void update_velocities(const Model& model, const Setup& setup, State& state);
-bool check_finite(const Model& model, State& state);                      // check.cpp
+bool check_finite(const Model& model, State& state);  // check.cpp
 
 // Elastic (spring) forces alone, added into `force`: minus the gradient of
 // clothcmp::elastic_energy. Used by the force stage and by tests.
-void add_spring_forces(const Model& model, std::span<const Vec3> position,
-                       std::span<Vec3> force);
+void add_spring_forces(const Model& model, std::span<const Vec3> position, std::span<Vec3> force);
 
 // CS184's deformation cap as a plain loop over every spring; the stage above gives the
 // same result faster. Used by tests and as its definition.
