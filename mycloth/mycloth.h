@@ -132,8 +132,6 @@ struct StepCounters {
 struct SpatialHashScratch {
   std::vector<std::uint64_t> keys;         // per vertex: packed integer box coordinates
   std::vector<std::int32_t> order;         // vertex indices by box, each box's in index order
-  std::vector<std::int32_t> bucket_begin;  // unused (boxes are in State::scratch)
-  std::vector<std::int32_t> bucket_end;    // unused
 };
 
 // The mutable state of one run. Arrays have one entry per vertex.

@@ -102,8 +102,6 @@ State make_state(const Model& model, const Options& options) {
   if (!options.self_collision) return state;
   state.hash.keys.assign(n, 0);
   state.hash.order.assign(n, 0);
-  state.hash.bucket_begin.assign(n, 0);
-  state.hash.bucket_end.assign(n, 0);
   return state;
 }
 
