@@ -130,8 +130,8 @@ struct StepCounters {
 
 // Reusable buffers of the spatial hash; sized once, never reallocated in a step.
 struct SpatialHashScratch {
-  std::vector<std::uint64_t> keys;         // per vertex: packed integer box coordinates
-  std::vector<std::int32_t> order;         // vertex indices by box, each box's in index order
+  std::vector<std::uint64_t> keys;  // per vertex: packed integer box coordinates
+  std::vector<std::int32_t> order;  // vertex indices by box, each box's in index order
 };
 
 // The mutable state of one run. Arrays have one entry per vertex.
