@@ -551,17 +551,13 @@ int planar(const ImplicitEulerSetup& ie, int i, int c) { return ie.padding + c *
 }  // namespace
 
 std::shared_ptr<const ImplicitEulerSetup> make_implicit_euler_setup(const Model& model,
-                                                                    const Options& options) {
+                                                                    const Setup& forces) {
   auto ie = std::make_shared<ImplicitEulerSetup>();
   const int n = model.vertex_count();
   ie->n = n;
-  ie->dt = options.dt;
-  // The force stage's batches, so that both sum the same springs: make_setup for another
-  // integrator and without the deformation cap builds them, and the damping law's factor.
-  Options plain = options;
-  plain.integrator = Integrator::symplectic_euler;
-  plain.deformation_cap = false;
-  const Setup forces = make_setup(model, plain);
+  ie->dt = forces.dt;
+  // The force stage's batches (so that both sum the same springs) and the damping law's
+  // factor come from the Setup being built.
   // Drag -c M v with exp(-c dt) = the law's factor per step (see integrate_implicit_euler).
   ie->drag_dt = -std::log(std::max(forces.velocity_keep, std::numeric_limits<double>::min()));
   for (const ForceBatch& batch : forces.force_batches) {
@@ -602,6 +598,7 @@ std::shared_ptr<const ImplicitEulerSetup> make_implicit_euler_setup(const Model&
   // Newton target compares the residual's norm with it (both over all vertices, so it is
   // also the ratio of their root mean squares per vertex). Without gravity the target is
   // 0 and Newton always runs its maximum.
+  const Options& options = forces.options;
   ie->newton_target =
       options.newton_tolerance * std::sqrt(mass2) * model.gravity.norm() * options.dt;
   if (options.linear_solver == LinearSolver::cholesky) make_pattern(model, *ie);

@@ -117,8 +117,9 @@ struct Setup {
   std::shared_ptr<const XpbdSetup> xpbd;                     // integrator xpbd
 };
 Setup make_setup(const Model& model, const Options& options);
+// From a Setup whose dt, velocity_keep and force_batches are already made.
 std::shared_ptr<const ImplicitEulerSetup> make_implicit_euler_setup(const Model& model,
-                                                                    const Options& options);
+                                                                    const Setup& setup);
 std::shared_ptr<const XpbdSetup> make_xpbd_setup(const Model& model, const Options& options);
 
 // Work counters of a run, for summaries and benchmarks (cumulative over the run).

@@ -82,7 +82,7 @@ Setup make_setup(const Model& model, const Options& options) {
   }
   if (options.deformation_cap) setup.cap = make_cap_layout(model, options.deformation_cap_ratio);
   if (options.integrator == Integrator::implicit_euler) {
-    setup.implicit_euler = make_implicit_euler_setup(model, options);
+    setup.implicit_euler = make_implicit_euler_setup(model, setup);
   }
   if (options.integrator == Integrator::xpbd) setup.xpbd = make_xpbd_setup(model, options);
   return setup;
