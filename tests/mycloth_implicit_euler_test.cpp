@@ -16,6 +16,7 @@
 #include "core/run_files.h"
 #include "core/scene.h"
 #include "mycloth/mycloth.h"
+#include "tests/oscillating_cloth.h"
 
 namespace {
 
@@ -64,22 +65,10 @@ double max_distance(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
   return largest;
 }
 
-// The oscillating cloth: 8 x 8 points over 0.5 m, pinned at two corners and released
-// flat at rest, with no collider, no self-collision, no deformation cap and no damping,
-// so only the springs (ks 5000 N/m) and gravity act and the exact motion is smooth. It
-// swings down like a hammock, its springs ringing (sqrt(k / m) = 92 rad/s, 15 Hz).
-clothcmp::SceneDef oscillating_scene() {
-  clothcmp::SceneDef scene;
-  scene.cloth.width = 0.5;
-  scene.cloth.height = 0.5;
-  scene.cloth.num_width_points = 8;
-  scene.cloth.num_height_points = 8;
-  scene.cloth.damping = 0.0;
-  scene.cloth.pinned = {{0, 0}, {7, 0}};
-  scene.mycloth.deformation_cap = false;
-  scene.mycloth.self_collision = false;
-  return scene;
-}
+// The oscillating cloth of tests/oscillating_cloth.h (its springs ring at
+// sqrt(k / m) = 92 rad/s, 15 Hz).
+using oscillating_cloth::free_fall_scene;
+clothcmp::SceneDef oscillating_scene() { return oscillating_cloth::scene(); }
 
 // Newton solved to convergence: the error is then backward Euler's own, not the solver's.
 mycloth::Options converged(mycloth::Options options) {
@@ -121,20 +110,6 @@ TEST(ImplicitEulerConvergence, FirstOrderOnTheOscillatingCloth) {
   // The method's error, not rounding's nor a broken run's (measured 15.8 mm).
   EXPECT_GT(error[0], 5e-3);
   EXPECT_LT(error[0], 5e-2);
-}
-
-// Every spring kind disabled, no damping, no colliders, no self-collision: every vertex
-// falls on its own. The deformation cap runs but never acts (no spring changes length).
-clothcmp::SceneDef free_fall_scene() {
-  clothcmp::SceneDef scene;
-  scene.cloth.num_width_points = 10;
-  scene.cloth.num_height_points = 10;
-  scene.cloth.enable_structural = false;
-  scene.cloth.enable_shearing = false;
-  scene.cloth.enable_bending = false;
-  scene.cloth.damping = 0.0;
-  scene.mycloth.self_collision = false;
-  return scene;
 }
 
 // Backward Euler with constant acceleration g: v_n = v_{n-1} + g dt = n g dt and

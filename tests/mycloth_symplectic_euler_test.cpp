@@ -26,19 +26,11 @@ clothcmp::SceneDef scene_file(const std::string& name) {
   return clothcmp::load_scene(std::string(CLOTHCMP_SOURCE_DIR) + "/scenes/" + name);
 }
 
-// Every spring kind disabled, no damping, no colliders, no self-collision: every vertex
-// falls on its own. The deformation cap runs but never acts (no spring changes length),
-// so no vertex's velocity is recomputed from its positions.
+// The shared free-fall cloth, integrated by symplectic Euler. The deformation cap never
+// acts, so no vertex's velocity is recomputed from its positions.
 clothcmp::SceneDef free_fall_scene() {
-  clothcmp::SceneDef scene;
-  scene.cloth.num_width_points = 10;
-  scene.cloth.num_height_points = 10;
-  scene.cloth.enable_structural = false;
-  scene.cloth.enable_shearing = false;
-  scene.cloth.enable_bending = false;
-  scene.cloth.damping = 0.0;
+  clothcmp::SceneDef scene = oscillating_cloth::free_fall_scene();
   scene.mycloth.integrator = Integrator::symplectic_euler;
-  scene.mycloth.self_collision = false;
   return scene;
 }
 

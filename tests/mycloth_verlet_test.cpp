@@ -21,20 +21,7 @@ namespace {
 
 using clothcmp::Vec3;
 
-// A cloth with every spring kind disabled, no damping, no colliders, no self-collision:
-// every vertex falls on its own. The deformation cap still runs (as in CS184) but never
-// acts: all vertices fall by exactly the same amounts, so no spring changes length.
-clothcmp::SceneDef free_fall_scene() {
-  clothcmp::SceneDef scene;
-  scene.cloth.num_width_points = 10;
-  scene.cloth.num_height_points = 10;
-  scene.cloth.enable_structural = false;
-  scene.cloth.enable_shearing = false;
-  scene.cloth.enable_bending = false;
-  scene.cloth.damping = 0.0;
-  scene.mycloth.self_collision = false;
-  return scene;
-}
+using oscillating_cloth::free_fall_scene;
 
 TEST(FreeFall, MatchesVerletClosedFormAndParabola) {
   const clothcmp::SceneDef scene = free_fall_scene();

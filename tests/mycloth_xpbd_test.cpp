@@ -114,18 +114,7 @@ TEST(XpbdConvergence, FirstOrderOnTheOscillatingCloth) {
   EXPECT_LT(c.error[0], 1e-3);
 }
 
-// A cloth with every spring kind disabled, no damping, colliders or self-collision.
-clothcmp::SceneDef free_fall_scene() {
-  clothcmp::SceneDef scene;
-  scene.cloth.num_width_points = 10;
-  scene.cloth.num_height_points = 10;
-  scene.cloth.enable_structural = false;
-  scene.cloth.enable_shearing = false;
-  scene.cloth.enable_bending = false;
-  scene.cloth.damping = 0.0;
-  scene.mycloth.self_collision = false;
-  return scene;
-}
+using oscillating_cloth::free_fall_scene;
 
 // 2. Free fall: with no constraint the recurrence is v_n = v_{n-1} + g dt,
 // x_n = x_{n-1} + v_n dt, whose closed form is v_n = n g dt, x_n = x0 + g dt^2 n(n+1)/2.

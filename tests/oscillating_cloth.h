@@ -1,6 +1,7 @@
 #pragma once
 // The oscillating cloth of the integrator tests (mycloth_verlet_test,
-// mycloth_symplectic_euler_test): 8 x 8 points over 0.5 m, pinned at two corners and
+// mycloth_symplectic_euler_test, mycloth_implicit_euler_test, mycloth_xpbd_test), and
+// their free-fall cloth: 8 x 8 points over 0.5 m, pinned at two corners and
 // released flat at rest, with no collider, no self-collision, no deformation cap and no
 // damping, so only the springs (CS184's ks 5000 N/m) and gravity act and the exact motion
 // is smooth. It swings down like a hammock and keeps swinging, about 0.75 periods per
@@ -47,6 +48,21 @@ inline mycloth::Options options(const clothcmp::SceneDef& scene, clothcmp::Integ
 // taylor: x_prev = x0 + a(x0) dt^2 / 2, the Taylor start of a run at rest at t = 0.
 // Velocity integrators start with v = 0 at t = 0 either way.
 enum class Start { cs184, taylor };
+
+// The free-fall cloth of the integrator tests: every spring kind disabled, no damping,
+// colliders or self-collision, so every vertex falls on its own. The deformation cap runs
+// (as in CS184) but never acts: every vertex falls alike, no spring changes length.
+inline clothcmp::SceneDef free_fall_scene() {
+  clothcmp::SceneDef scene;
+  scene.cloth.num_width_points = 10;
+  scene.cloth.num_height_points = 10;
+  scene.cloth.enable_structural = false;
+  scene.cloth.enable_shearing = false;
+  scene.cloth.enable_bending = false;
+  scene.cloth.damping = 0.0;
+  scene.mycloth.self_collision = false;
+  return scene;
+}
 
 // A run of the cloth: model, setup and state together.
 struct Run {
