@@ -106,12 +106,16 @@ SampledRun load_run(const std::filesystem::path& run_dir, const Model& model) {
     throw BadInput(summary_path.string() + ": expected a clothcmp run summary");
   }
   SampledRun run;
-  run.record.solver = summary.value("solver", std::string());
-  run.record.label = summary.value("label", run.record.solver);
-  run.record.spec = summary.value("spec", run.record.solver);
-  run.record.settings = summary.value("settings", nlohmann::json::object());
-  run.record.wall_seconds = summary.value("wall_seconds", 0.0);
-  run.record.steps = summary.value("steps", std::int64_t{0});
+  try {  // a mis-typed field of this untrusted file is bad input, named with the file
+    run.record.solver = summary.value("solver", std::string());
+    run.record.label = summary.value("label", run.record.solver);
+    run.record.spec = summary.value("spec", run.record.solver);
+    run.record.settings = summary.value("settings", nlohmann::json::object());
+    run.record.wall_seconds = summary.value("wall_seconds", 0.0);
+    run.record.steps = summary.value("steps", std::int64_t{0});
+  } catch (const nlohmann::json::exception& error) {
+    throw BadInput(summary_path.string() + ": expected a clothcmp run summary: " + error.what());
+  }
   const std::vector<StoredFrame> frames = read_states(run_dir / "states.bin");
   for (std::size_t k = 0; k < frames.size(); ++k) {
     const StoredFrame& frame = frames[k];

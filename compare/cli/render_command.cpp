@@ -36,8 +36,14 @@ SceneDef scene_of(const RenderArguments& args) {
   const SceneDef scene = load_scene(summary["scene"].get<std::string>());
   RunSpec spec;
   spec.origin = (std::filesystem::path(args.runs.front()) / "summary.json").string();
-  spec.scene_patch = summary.value("scene_overrides", nlohmann::json::object());
-  return scene_with_overrides(scene, spec, summary.value("label", std::string("run")));
+  std::string label = "run";
+  try {  // a mis-typed field of this untrusted file is bad input, named with the file
+    spec.scene_patch = summary.value("scene_overrides", nlohmann::json::object());
+    label = summary.value("label", label);
+  } catch (const nlohmann::json::exception& error) {
+    throw BadInput(spec.origin + ": expected a clothcmp run summary: " + error.what());
+  }
+  return scene_with_overrides(scene, spec, label);
 }
 
 int render(const RenderArguments& args, const GlobalFlags& flags) {
