@@ -164,15 +164,14 @@ std::vector<PairSeries> compare_runs(const Model& model, const std::vector<Sampl
       for (std::size_t r = 1; r < runs.size(); ++r) {
         if (k >= pairs[r - 1].metrics.size()) continue;
         const StateView b{runs[r].positions[k], runs[r].velocities[k]};
+        // A run with its own springs or masses (a scene override) is measured with them.
+        const Model* model_b =
+            runs[r].model && runs[r].model.get() != &model ? runs[r].model.get() : nullptr;
         if (surface_a && finite(runs[r].positions[k])) {
           const SurfaceIndex surface_b(model, b.positions);
-          pairs[r - 1].metrics[k] = pair_metrics(model, a, *surface_a, b, surface_b);
+          pairs[r - 1].metrics[k] = pair_metrics(model, a, *surface_a, b, surface_b, model_b);
         } else {
-          pairs[r - 1].metrics[k] = pair_metrics(model, a, b);  // NaN surface figures
-        }
-        // A run with its own springs (a scene override) is measured with them.
-        if (runs[r].model && runs[r].model.get() != &model) {
-          pairs[r - 1].metrics[k].b = state_metrics(*runs[r].model, b);
+          pairs[r - 1].metrics[k] = pair_metrics(model, a, b, model_b);  // NaN surface figures
         }
       }
     }

@@ -317,25 +317,26 @@ StateMetrics state_metrics(const Model& model, const StateView& state) {
 namespace {
 
 PairMetrics pair_metrics_with(const Model& model, const StateView& a, const StateView& b,
-                              const SurfaceDistance& surface) {
+                              const SurfaceDistance& surface, const Model* model_b) {
   PairMetrics result;
   result.vertex = vertex_distance(a.positions, b.positions);
   result.surface = surface;
   result.a = state_metrics(model, a);
-  result.b = state_metrics(model, b);
+  result.b = state_metrics(model_b ? *model_b : model, b);
   result.centre_offset = (result.a.centre_of_mass - result.b.centre_of_mass).norm();
   return result;
 }
 
 }  // namespace
 
-PairMetrics pair_metrics(const Model& model, const StateView& a, const StateView& b) {
-  return pair_metrics_with(model, a, b, surface_distance(model, a.positions, b.positions));
+PairMetrics pair_metrics(const Model& model, const StateView& a, const StateView& b,
+                         const Model* model_b) {
+  return pair_metrics_with(model, a, b, surface_distance(model, a.positions, b.positions), model_b);
 }
 
 PairMetrics pair_metrics(const Model& model, const StateView& a, const SurfaceIndex& surface_a,
-                         const StateView& b, const SurfaceIndex& surface_b) {
-  return pair_metrics_with(model, a, b, surface_distance(surface_a, surface_b));
+                         const StateView& b, const SurfaceIndex& surface_b, const Model* model_b) {
+  return pair_metrics_with(model, a, b, surface_distance(surface_a, surface_b), model_b);
 }
 
 }  // namespace clothcmp

@@ -137,10 +137,14 @@ struct PairMetrics {
   StateMetrics a;
   StateMetrics b;
 };
-PairMetrics pair_metrics(const Model& model, const StateView& a, const StateView& b);
+// `model_b`: b's own model when a scene override gave it other springs or masses (same
+// mesh); null: both are measured with `model`.
+PairMetrics pair_metrics(const Model& model, const StateView& a, const StateView& b,
+                         const Model* model_b = nullptr);
 // The same with the two surfaces already indexed (built from a.positions and
 // b.positions), so one state's index can serve several pairs. Finite states only.
 PairMetrics pair_metrics(const Model& model, const StateView& a, const SurfaceIndex& surface_a,
-                         const StateView& b, const SurfaceIndex& surface_b);
+                         const StateView& b, const SurfaceIndex& surface_b,
+                         const Model* model_b = nullptr);
 
 }  // namespace clothcmp
