@@ -14,7 +14,7 @@ packages=(
   libbullet-dev libeigen3-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libbenchmark-dev
   libosmesa6-dev libfreetype-dev libpng-dev fonts-dejavu-core libnanoflann-dev
-  ffmpeg chromium
+  ffmpeg chromium parallel
 )
 
 missing=()
