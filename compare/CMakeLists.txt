@@ -4,6 +4,9 @@ add_library(clothcmp_compare STATIC
   run.cpp
   progress.cpp
   compare.cpp
+  refinement.cpp
+  matched.cpp
+  warnings.cpp
   figures.cpp
   render.cpp
   report.cpp

@@ -70,10 +70,22 @@ std::vector<SampledRun> run_solvers(const std::vector<PreparedRun>& prepared, in
     }
   };
 
-  // Runs are handed to workers in order; each run is one thread's work from start to end.
+  // Each run is one thread's work from start to end. The dearest runs are handed out
+  // first, so that a long run does not start last (longest processing time first); the
+  // order changes only when each run finishes, not what it computes.
+  std::vector<std::size_t> order(count);
+  std::vector<double> cost(count);
+  for (std::size_t k = 0; k < count; ++k) {
+    order[k] = k;
+    const PreparedRun& run = prepared[k];
+    cost[k] = step_cost_hint(run) * static_cast<double>(run.model->frame_count) *
+              static_cast<double>(run.options.at(run.entry->steps_option).get<std::int64_t>());
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&cost](std::size_t i, std::size_t j) { return cost[i] > cost[j]; });
   std::atomic<std::size_t> next{0};
   const auto worker = [&] {
-    for (std::size_t k = next++; k < count; k = next++) run_one(k);
+    for (std::size_t n = next++; n < count; n = next++) run_one(order[n]);
   };
   const int workers = std::clamp<int>(threads, 1, static_cast<int>(count));
   std::vector<std::thread> pool;

@@ -400,11 +400,13 @@ struct PlotSection {
   const char* title;
   const char* none;  // said when the section has no plot
 };
-constexpr std::array<PlotSection, 4> kPlotSections = {{
+constexpr std::array<PlotSection, 5> kPlotSections = {{
     {FigureGroup::energy, "energy", "Energy", "No energy to plot."},
     {FigureGroup::distance, "differences", "Position differences", "No pair of runs to compare."},
-    {FigureGroup::contact, "penetration", "Penetration", "The scene has no collider."},
+    {FigureGroup::contact, "contact", "Contact and penetration", "The scene has no collider."},
     {FigureGroup::strain, "strain", "Strain", "No spring carries force."},
+    {FigureGroup::shape, "shape", "Shape (independent of which vertex is where)",
+     "No shape figure to plot."},
 }};
 
 // ---- sections ------------------------------------------------------------------------
@@ -723,7 +725,7 @@ svg.plot .tick{fill:#444}
 
 std::string report_html(const SceneDef& scene, const Model& model,
                         const std::vector<SampledRun>& runs, const std::vector<PairSeries>& pairs,
-                        const std::vector<ReportImage>& images) {
+                        const std::vector<ReportImage>& images, std::string_view extra_sections) {
   std::vector<std::string> names;
   std::vector<RunSeries> series;
   for (const SampledRun& run : runs) {
@@ -752,12 +754,17 @@ std::string report_html(const SceneDef& scene, const Model& model,
   for (const PlotSection& section : kPlotSections) {
     html += printf_string(" | <a href=\"#%s\">%s</a>", section.id, section.id);
   }
-  html += " | <a href=\"#summary\">summary</a></nav>\n";
+  html += " | <a href=\"#summary\">summary</a>";
+  if (extra_sections.find("id=\"verdict\"") != std::string_view::npos) {
+    html += " | <a href=\"#verdict\">verdict</a>";
+  }
+  html += "</nav>\n";
   html += scene_section(scene, model);
   html += runs_section(runs, series, labels);
   html += pictures_section(images);
   html += plots_section(runs, pairs, series, labels);
   html += summary_section(model, runs, pairs, series, labels);
+  html += extra_sections;
   html += "</body>\n</html>\n";
   return html;
 }

@@ -18,10 +18,12 @@ struct ReportImage {
   std::string png_bytes;  // the PNG file's content
 };
 
-// The whole page. Deterministic: the same arguments give the same bytes.
+// The whole page. Deterministic: the same arguments give the same bytes. `extra_sections`
+// (HTML, e.g. the verdict of compare/refinement.h, with id "verdict") go after the summary.
 std::string report_html(const SceneDef& scene, const Model& model,
                         const std::vector<SampledRun>& runs, const std::vector<PairSeries>& pairs,
-                        const std::vector<ReportImage>& images);
+                        const std::vector<ReportImage>& images,
+                        std::string_view extra_sections = {});
 
 // Text made safe inside HTML elements and quoted attribute values.
 std::string html_escape(std::string_view text);

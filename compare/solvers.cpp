@@ -1,5 +1,6 @@
 #include "compare/solvers.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -193,6 +194,21 @@ std::unique_ptr<Solver> make_mycloth(const PreparedRun& run) {
   return mycloth::make_solver(*run.model, o);
 }
 
+// Every integrator's positions are first order in a scene: symplectic and implicit Euler
+// and XPBD (one substep per step) by construction, and CS184's Verlet by its start: with
+// x_prev = x_0 its first step moves a dt^2 where the motion moves a dt^2 / 2, an error of
+// a t dt / 2 that it keeps (second order only from a start in equilibrium).
+int mycloth_order(const OptionValues&) { return 1; }
+
+// Measured on this machine at 50x50 (README, Speed): verlet ~12 ns per vertex-step,
+// implicit Euler ~500, XPBD ~110; self-collision adds about half of verlet's cost.
+double mycloth_cost(const OptionValues& v) {
+  const std::string integrator = v.at("integrator").get<std::string>();
+  double cost = integrator == "implicit_euler" ? 500.0 : integrator == "xpbd" ? 110.0 : 12.0;
+  if (v.at("self_collision").get<bool>()) cost += 6.0;
+  return cost;
+}
+
 int bullet_default_substeps(const SceneDef& s) {
   return s.bullet.substeps_per_frame ? *s.bullet.substeps_per_frame : s.steps_per_frame();
 }
@@ -329,15 +345,18 @@ SceneDef scene_with_overrides(const SceneDef& scene, const RunSpec& spec,
 const std::vector<SolverEntry>& solver_registry() {
   static const std::vector<SolverEntry> registry = {
       {"mycloth", "our mass-spring solver; its verlet integrator is CS184's ClothSim exactly",
-       mycloth_options(), "steps_per_frame", make_mycloth},
+       mycloth_options(), "steps_per_frame", make_mycloth, mycloth_order, mycloth_cost},
+      // Both Bullet paths are first order: a semi-implicit Euler velocity update.
       {"bullet-classic",
        "Bullet 3.24 btSoftBody in a btSoftRigidDynamicsWorld (position-based links, kLST)",
        bullet_options(bullet_ref::Path::classic), "substeps_per_frame",
-       make_bullet(bullet_ref::Path::classic)},
+       make_bullet(bullet_ref::Path::classic), [](const OptionValues&) { return 1; },
+       [](const OptionValues&) { return 700.0; }},
       {"bullet-deformable",
        "Bullet 3.24 btDeformableMultiBodyDynamicsWorld with btDeformableMassSpringForce (N/m)",
        bullet_options(bullet_ref::Path::deformable), "substeps_per_frame",
-       make_bullet(bullet_ref::Path::deformable)},
+       make_bullet(bullet_ref::Path::deformable), [](const OptionValues&) { return 1; },
+       [](const OptionValues&) { return 700.0; }},
   };
   return registry;
 }
@@ -426,6 +445,35 @@ std::vector<RunSpec> parse_run_specs(const std::vector<std::string>& texts,
 }
 
 std::unique_ptr<Solver> make_solver(const PreparedRun& run) { return run.entry->make(run); }
+
+RunSpec refined_spec(const PreparedRun& run, int factor) {
+  RunSpec spec = run.spec;
+  spec.refine = 0;
+  spec.label = run.label() + "-x" + std::to_string(factor);
+  const auto set = [&spec](const std::string& name, json value) {
+    std::erase_if(spec.options, [&name](const auto& option) { return option.first == name; });
+    spec.options.emplace_back(name, std::move(value));
+  };
+  const std::string& steps_name = run.entry->steps_option;
+  std::erase_if(spec.options, [](const auto& option) { return option.first == "dt"; });
+  set(steps_name, run.options.at(steps_name).get<std::int64_t>() * factor);
+  if (run.options.contains("damping_model") &&
+      run.options.at("damping_model").get<std::string>() == "per_step") {
+    // The drag rate that removes the run's per-step percentage at the run's own step.
+    const double dt = run.options.at("dt").get<double>();
+    const double percent = run.options.at("damping").get<double>();
+    set("damping_model", "per_second");
+    set("damping_rate", percent >= 100.0 ? 1e9 : -std::log1p(-percent / 100.0) / dt);
+  }
+  if (run.options.contains("friction_model")) set("friction_model", "per_second");
+  return spec;
+}
+
+int expected_order(const PreparedRun& run) { return run.entry->expected_order(run.options); }
+
+double step_cost_hint(const PreparedRun& run) {
+  return run.entry->cost_hint(run.options) * static_cast<double>(run.model->vertex_count());
+}
 
 std::string describe_solvers(const SceneDef& scene) {
   std::string text;

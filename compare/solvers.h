@@ -46,6 +46,12 @@ struct SolverEntry {
   // Builds the solver for a prepared run (its model must outlive the solver). Throws
   // BadInput when the combination of options cannot be run.
   std::function<std::unique_ptr<Solver>(const PreparedRun&)> make;
+  // The order in the step at which a run's positions converge on a smooth motion (no
+  // contact, no cap): what step refinement expects to observe (compare/refinement.h).
+  std::function<int(const OptionValues&)> expected_order;
+  // Rough cost in ns per vertex per step on one core, to hand the dearest runs out first
+  // when runs share threads. Scheduling only: no result depends on it.
+  std::function<double(const OptionValues&)> cost_hint;
 };
 
 const std::vector<SolverEntry>& solver_registry();
@@ -78,6 +84,16 @@ std::vector<RunSpec> parse_run_specs(const std::vector<std::string>& texts,
                                      const std::string& origin);
 
 std::unique_ptr<Solver> make_solver(const PreparedRun& run);
+
+// The spec of `run` with its step divided by `factor` and laws that mean the same at every
+// step (mycloth's per_second damping and friction, with the rate equal to the run's own
+// at its own step), labelled "<label>-x<factor>", for step refinement.
+RunSpec refined_spec(const PreparedRun& run, int factor);
+
+// A run's expected convergence order and its rough cost of one simulated step of the
+// whole cloth, in ns (SolverEntry::expected_order, cost_hint).
+int expected_order(const PreparedRun& run);
+double step_cost_hint(const PreparedRun& run);
 
 // The scene with a spec's overrides (its JSON merge patch) applied and validated again;
 // the scene itself when there are none. Throws BadInput naming `label`.

@@ -5,6 +5,7 @@ add_library(clothcmp_core STATIC
   model.cpp
   energy.cpp
   metrics.cpp
+  shape_figures.cpp
   run_files.cpp
   timing.cpp
   run_spec.cpp

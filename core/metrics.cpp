@@ -309,9 +309,18 @@ double max_strain(const StrainFigures& strain) {
 }
 
 StateMetrics state_metrics(const Model& model, const StateView& state) {
-  return {energies(model, state.positions, state.velocities),
-          centre_of_mass(model, state.positions), collider_penetrations(model, state.positions),
-          strain_figures(model, state.positions)};
+  StateMetrics m;
+  m.energies = energies(model, state.positions, state.velocities);
+  m.centre_of_mass = centre_of_mass(model, state.positions);
+  m.penetration = collider_penetrations(model, state.positions);
+  m.strain = strain_figures(model, state.positions);
+  m.centre_height = centre_of_mass_height(model, state.positions);
+  for (const ColliderContact& contact : contact_areas(model, state.positions).colliders) {
+    (contact.kind == ColliderKind::sphere ? m.sphere_contact : m.plane_contact)
+        .push_back(contact.fraction);
+  }
+  m.drape_coefficient = drape_figures(model, state.positions).coefficient;
+  return m;
 }
 
 namespace {

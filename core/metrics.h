@@ -12,6 +12,7 @@
 
 #include "core/energy.h"
 #include "core/model.h"
+#include "core/shape_figures.h"
 #include "core/vec.h"
 
 namespace clothcmp {
@@ -120,12 +121,17 @@ struct StateView {
   std::span<const Vec3> velocities;  // m/s, one per vertex, or empty
 };
 
-// Every figure of one state.
+// Every figure of one state. The shape figures (core/shape_figures.h) do not depend on
+// which vertex is where, so they compare runs whose folds differ.
 struct StateMetrics {
   Energies energies;
   Vec3 centre_of_mass = Vec3::Zero();
   ColliderPenetrations penetration;
   StrainFigures strain;
+  double centre_height = 0.0;          // m, centre_of_mass_height()
+  std::vector<double> sphere_contact;  // per sphere, fraction of the cloth in contact
+  std::vector<double> plane_contact;   // per plane
+  double drape_coefficient = 0.0;      // drape_figures().coefficient
 };
 StateMetrics state_metrics(const Model& model, const StateView& state);
 

@@ -93,6 +93,15 @@ std::vector<std::string> split_outside_json(const std::string& text, char separa
   return parts;
 }
 
+int refine_levels(const json& value, const std::string& where) {
+  if (!value.is_number_integer() || value.get<std::int64_t>() < 0 ||
+      value.get<std::int64_t>() > kMaxRefineLevels) {
+    throw BadInput(where + ": expected refinement levels, an integer from 0 to " +
+                   std::to_string(kMaxRefineLevels) + ", got " + value.dump());
+  }
+  return value.get<int>();
+}
+
 RunSpec parse_run_spec(const std::string& text, const std::string& origin) {
   RunSpec spec;
   spec.origin = origin;
@@ -111,6 +120,8 @@ RunSpec parse_run_spec(const std::string& text, const std::string& origin) {
     if (key == "label") {
       spec.label = value;
       labelled = true;
+    } else if (key == "refine") {
+      spec.refine = refine_levels(value_of(value), origin + ": \"" + text + "\": refine");
     } else if (key.front() == '/') {
       add_override(spec.scene_patch, key, value_of(value), origin);
     } else {
@@ -142,10 +153,13 @@ RunSpec run_spec_from_json(const json& entry, const std::string& origin) {
       }
     } else if (key == "scene" && it->is_object()) {
       spec.scene_patch = *it;
+    } else if (key == "refine") {
+      spec.refine = refine_levels(*it, origin + "/refine");
     } else {
       fail(origin + "/" + key,
-           "expected \"solver\" (text), \"label\" (text), \"options\" (object) or \"scene\" "
-           "(object)");
+           "expected \"solver\" (text), \"label\" (text), \"options\" (object), \"scene\" "
+           "(object) or \"refine\" (0 to " +
+               std::to_string(kMaxRefineLevels) + ")");
     }
   }
   if (spec.solver.empty()) fail(origin + "/solver", "expected the solver's name");
@@ -183,6 +197,7 @@ std::string to_text(const RunSpec& spec) {
   leaves(spec.scene_patch, "", overrides);
   for (const auto& [path, value] : overrides) text += ":" + path + "=" + value.dump();
   if (!spec.label.empty() && spec.label != automatic_label(spec)) text += ":label=" + spec.label;
+  if (spec.refine >= 0) text += ":refine=" + std::to_string(spec.refine);
   return text;
 }
 

@@ -8,6 +8,7 @@
 //   mycloth:integrator=implicit_euler:steps_per_frame=3
 //   bullet-deformable:substeps_per_frame=120:label=deformable-fine
 //   mycloth:/cloth/ks=50000          a KEY starting with / overrides that scene value
+//   mycloth:refine=2                 compare's step refinement levels for this run
 // VALUE is read as JSON when it parses (3, 0.5, true, "text", [1, 2, 3]), else as text.
 // Scene form: "compare": {"runs": [ "mycloth:integrator=xpbd", {"solver": "mycloth",
 //   "label": "stiff", "options": {"integrator": "implicit_euler"},
@@ -25,7 +26,16 @@ struct RunSpec {
   std::vector<std::pair<std::string, nlohmann::json>> options;  // in the order given
   nlohmann::json scene_patch = nlohmann::json::object();        // merge patch on the scene
   std::string origin;  // where it was written, for messages: "--solvers" or "FILE: /compare/runs/1"
+  // How many times `compare` reruns this run with its step halved for its error bars
+  // (compare/refinement.h); -1: the command's default (--refine or the scene's).
+  int refine = -1;
 };
+
+// The most refinement levels a run may ask for: each level doubles its cost.
+inline constexpr int kMaxRefineLevels = 6;
+// A refinement level count read from user text or JSON; throws BadInput naming `where`
+// unless it is an integer from 0 to kMaxRefineLevels.
+int refine_levels(const nlohmann::json& value, const std::string& where);
 
 // Splits at each `separator` outside JSON strings, arrays and objects (runs at ',', a run's
 // parts at ':').

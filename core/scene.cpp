@@ -491,7 +491,7 @@ constexpr std::string_view kBulletKeys[] = {
     "dt",        "substeps_per_frame", "position_iterations", "margin",
     "sdf_voxel", "contact_hardness",   "deformable_mode"};
 constexpr std::string_view kDeformableModes[] = {"explicit", "implicit"};
-constexpr std::string_view kCompareKeys[] = {"frames", "runs"};
+constexpr std::string_view kCompareKeys[] = {"frames", "runs", "refine"};
 
 const Range kFriction = Range::closed(0.0, 1.0);
 
@@ -724,6 +724,7 @@ void read_runs(const Section& compare, CompareDef& out) {
 CompareDef read_compare(const Section& compare) {
   CompareDef out;
   read_runs(compare, out);
+  compare.read("refine", out.refine, 0, kMaxRefineLevels);
   const json* frames = compare.find("frames");
   if (frames == nullptr) return out;
   const std::string path = compare.path_of("frames");

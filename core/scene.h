@@ -93,6 +93,7 @@ struct CompareDef {
   std::vector<std::int64_t>
       picture_frames;         // frames drawn side by side; empty = first, middle, last
   std::vector<RunSpec> runs;  // the runs compared; empty = the default solvers
+  int refine = 0;             // step refinement levels of runs that do not set their own (0 = none)
 };
 
 struct SceneDef {

@@ -157,6 +157,7 @@ void limit_deformation(const Model& model, double max_ratio, State& state) {
     corrections += cap_spring(model, max_ratio, s, state.position);
   }
   state.counters.cap_corrections += corrections;
+  if (corrections > 0) ++state.counters.cap_steps;
 }
 
 // The same result as the plain loop. A vectorised pass flags, from the positions the
@@ -277,6 +278,7 @@ void limit_deformation(const Model& model, const Setup& setup, State& state) {
   for (const int point : scratch.moved_points) moved[point] = 0.0;
   scratch.moved_points.clear();
   state.counters.cap_corrections += corrections;
+  if (corrections > 0) ++state.counters.cap_steps;
 }
 
 }  // namespace mycloth

@@ -127,6 +127,7 @@ struct StepCounters {
   std::int64_t newton_iterations = 0;  // implicit_euler
   std::int64_t linear_iterations = 0;  // implicit_euler: CG iterations (cholesky: 1 per solve)
   std::int64_t cap_corrections = 0;    // springs the deformation cap shortened
+  std::int64_t cap_steps = 0;          // steps in which it shortened at least one
 };
 
 // Reusable buffers of the spatial hash; sized once, never reallocated in a step.

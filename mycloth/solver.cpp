@@ -163,7 +163,8 @@ class MyClothSolver final : public clothcmp::Solver {
   nlohmann::json counters() const override {
     return {{"newton_iterations", state_.counters.newton_iterations},
             {"linear_iterations", state_.counters.linear_iterations},
-            {"cap_corrections", state_.counters.cap_corrections}};
+            {"cap_corrections", state_.counters.cap_corrections},
+            {"cap_steps", state_.counters.cap_steps}};
   }
 
  private:

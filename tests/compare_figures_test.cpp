@@ -201,13 +201,16 @@ TEST(FigureOutputs, CsvHeadersComeFromTheTable) {
             "max_penetration");
   EXPECT_EQ(header_line(metrics),
             "frame,time,a,b,rms,mean,max,max_vertex,chamfer,hausdorff,centre_offset,kinetic_a,"
-            "gravitational_a,elastic_a,total_a,dissipated_a,penetration_sphere0_a,"
+            "gravitational_a,elastic_a,total_a,dissipated_a,centre_height_a,drape_coefficient_a,"
+            "contact_sphere0_a,penetration_sphere0_a,"
             "strain_max_structural_a,strain_mean_structural_a,strain_max_shearing_a,"
             "strain_mean_shearing_a,strain_max_bending_a,strain_mean_bending_a,kinetic_b,"
-            "gravitational_b,elastic_b,total_b,dissipated_b,penetration_sphere0_b,"
+            "gravitational_b,elastic_b,total_b,dissipated_b,centre_height_b,drape_coefficient_b,"
+            "contact_sphere0_b,penetration_sphere0_b,"
             "strain_max_structural_b,strain_mean_structural_b,strain_max_shearing_b,"
             "strain_mean_shearing_b,strain_max_bending_b,strain_mean_bending_b,kinetic_diff,"
-            "gravitational_diff,elastic_diff,total_diff,total_diff_relative");
+            "gravitational_diff,elastic_diff,total_diff,total_diff_relative,dissipated_diff,"
+            "centre_height_diff,drape_coefficient_diff,contact_sphere0_diff");
 
   // Every row has as many fields as the header.
   for (const std::string* text : {&metrics, &frames}) {

@@ -7,7 +7,10 @@
 #include "compare/cli/command.h"
 #include "compare/cli/picture_flags.h"
 #include "compare/compare.h"
+#include "compare/matched.h"
+#include "compare/refinement.h"
 #include "compare/report.h"
+#include "compare/warnings.h"
 #include "core/run_files.h"
 
 namespace clothcmp::cli {
@@ -21,6 +24,9 @@ struct CompareArguments {
   std::vector<std::string> solvers;
   std::vector<std::string> runs;
   int threads = 0;
+  int refine = -1;  // -1: the scene's compare.refine
+  bool no_refine = false;
+  bool matched = false;
   PictureFlags pictures;
 };
 
@@ -38,13 +44,43 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
 
   std::vector<SampledRun> runs;
   std::shared_ptr<const Model> model;
+  std::vector<RunRefinement> refinement;
+  MatchedReport matched;
   if (args.runs.empty()) {
-    const std::vector<PreparedRun> prepared =
+    std::vector<PreparedRun> prepared =
         prepare_runs(requested_runs(args.solvers, scene, kDefaultRuns), scene);
     if (prepared.size() < 2) throw BadInput("--solvers: expected at least two runs");
+    const std::size_t compared = prepared.size();
+    const int levels = args.no_refine ? 0 : args.refine >= 0 ? args.refine : scene.compare.refine;
+    if (args.no_refine) {
+      for (PreparedRun& run : prepared) run.spec.refine = 0;
+    }
+    std::size_t bullet = compared;  // the deformable run --matched is measured against
+    if (args.matched) {
+      for (std::size_t i = 0; i < compared && bullet == compared; ++i) {
+        if (prepared[i].spec.solver == "bullet-deformable") bullet = i;
+      }
+      if (bullet == compared) {
+        throw BadInput("--matched: expected a bullet-deformable run among the runs compared");
+      }
+      std::vector<RunSpec> specs;
+      for (const PreparedRun& run : prepared) specs.push_back(run.spec);
+      for (RunSpec& spec : matched_specs(levels)) specs.push_back(std::move(spec));
+      prepared = prepare_runs(specs, scene);  // checks the labels are unique
+    }
     check_comparable(prepared);
     model = prepared.front().model;
-    runs = run_solvers(prepared, threads, progress);
+    const RefinementPlan plan = plan_refinement(std::move(prepared), levels);
+    std::vector<SampledRun> all = run_solvers(plan.runs, threads, progress);
+    refinement = measure_refinement(plan, all, threads);
+    if (plan.runs.size() == plan.compared) refinement.clear();  // nothing was refined
+    if (args.matched) {
+      std::vector<SampledRun> against = {all[bullet]};
+      against.insert(against.end(), all.begin() + compared, all.begin() + plan.compared);
+      matched = matched_report(compare_runs(*against.front().model, against, threads), refinement);
+    }
+    all.resize(compared);  // the runs compared come first
+    runs = std::move(all);
   } else {
     if (args.runs.size() < 2) throw BadInput("--runs: expected at least two run directories");
     model = std::make_shared<const Model>(build_model(scene));
@@ -54,14 +90,28 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
   const std::vector<PairSeries> pairs = compare_runs(*model, runs, threads);
   std::filesystem::create_directories(output_dir);
   write_file_atomically(output_dir / "metrics.csv", metrics_csv(pairs));
-  write_file_atomically(output_dir / "summary.json",
-                        compare_summary(scene, *model, runs, pairs).dump(2) + "\n");
+  nlohmann::json summary = compare_summary(scene, *model, runs, pairs);
+  if (!refinement.empty()) {
+    write_file_atomically(output_dir / "refinement.csv", metrics_csv(refinement_pairs(refinement)));
+    summary["refinement"] = refinement_json(refinement, pairs);
+  }
+  if (args.matched) summary["matched"] = matched_json(matched);
+  const std::vector<std::string> warnings = comparison_warnings(scene, runs);
+  summary["warnings"] = warnings;
+  write_file_atomically(output_dir / "summary.json", summary.dump(2) + "\n");
   std::vector<ReportImage> images;
   if (!args.pictures.no_pictures) images = draw_pictures(*model, runs, picture_options, output_dir);
   write_file_atomically(output_dir / "report.html",
-                        report_html(scene, *model, runs, pairs, images));
+                        report_html(scene, *model, runs, pairs, images,
+                                    warnings_html(warnings) + verdict_html(refinement, pairs) +
+                                        matched_html(matched)));
   if (!flags.quiet) {
-    std::printf("%s\nwrote %s\n", summary_table(runs, pairs).c_str(), output_dir.string().c_str());
+    const std::string verdict = verdict_table(refinement, pairs) + matched_table(matched);
+    std::string notes;
+    for (const std::string& w : warnings) notes += "warning: " + w + "\n";
+    std::printf("%s\n%s%s%s%swrote %s\n", summary_table(runs, pairs).c_str(), verdict.c_str(),
+                verdict.empty() ? "" : "\n", notes.c_str(), notes.empty() ? "" : "\n",
+                output_dir.string().c_str());
   }
   int status = kDone;
   for (const SampledRun& run : runs) {
@@ -92,6 +142,14 @@ Command add_compare(CLI::App& app, GlobalFlags& flags) {
       ->delimiter(',');
   cmd->add_option("--threads", args->threads, "Runs at once (default: one per core)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--refine", args->refine,
+                  "Error bars: rerun each run with its step halved, quartered... N times "
+                  "(default: the scene's compare.refine, else 0; a run's refine=N wins)")
+      ->check(CLI::Range(0, kMaxRefineLevels));
+  cmd->add_flag("--no-refine", args->no_refine, "No step refinement, no error bars");
+  cmd->add_flag("--matched", args->matched,
+                "Also run mycloth with the model of the bullet-deformable run (symplectic Euler, "
+                "its drag, no cap) and with one CS184 term at a time switched back on");
   args->pictures.add_to(cmd);
   cmd->add_flag("--no-pictures", args->pictures.no_pictures, "Skip the pictures");
   cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar or table");

@@ -1,0 +1,268 @@
+#include "compare/matched.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "compare/report.h"
+
+namespace clothcmp {
+namespace {
+
+using nlohmann::json;
+
+// The figures the decomposition shows: index-bound, surface and centre of mass.
+constexpr std::string_view kFigures[] = {"rms", "chamfer", "centre_offset"};
+
+template <class... Args>
+std::string text_of(const char* format, Args... args) {
+  char buffer[512];
+  std::snprintf(buffer, sizeof buffer, format, args...);
+  return buffer;
+}
+
+const MetricsColumn* column_named(const std::vector<MetricsColumn>& columns,
+                                  std::string_view name) {
+  for (const MetricsColumn& column : columns) {
+    if (column.of == Of::pair && column.name == name) return &column;
+  }
+  return nullptr;
+}
+
+double value_at(const PairSeries& pair, const MetricsColumn& column, std::int64_t frame) {
+  for (std::size_t k = 0; k < pair.frames.size(); ++k) {
+    if (pair.frames[k] == frame) {
+      return column.value({pair.metrics[k], pair.metrics.front().a.energies.total(),
+                           pair.metrics.front().b.energies.total()});
+    }
+  }
+  return std::nan("");  // the run stopped before this frame
+}
+
+std::string shown(const FigureUnit& unit, double value) {
+  return std::isfinite(value) ? text_of("%.3g", unit.scale * value) : std::string("--");
+}
+
+}  // namespace
+
+const std::vector<ModelTerm>& cs184_terms() {
+  static const std::vector<ModelTerm> terms = {
+      {"cap", "CS184's deformation cap (Provot's 10 % stretch limit)", {{"deformation_cap", true}}},
+      {"per_step_damping",
+       "CS184's per-step damping law (equal to per-second at the scene's step)",
+       {{"damping_model", "per_step"}}},
+      {"per_step_friction",
+       "CS184's per-step friction law (equal at the scene's step)",
+       {{"friction_model", "per_step"}}},
+      {"verlet",
+       "CS184's Verlet integrator instead of symplectic Euler",
+       {{"integrator", "verlet"}}},
+  };
+  return terms;
+}
+
+std::vector<RunSpec> matched_specs(int refine) {
+  const auto matched = [](std::string label) {
+    RunSpec spec;
+    spec.solver = "mycloth";
+    spec.label = std::move(label);
+    spec.origin = "--matched";
+    spec.options = {{"integrator", "symplectic_euler"},
+                    {"deformation_cap", false},
+                    {"damping_model", "per_second"},
+                    {"friction_model", "per_second"}};
+    spec.refine = 0;
+    return spec;
+  };
+  std::vector<RunSpec> specs = {matched("mycloth-matched")};
+  specs.front().refine = refine;
+  for (const ModelTerm& term : cs184_terms()) {
+    RunSpec spec = matched("mycloth-matched+" + std::string(term.name));
+    for (const auto& [key, value] : term.options) {
+      std::erase_if(spec.options, [&key](const auto& option) { return option.first == key; });
+      spec.options.emplace_back(key, value);
+    }
+    specs.push_back(std::move(spec));
+  }
+  return specs;
+}
+
+MatchedReport matched_report(const std::vector<PairSeries>& pairs,
+                             const std::vector<RunRefinement>& refinement) {
+  MatchedReport report;
+  if (pairs.empty() || pairs.front().metrics.empty()) return report;
+  const PairSeries& matched = pairs.front();
+  report.bullet = matched.a;
+  // 1 s (the fall is over and the cloth is on the sphere in the canonical scenes) and the
+  // last frame the matched pair reached.
+  for (std::size_t k = 0; k < matched.times.size(); ++k) {
+    if (matched.times[k] >= 1.0 - 1e-9 && k + 1 < matched.times.size()) {
+      report.frames.push_back(matched.frames[k]);
+      report.times.push_back(matched.times[k]);
+      break;
+    }
+  }
+  report.frames.push_back(matched.frames.back());
+  report.times.push_back(matched.times.back());
+
+  const std::vector<MetricsColumn> columns = metrics_columns(pairs);
+  for (const std::string_view name : kFigures) {
+    const MetricsColumn* column = column_named(columns, name);
+    if (column == nullptr) continue;
+    MatchedFigure& figure = report.figures.emplace_back();
+    figure.name = column->name;
+    figure.label = column->label();
+    figure.unit = column->unit();
+    for (const std::int64_t frame : report.frames) {
+      figure.matched_gap.push_back(value_at(matched, *column, frame));
+    }
+    for (std::size_t t = 1; t < pairs.size(); ++t) {
+      std::vector<double>& gaps = figure.term_gap.emplace_back();
+      for (const std::int64_t frame : report.frames) {
+        gaps.push_back(value_at(pairs[t], *column, frame));
+      }
+    }
+  }
+
+  const RunRefinement* bullet = nullptr;
+  const RunRefinement* ours = nullptr;
+  for (const RunRefinement& run : refinement) {
+    if (run.label == matched.a) bullet = &run;
+    if (run.label == matched.b) ours = &run;
+  }
+  for (const FigureVerdict& v :
+       pair_verdicts(matched, bullet, ours, columns, matched.metrics.size() - 1)) {
+    if (v.column->of != Of::pair ||
+        std::find(std::begin(kFigures), std::end(kFigures), v.column->name) == std::end(kFigures)) {
+      continue;
+    }
+    report.verdicts.emplace_back(v.column->name, v.verdict);
+    if (v.column->name != "rms") continue;
+    switch (v.verdict.verdict) {
+      case Verdict::within_error:
+        report.summary = matched.b + " is within the two runs' combined refinement error of " +
+                         matched.a + " (RMS: " + v.verdict.why + ")";
+        break;
+      case Verdict::differ:
+        report.summary = matched.b + " differs from " + matched.a +
+                         " by more than the two runs' refinement error (RMS: " + v.verdict.why +
+                         "): what our code does not match is the contact rule (CS184's "
+                         "projection with (1 - friction) of the tangential step against "
+                         "Bullet's margin, SDF and friction cone)";
+        break;
+      default:
+        report.summary = "no verdict on the matched model (RMS): " + v.verdict.why;
+    }
+  }
+  return report;
+}
+
+json matched_json(const MatchedReport& report) {
+  json j = {{"bullet", report.bullet},
+            {"times", report.times},
+            {"frames", report.frames},
+            {"summary", report.summary}};
+  j["terms"] = json::array();
+  for (const ModelTerm& term : cs184_terms()) {
+    j["terms"].push_back({{"name", term.name}, {"description", term.description}});
+  }
+  for (const MatchedFigure& figure : report.figures) {
+    json f = {{"unit", figure.unit.si}};
+    const auto numbers = [](const std::vector<double>& values) {
+      json list = json::array();
+      for (const double x : values) list.push_back(std::isfinite(x) ? json(x) : json(nullptr));
+      return list;
+    };
+    f["matched_gap"] = numbers(figure.matched_gap);
+    for (std::size_t t = 0; t < figure.term_gap.size() && t < cs184_terms().size(); ++t) {
+      std::vector<double> contribution;
+      for (std::size_t i = 0; i < figure.term_gap[t].size(); ++i) {
+        contribution.push_back(figure.term_gap[t][i] - figure.matched_gap[i]);
+      }
+      f["terms"][std::string(cs184_terms()[t].name)] = {{"gap", numbers(figure.term_gap[t])},
+                                                        {"contribution", numbers(contribution)}};
+    }
+    j["figures"][figure.name] = f;
+  }
+  for (const auto& [name, verdict] : report.verdicts) {
+    j["verdicts"][name] = {{"verdict", verdict_name(verdict.verdict)}, {"why", verdict.why}};
+  }
+  return j;
+}
+
+std::string matched_table(const MatchedReport& report) {
+  if (report.figures.empty()) return {};
+  std::string text = "matched model: " + report.bullet +
+                     " against mycloth-matched and one CS184 "
+                     "term switched on at a time (gap; the term's contribution in brackets)\n";
+  text += text_of("  %-22s", "run");
+  for (const MatchedFigure& figure : report.figures) {
+    for (const double t : report.times) {
+      text += text_of(" %20s", text_of("%s %s @%.2gs", figure.name.c_str(),
+                                       std::string(figure.unit.shown).c_str(), t)
+                                   .c_str());
+    }
+  }
+  text += "\n" + text_of("  %-22s", "mycloth-matched");
+  for (const MatchedFigure& figure : report.figures) {
+    for (const double gap : figure.matched_gap) {
+      text += text_of(" %20s", shown(figure.unit, gap).c_str());
+    }
+  }
+  text += "\n";
+  for (std::size_t t = 0; t < cs184_terms().size(); ++t) {
+    text += text_of("  %-22s", ("+" + std::string(cs184_terms()[t].name)).c_str());
+    for (const MatchedFigure& figure : report.figures) {
+      if (t >= figure.term_gap.size()) continue;
+      for (std::size_t i = 0; i < figure.term_gap[t].size(); ++i) {
+        const double gap = figure.term_gap[t][i];
+        text += text_of(" %20s", (shown(figure.unit, gap) + " (" +
+                                  shown(figure.unit, gap - figure.matched_gap[i]) + ")")
+                                     .c_str());
+      }
+    }
+    text += "\n";
+  }
+  if (!report.summary.empty()) text += "  " + report.summary + "\n";
+  return text;
+}
+
+std::string matched_html(const MatchedReport& report) {
+  if (report.figures.empty()) return {};
+  std::string html =
+      "<section id=\"matched\"><h2>Matched model and decomposition</h2>\n<p>mycloth-matched runs "
+      "the model of Bullet's deformable path: symplectic Euler with the same drag recurrence, "
+      "the same springs, no deformation cap, per-second damping and friction. Not matched: the "
+      "contact rule (CS184 projects to the surface and keeps (1 - friction) of the tangential "
+      "step; Bullet corrects velocities at a margin against a signed distance field and sticks "
+      "inside the friction cone). Each further row switches one CS184 term back on; its "
+      "contribution is its gap minus the matched gap.</p>\n";
+  if (!report.summary.empty()) html += "<p><b>" + html_escape(report.summary) + "</b></p>\n";
+  html += "<table class=\"data\">\n<tr><th>run</th>";
+  for (const MatchedFigure& figure : report.figures) {
+    for (const double t : report.times) {
+      html += "<th>" + html_escape(figure.label) + " (" + html_escape(figure.unit.shown) + ") " +
+              text_of("at %.3g s", t) + "</th>";
+    }
+  }
+  html += "</tr>\n<tr><td>mycloth-matched</td>";
+  for (const MatchedFigure& figure : report.figures) {
+    for (const double gap : figure.matched_gap) html += "<td>" + shown(figure.unit, gap) + "</td>";
+  }
+  html += "</tr>\n";
+  for (std::size_t t = 0; t < cs184_terms().size(); ++t) {
+    html += "<tr><td>+ " + html_escape(cs184_terms()[t].description) + "</td>";
+    for (const MatchedFigure& figure : report.figures) {
+      if (t >= figure.term_gap.size()) continue;
+      for (std::size_t i = 0; i < figure.term_gap[t].size(); ++i) {
+        const double gap = figure.term_gap[t][i];
+        html += "<td>" + shown(figure.unit, gap) + " (" +
+                shown(figure.unit, gap - figure.matched_gap[i]) + ")</td>";
+      }
+    }
+    html += "</tr>\n";
+  }
+  return html + "</table>\n</section>\n";
+}
+
+}  // namespace clothcmp

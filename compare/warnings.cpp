@@ -1,0 +1,123 @@
+#include "compare/warnings.h"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "compare/report.h"
+#include "core/shape_figures.h"
+
+namespace clothcmp {
+namespace {
+
+template <class... Args>
+std::string text_of(const char* format, Args... args) {
+  char buffer[512];
+  std::snprintf(buffer, sizeof buffer, format, args...);
+  return buffer;
+}
+
+bool runs_solver(const std::vector<SampledRun>& runs, const std::string& solver) {
+  return std::any_of(runs.begin(), runs.end(),
+                     [&solver](const SampledRun& run) { return run.record.solver == solver; });
+}
+
+void not_at_rest(const SampledRun& run, std::vector<std::string>& out) {
+  const RunRecord& r = run.record;
+  if (r.failure.failed || r.samples.size() < 2) return;
+  std::vector<double> times, kinetic;
+  for (const FrameSample& s : r.samples) {
+    times.push_back(s.time);
+    kinetic.push_back(s.energies.kinetic);
+  }
+  const RunPhases phases = run_phases(times, kinetic);
+  if (!phases.rest.empty() || phases.peak_kinetic <= 0.0) return;
+  out.push_back(
+      text_of("%s is not at rest at the end: kinetic energy %.3g J at t = %.3f s, "
+              "%.2g %% of its peak (at rest: below %.2g %%); its last frame is not a "
+              "final shape",
+              r.label.c_str(), kinetic.back(), times.back(),
+              100.0 * kinetic.back() / phases.peak_kinetic, 100.0 * PhaseOptions{}.rest_fraction));
+}
+
+void deformation_cap(const SampledRun& run, std::vector<std::string>& out) {
+  const RunRecord& r = run.record;
+  if (!r.settings.is_object() || !r.settings.value("deformation_cap", false)) return;
+  const double ratio = r.settings.value("deformation_cap_ratio", 1.1);
+  const std::int64_t corrections =
+      r.counters.is_object() ? r.counters.value("cap_corrections", std::int64_t{0}) : 0;
+  const std::int64_t cap_steps =
+      r.counters.is_object() ? r.counters.value("cap_steps", std::int64_t{0}) : 0;
+  if (corrections > 0 && r.steps > 0) {
+    out.push_back(text_of(
+        "%s: CS184's deformation cap acted in %lld of %lld steps (%.1f %%), shortening %.0f "
+        "springs per step where it acted; Bullet has no cap, so this term is part of the gap "
+        "(compare --matched measures it)",
+        r.label.c_str(), static_cast<long long>(cap_steps), static_cast<long long>(r.steps),
+        100.0 * static_cast<double>(cap_steps) / static_cast<double>(r.steps),
+        cap_steps > 0 ? static_cast<double>(corrections) / static_cast<double>(cap_steps) : 0.0));
+  }
+  double max_strain = 0.0;
+  double at = 0.0;
+  for (const FrameSample& s : r.samples) {
+    if (s.figures.max_strain > max_strain) {
+      max_strain = s.figures.max_strain;
+      at = s.time;
+    }
+  }
+  if (max_strain > ratio - 1.0 + 1e-6) {
+    out.push_back(
+        text_of("%s: strain reached %.2f %% at t = %.3f s with the %.3g %% cap: the cap "
+                "runs once per step, so springs stretch past it between corrections",
+                r.label.c_str(), 100.0 * max_strain, at, 100.0 * (ratio - 1.0)));
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> comparison_warnings(const SceneDef& scene,
+                                             const std::vector<SampledRun>& runs) {
+  std::vector<std::string> out;
+  for (const SampledRun& run : runs) {
+    not_at_rest(run, out);
+    deformation_cap(run, out);
+  }
+  const BulletDef defaults;
+  const BulletDef& b = scene.bullet;
+  if (runs_solver(runs, "bullet-deformable")) {
+    if (b.contact_hardness != defaults.contact_hardness) {
+      out.push_back(
+          text_of("%s: bullet.contact_hardness = %g has no effect on bullet-deformable "
+                  "(its contact solver does not read kKHR or kCHR; bit for bit the "
+                  "same run); it sets bullet-classic's contacts only",
+                  scene.source.c_str(), b.contact_hardness));
+    }
+    if (b.position_iterations != defaults.position_iterations) {
+      out.push_back(
+          text_of("%s: bullet.position_iterations = %d has no effect on "
+                  "bullet-deformable (classic's piterations); it sets bullet-classic only",
+                  scene.source.c_str(), b.position_iterations));
+    }
+  }
+  if (runs_solver(runs, "bullet-classic") && b.deformable_mode != defaults.deformable_mode) {
+    out.push_back(scene.source +
+                  ": bullet.deformable_mode has no effect on bullet-classic; it sets "
+                  "bullet-deformable only");
+  }
+  if (runs_solver(runs, "bullet-classic")) {
+    out.push_back(
+        "bullet-classic is position-based: its links are PBD distance constraints with a "
+        "unitless stiffness kLST per pass, mapped from ks through the step and the iterations "
+        "(docs/bullet-mapping.md), so it is not the springs' model: at CS184's ks it sags 1.3 % "
+        "less, and refining its step changes the stiffness the mapping gives");
+  }
+  return out;
+}
+
+std::string warnings_html(const std::vector<std::string>& warnings) {
+  if (warnings.empty()) return {};
+  std::string html = "<section id=\"warnings\"><h2>Warnings</h2>\n<ul>\n";
+  for (const std::string& w : warnings) html += "<li>" + html_escape(w) + "</li>\n";
+  return html + "</ul>\n</section>\n";
+}
+
+}  // namespace clothcmp
