@@ -9,8 +9,11 @@ add_library(clothcmp_compare STATIC
   warnings.cpp
   figures.cpp
   render.cpp
+  font.cpp
   report.cpp
   pictures.cpp
+  sweep.cpp
+  work_precision_plot.cpp
 )
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)
@@ -27,6 +30,7 @@ add_executable(clothcmp
   cli/compare_command.cpp
   cli/render_command.cpp
   cli/solvers_command.cpp
+  cli/sweep_command.cpp
 )
 target_link_libraries(clothcmp PRIVATE clothcmp_compare CLI11::CLI11)
 # build/clothcmp, where the README says it is.

@@ -463,7 +463,7 @@ class Section {
 };
 
 constexpr std::string_view kTopKeys[] = {"cloth",      "sphere",  "plane",  "spheres", "planes",
-                                         "simulation", "mycloth", "bullet", "compare"};
+                                         "simulation", "mycloth", "bullet", "compare", "sweep"};
 constexpr std::string_view kClothKeys[] = {"width",
                                            "height",
                                            "num_width_points",

@@ -75,7 +75,8 @@ inline const BadScene kBadScenes[] = {
     {"compare_run_number.json", "/compare/runs/0",
      "expected \"SOLVER:KEY=VALUE...\" or an object with \"solver\""},
     {"compare_run_unknown_key.json", "/compare/runs/1/option",
-     "expected \"solver\" (text), \"label\" (text), \"options\" (object) or \"scene\" (object)"},
+     "expected \"solver\" (text), \"label\" (text), \"options\" (object), \"scene\" (object) "
+     "or \"refine\" (0 to 6)"},
     {"compare_run_no_solver.json", "/compare/runs/0/solver", "expected the solver's name"},
     {"compare_run_bad_label.json", "/compare/runs/0",
      "label \".hidden\": expected 1 to 120 characters"},

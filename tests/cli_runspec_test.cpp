@@ -2,11 +2,7 @@
 // SOLVER:KEY=VALUE form of --solver/--solvers, labels in every output, the scene form
 // (compare.runs), scene overrides, and bad specifications (exit 2, one line naming the
 // option, the allowed values and the closest known name, nothing written).
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -16,33 +12,18 @@
 #include <string>
 #include <vector>
 
+#include "cli_process.h"
 #include "compare/solvers.h"
 #include "core/run_files.h"
 #include "core/scene.h"
-
-extern char** environ;
 
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-void write_text(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-}
-
-struct Result {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using cli_process::read_text;
+using cli_process::Result;
+using cli_process::write_text;
 
 class CliRunSpec : public ::testing::Test {
  protected:
@@ -65,27 +46,7 @@ class CliRunSpec : public ::testing::Test {
 
   // Runs clothcmp with an argument vector (no shell); captures its output.
   Result clothcmp(const std::vector<std::string>& arguments) const {
-    std::vector<std::string> args = {CLOTHCMP_BINARY};
-    args.insert(args.end(), arguments.begin(), arguments.end());
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    pid_t pid = 0;
-    Result result;
-    if (posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ) == 0) {
-      int status = 0;
-      waitpid(pid, &status, 0);
-      result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    }
-    posix_spawn_file_actions_destroy(&actions);
-    result.out = read_text(out);
-    result.err = read_text(err);
-    return result;
+    return cli_process::run(CLOTHCMP_BINARY, arguments, dir_);
   }
 
   fs::path dir_;

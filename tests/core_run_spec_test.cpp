@@ -204,7 +204,8 @@ TEST(RunSpecFromJson, ErrorsNameTheOriginAndTheKey) {
   EXPECT_EQ(json_error(json::array()).rfind(o + ": expected", 0), 0u);
   EXPECT_EQ(json_error(nullptr).rfind(o + ": expected", 0), 0u);
   const std::string kinds =
-      "expected \"solver\" (text), \"label\" (text), \"options\" (object) or \"scene\" (object)";
+      "expected \"solver\" (text), \"label\" (text), \"options\" (object), \"scene\" (object) "
+      "or \"refine\" (0 to 6)";
   EXPECT_EQ(json_error(json{{"solver", "mycloth"}, {"option", json::object()}}),
             o + "/option: " + kinds);
   EXPECT_EQ(json_error(json{{"solver", 3}}), o + "/solver: " + kinds);

@@ -154,8 +154,9 @@ TEST(Report, HasOnePlotPerFigure) {
   const int kinds = enabled_kinds(f.model);
   ASSERT_GT(kinds, 0);
   const std::size_t colliders = f.model.spheres.size() + f.model.planes.size();
-  // 4 energy terms, 5 position differences, one per collider, one per spring kind.
-  EXPECT_EQ(count(html, "<svg class=\"plot\""), 4 + 5 + colliders + kinds);
+  // 4 energy terms, 5 position differences, two per collider (penetration, contact), one
+  // per spring kind, two shape figures (centre-of-mass height, drape coefficient).
+  EXPECT_EQ(count(html, "<svg class=\"plot\""), 4 + 5 + 2 * colliders + kinds + 2);
   EXPECT_EQ(count(html, "<svg"), count(html, "</svg>"));
   EXPECT_EQ(count(html, "<svg"), count(html, "<svg class=\"plot\""));
 }
@@ -269,8 +270,10 @@ TEST(Report, IdenticalRunsGiveFlatDifferencesOnFiniteAxes) {
   f.runs[1].record.label = "copy";
   f.pairs = compare_runs(f.model, f.runs, 1);
   const std::string html = f.html();
-  EXPECT_EQ(check_plots(html).size(),
-            2 * (4 + f.model.spheres.size() + f.model.planes.size() + enabled_kinds(f.model)) + 5);
+  EXPECT_EQ(
+      check_plots(html).size(),
+      2 * (4 + 2 * (f.model.spheres.size() + f.model.planes.size()) + enabled_kinds(f.model) + 2) +
+          5);
   const std::size_t rms = html.find("<td>RMS vertex distance</td>");
   ASSERT_NE(rms, std::string::npos);
   EXPECT_NE(html.find("<td class=\"num\">0</td><td class=\"num\">0</td>", rms), std::string::npos);
@@ -344,7 +347,8 @@ TEST(ReportInChromium, LoadsWithoutConsoleErrorAndEveryImageHasASize) {
   ASSERT_TRUE(std::regex_search(dom, probe, probe_re)) << "the page did not finish loading\n"
                                                        << log;
   const int kinds = enabled_kinds(f.model);
-  const std::size_t plots = 4 + 5 + f.model.spheres.size() + f.model.planes.size() + kinds;
+  const std::size_t plots =
+      4 + 5 + 2 * (f.model.spheres.size() + f.model.planes.size()) + kinds + 2;
   EXPECT_EQ(probe[1].str(),
             "errors=0 images=6x4,3x5 plots=" + std::to_string(plots) + "/" + std::to_string(plots));
   std::filesystem::remove_all(dir);

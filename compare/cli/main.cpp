@@ -12,7 +12,8 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", flags.quiet, "No progress bars or summaries");
 
   const std::vector<Command> commands = {add_run(app, flags), add_compare(app, flags),
-                                         add_render(app, flags), add_solvers(app, flags)};
+                                         add_render(app, flags), add_solvers(app, flags),
+                                         add_sweep(app, flags)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& help) {

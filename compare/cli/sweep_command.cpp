@@ -1,0 +1,152 @@
+// `clothcmp sweep SCENE`: speed against error. Runs a grid of configurations (or writes it
+// as a plan for GNU parallel, or collects a plan's run directories), then writes
+// sweep.csv, sweep.json, sweep.html and sweep.png and prints a verdict.
+#include <cstdio>
+#include <memory>
+#include <thread>
+
+#include "compare/cli/command.h"
+#include "compare/render.h"
+#include "compare/sweep.h"
+#include "core/run_files.h"
+
+namespace clothcmp::cli {
+namespace {
+
+struct SweepArguments {
+  std::string scene;
+  std::string output_dir;
+  std::vector<std::string> solvers;
+  std::vector<int> steps;
+  int reference_factor = 0;
+  int repeats = 0;
+  int threads = 0;
+  double error_mm = 0.0;
+  std::string measure;
+  std::string plan;
+  std::vector<std::string> collect;
+};
+
+std::filesystem::path own_binary() {
+  std::error_code error;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
+  return error ? std::filesystem::path("clothcmp") : self;
+}
+
+int sweep(const SweepArguments& args, const GlobalFlags& flags) {
+  if (!args.plan.empty() && !args.collect.empty()) {
+    throw BadInput("--plan and --collect: give one of them (plan first, then collect)");
+  }
+  const SweepScene scene = load_sweep_scene(args.scene);
+  SweepSettings settings = settings_from_section(scene);
+  if (!args.solvers.empty()) {
+    settings.families.clear();
+    for (const std::string& value : args.solvers) {
+      for (const std::string& text : split_outside_json(value, ',')) {
+        settings.families.push_back(parse_run_spec(text, "--solvers"));
+      }
+    }
+  }
+  if (!args.steps.empty()) settings.steps = args.steps;
+  if (args.reference_factor > 0) settings.reference_factor = args.reference_factor;
+  if (args.repeats > 0) settings.repeats = args.repeats;
+  if (args.error_mm > 0) settings.error = args.error_mm * 1e-3;
+  if (!args.measure.empty()) settings.measure = parse_measure(args.measure, "--measure");
+  if (!args.collect.empty()) settings.repeats = 1;
+
+  const std::filesystem::path output_dir = args.output_dir.empty()
+                                               ? default_output_dir(args.scene, "sweep")
+                                               : std::filesystem::path(args.output_dir);
+  check_output_dir(output_dir);
+  const SweepGrid grid = make_grid(scene.scene, settings);
+
+  if (!args.plan.empty()) {
+    const std::filesystem::path plan_file(args.plan);
+    std::error_code error;
+    if (std::filesystem::is_directory(plan_file, error)) {
+      throw BadInput("--plan: " + args.plan + ": expected a file name, got a directory");
+    }
+    std::filesystem::create_directories(output_dir);
+    const std::filesystem::path dir = std::filesystem::absolute(output_dir);
+    // `run` reads the scene without its sweep section (the scene loader does not know it).
+    write_file_atomically(dir / "scene.json", scene.text);
+    write_file_atomically(plan_file,
+                          plan_text(own_binary().string(), dir / "scene.json", grid, dir / "runs"));
+    if (!flags.quiet) {
+      std::printf(
+          "wrote %s: %zu runs (GNU parallel: parallel < %s), then\n  clothcmp sweep %s --collect "
+          "%s (with the same grid flags)\n",
+          args.plan.c_str(), grid.runs.size(), args.plan.c_str(), args.scene.c_str(),
+          (dir / "runs").string().c_str());
+    }
+    return kDone;
+  }
+
+  const int threads =
+      args.threads > 0 ? args.threads : static_cast<int>(std::thread::hardware_concurrency());
+  std::vector<RunOutcome> outcomes;
+  if (args.collect.empty()) {
+    outcomes = run_sweep(scene.scene, grid, settings.repeats, threads, flags.progress());
+  } else {
+    std::vector<std::filesystem::path> dirs(args.collect.begin(), args.collect.end());
+    outcomes = collect_sweep(scene.scene, grid, dirs);
+  }
+  const SweepResult result = assemble_sweep(scene, grid, settings, outcomes,
+                                            *grid.prepared.front().model, !args.collect.empty());
+
+  std::filesystem::create_directories(output_dir);
+  write_file_atomically(output_dir / "sweep.csv", sweep_csv(result));
+  write_file_atomically(output_dir / "sweep.json", sweep_json(result).dump(2) + "\n");
+  write_file_atomically(output_dir / "sweep.html", sweep_html(result));
+  render::write_png(output_dir / "sweep.png", sweep_image(result));
+  if (!flags.quiet) {
+    std::printf("%swrote %s\n", sweep_table(result).c_str(), output_dir.string().c_str());
+  } else {
+    std::printf("%s\n", result.verdict.text.c_str());
+  }
+  return kDone;
+}
+
+}  // namespace
+
+Command add_sweep(CLI::App& app, GlobalFlags& flags) {
+  auto args = std::make_shared<SweepArguments>();
+  CLI::App* cmd = app.add_subcommand(
+      "sweep", "Speed against error: a grid of steps per solver, a work-precision plot, a verdict");
+  cmd->add_option("scene", args->scene, "Scene JSON file (may hold a `sweep` section)")->required();
+  cmd->add_option("-o,--output", args->output_dir, "Output directory (default out/<scene>/sweep)");
+  cmd->add_option("--solvers", args->solvers,
+                  "Families, comma-separated, each SOLVER[:KEY=VALUE]...; a step option given as "
+                  "a list is its ladder, e.g. mycloth:integrator=xpbd:steps_per_frame=[2,4,8]. "
+                  "Default: the scene's sweep.runs, else every mycloth integrator, "
+                  "bullet-classic at 4 and 16 iterations, bullet-deformable");
+  cmd->add_option("--steps", args->steps,
+                  "Ladder of steps per frame for families that give none, e.g. 1,2,4,8 "
+                  "(default: mycloth 1..64, Bullet 5..40, doubling)")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 1000000));
+  cmd->add_option("--reference-factor", args->reference_factor,
+                  "Reference = this x the finest steps per frame of each ladder (default 8)")
+      ->check(CLI::Range(2, 1000));
+  cmd->add_option("--repeats", args->repeats, "Timed runs per configuration, median (default 3)")
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--threads", args->threads, "Runs at once (default: one per core)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--error", args->error_mm,
+                  "The verdict's error threshold in mm (default: the smallest round value both "
+                  "mycloth and Bullet reach)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--measure", args->measure,
+                  "Error ranked by: rms_mean (default), rms_last or chamfer_last");
+  cmd->add_option("--plan", args->plan,
+                  "Write the runs as shell lines to FILE (for `parallel < FILE`) instead of "
+                  "running them; they write DIR/runs/LABEL");
+  cmd->add_option("--collect", args->collect,
+                  "Read the run directories of a plan (DIR/runs or single runs) instead of "
+                  "simulating")
+      ->delimiter(',');
+  cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar or tables; only the verdict");
+  return {cmd, [args, &flags] { return sweep(*args, flags); }};
+}
+
+}  // namespace clothcmp::cli

@@ -1,0 +1,1193 @@
+#include "compare/sweep.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "compare/figures.h"
+#include "compare/progress.h"
+#include "compare/report.h"
+#include "compare/run.h"
+#include "compare/work_precision_plot.h"
+#include "core/metrics.h"
+#include "core/run_files.h"
+
+namespace clothcmp {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kConvergedFraction = 0.2;  // reference change <= this x smallest error shown
+constexpr double kAbsurdWidths = 10.0;      // stand-in stability rule: cloth widths from start
+constexpr double kAbsurdStrain = 1.0;       // and strain
+
+template <typename... Args>
+std::string format(const char* pattern, Args... args) {
+  char buffer[512];
+  std::snprintf(buffer, sizeof buffer, pattern, args...);
+  return buffer;
+}
+
+std::string read_text(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+const SolverEntry& entry_of(const RunSpec& spec) {
+  for (const SolverEntry& entry : solver_registry()) {
+    if (entry.name == spec.solver) return entry;
+  }
+  std::vector<std::string_view> names = solver_names();
+  throw BadInput(spec.origin + ": unknown solver \"" + spec.solver + "\"; expected " + join(names));
+}
+
+// A label's characters: A-Z a-z 0-9 . _ - + =; anything else becomes '_'.
+std::string label_text(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
+                    c == '.' || c == '_' || c == '-' || c == '+' || c == '=';
+    out += ok ? c : '_';
+  }
+  return out;
+}
+
+std::string value_text(const nlohmann::json& value) {
+  return value.is_string() ? value.get<std::string>() : value.dump();
+}
+
+std::vector<int> ladder_from_json(const nlohmann::json& value, const std::string& where) {
+  std::vector<int> ladder;
+  const auto one = [&](const nlohmann::json& v) {
+    if (!v.is_number_integer() &&
+        !(v.is_number_float() && v.get<double>() == std::floor(v.get<double>()))) {
+      throw BadInput(where + ": expected whole steps per frame >= 1, got " + v.dump());
+    }
+    const double n = v.get<double>();
+    if (n < 1 || n > 1e6)
+      throw BadInput(where + ": expected steps per frame in [1, 1000000], got " + v.dump());
+    ladder.push_back(static_cast<int>(n));
+  };
+  if (value.is_array()) {
+    if (value.empty()) throw BadInput(where + ": expected a non-empty list of steps per frame");
+    for (const nlohmann::json& v : value) one(v);
+  } else {
+    one(value);
+  }
+  std::sort(ladder.begin(), ladder.end());
+  ladder.erase(std::unique(ladder.begin(), ladder.end()), ladder.end());
+  return ladder;
+}
+
+double median(std::vector<double> values) {
+  if (values.empty()) return kNaN;
+  std::sort(values.begin(), values.end());
+  const std::size_t n = values.size();
+  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+ErrorFigures nan_figures() { return {kNaN, kNaN, kNaN}; }
+
+}  // namespace
+
+// ---- Scene and settings ----
+
+SweepScene load_sweep_scene(const std::string& path) {
+  SweepScene out;
+  out.name = std::filesystem::path(path).stem().string();
+  std::ifstream probe(path, std::ios::binary);
+  if (!probe) return {load_scene(path), out.name, "", nullptr, ""};  // the loader's message
+  const std::string text = read_text(path);
+  nlohmann::json document = nlohmann::json::parse(text, nullptr, false);
+  if (document.is_discarded() || !document.is_object() || !document.contains("sweep")) {
+    out.scene = load_scene(path);  // the loader judges it, with its own messages
+    out.text = out.scene.text;
+    return out;
+  }
+  out.section = document["sweep"];
+  out.section_origin = path + ": /sweep";
+  document.erase("sweep");
+  out.text = document.dump(2) + "\n";
+  out.scene = parse_scene(out.text, path);
+  return out;
+}
+
+const char* measure_name(ErrorMeasure measure) {
+  switch (measure) {
+    case ErrorMeasure::rms_mean:
+      return "rms_mean";
+    case ErrorMeasure::rms_last:
+      return "rms_last";
+    case ErrorMeasure::chamfer_last:
+      return "chamfer_last";
+  }
+  return "?";
+}
+
+const char* measure_description(ErrorMeasure measure) {
+  switch (measure) {
+    case ErrorMeasure::rms_mean:
+      return "time-averaged RMS vertex distance";
+    case ErrorMeasure::rms_last:
+      return "RMS vertex distance at the last frame";
+    case ErrorMeasure::chamfer_last:
+      return "Chamfer distance at the last frame";
+  }
+  return "?";
+}
+
+ErrorMeasure parse_measure(const std::string& name, const std::string& origin) {
+  for (ErrorMeasure m :
+       {ErrorMeasure::rms_mean, ErrorMeasure::rms_last, ErrorMeasure::chamfer_last}) {
+    if (name == measure_name(m)) return m;
+  }
+  throw BadInput(origin + ": expected rms_mean, rms_last or chamfer_last, got \"" + name + "\"");
+}
+
+std::vector<std::string> default_sweep_families() {
+  return {"mycloth:integrator=verlet",
+          "mycloth:integrator=symplectic_euler",
+          "mycloth:integrator=implicit_euler",
+          "mycloth:integrator=xpbd",
+          "bullet-classic:position_iterations=4",
+          "bullet-classic:position_iterations=16",
+          "bullet-deformable"};
+}
+
+std::vector<int> default_ladder(const std::string& solver) {
+  if (solver == "mycloth") return {1, 2, 4, 8, 16, 32, 64};
+  return {5, 10, 20, 40};
+}
+
+SweepSettings settings_from_section(const SweepScene& scene) {
+  SweepSettings settings;
+  if (scene.section.is_null()) return settings;
+  const std::string& origin = scene.section_origin;
+  if (!scene.section.is_object()) throw BadInput(origin + ": expected an object");
+  static const std::vector<std::string_view> kKeys = {"runs",    "steps",    "reference_factor",
+                                                      "repeats", "error_mm", "measure"};
+  for (const auto& [key, value] : scene.section.items()) {
+    const std::string where = origin + "/" + key;
+    if (std::find(kKeys.begin(), kKeys.end(), key) == kKeys.end()) {
+      const std::string best = closest_name(key, kKeys);
+      throw BadInput(where + ": unknown key; " +
+                     (best.empty() ? "expected " + join(kKeys) : "did you mean \"" + best + "\"?"));
+    }
+    if (key == "runs") {
+      if (!value.is_array()) throw BadInput(where + ": expected an array of run specifications");
+      for (std::size_t i = 0; i < value.size(); ++i) {
+        settings.families.push_back(run_spec_from_json(value[i], where + "/" + std::to_string(i)));
+      }
+    } else if (key == "steps") {
+      if (!value.is_array()) throw BadInput(where + ": expected an array of steps per frame");
+      settings.steps = ladder_from_json(value, where);
+    } else if (key == "reference_factor" || key == "repeats") {
+      if (!value.is_number_integer() || value.get<long long>() < (key == "repeats" ? 1 : 2) ||
+          value.get<long long>() > 1000) {
+        throw BadInput(where + ": expected an integer in [" + (key == "repeats" ? "1" : "2") +
+                       ", 1000], got " + value.dump());
+      }
+      (key == "repeats" ? settings.repeats : settings.reference_factor) = value.get<int>();
+    } else if (key == "error_mm") {
+      if (!value.is_number() || !(value.get<double>() > 0)) {
+        throw BadInput(where + ": expected a number > 0 (mm), got " + value.dump());
+      }
+      settings.error = value.get<double>() * 1e-3;
+    } else if (key == "measure") {
+      if (!value.is_string()) throw BadInput(where + ": expected a string, got " + value.dump());
+      settings.measure = parse_measure(value.get<std::string>(), where);
+    }
+  }
+  return settings;
+}
+
+// ---- Grid ----
+
+int SweepGrid::find(int family, int steps) const {
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (runs[i].family == family && runs[i].steps == steps) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+SweepGrid make_grid(const SceneDef& scene, const SweepSettings& settings) {
+  if (settings.reference_factor < 2) throw BadInput("--reference-factor: expected at least 2");
+  if (settings.repeats < 1) throw BadInput("--repeats: expected at least 1");
+  std::vector<RunSpec> specs = settings.families;
+  if (specs.empty()) {
+    for (const std::string& text : default_sweep_families()) {
+      specs.push_back(parse_run_spec(text, "default sweep"));
+    }
+  }
+  SweepGrid grid;
+  std::set<std::string> names;
+  for (const RunSpec& given : specs) {
+    const SolverEntry& entry = entry_of(given);
+    SweepFamily family;
+    family.steps_option = entry.steps_option;
+    family.bullet = given.solver != "mycloth";
+    family.base = given;
+    family.base.label.clear();
+    family.base.options.clear();
+    std::string name = given.solver;
+    bool damping_given = false, friction_given = false;
+    for (const auto& [key, value] : given.options) {
+      const std::string where = given.origin + ": " + to_text(given);
+      if (key == "dt") {
+        throw BadInput(where + ": give the ladder as " + entry.steps_option +
+                       "=[N,...] (steps per frame), not dt");
+      }
+      if (key == entry.steps_option) {
+        family.ladder = ladder_from_json(value, where + ": " + key);
+        continue;
+      }
+      if (key == "damping_model" || key == "friction_model") {
+        if (value != "per_second") {
+          throw BadInput(where + ": option \"" + key +
+                         "\": a sweep refines the step, so it needs the step-independent law "
+                         "per_second, got " +
+                         value.dump());
+        }
+        (key == "damping_model" ? damping_given : friction_given) = true;
+      }
+      family.base.options.emplace_back(key, value);
+      if (key == "damping_model" || key == "friction_model") continue;
+      name += "-" + (key == "integrator" ? value_text(value) : key + "=" + value_text(value));
+    }
+    if (given.solver == "mycloth") {
+      if (!damping_given) family.base.options.emplace_back("damping_model", "per_second");
+      if (!friction_given) family.base.options.emplace_back("friction_model", "per_second");
+    }
+    if (!given.scene_patch.empty())
+      name += "-" + automatic_label(given).substr(given.solver.size() + 1);
+    family.name = given.label.empty() || given.label == automatic_label(given) ? label_text(name)
+                                                                               : given.label;
+    if (family.ladder.empty()) {
+      family.ladder = settings.steps.empty() ? default_ladder(given.solver) : settings.steps;
+    }
+    if (!names.insert(family.name).second) {
+      throw BadInput(given.origin + ": the family " + family.name + " is asked for twice");
+    }
+    family.reference_steps = settings.reference_factor * family.ladder.back();
+    family.check_steps = family.reference_steps % 2 == 0 ? family.reference_steps / 2 : 0;
+    const int f = static_cast<int>(grid.families.size());
+    grid.families.push_back(family);
+
+    const auto add = [&](int steps, SweepRole role) {
+      if (grid.find(f, steps) >= 0) return;
+      SweepRun run;
+      run.family = f;
+      run.steps = steps;
+      run.role = role;
+      run.spec = family.base;
+      run.spec.options.emplace_back(family.steps_option, steps);
+      run.spec.label = family.name + "-s" + std::to_string(steps);
+      if (!valid_label(run.spec.label)) {
+        throw BadInput(given.origin + ": " + run.spec.label +
+                       ": not usable as a run's name (1 to 120 of A-Z a-z 0-9 . _ - + =)");
+      }
+      grid.runs.push_back(std::move(run));
+    };
+    for (int steps : family.ladder) add(steps, SweepRole::ladder);
+    if (family.check_steps > 0) add(family.check_steps, SweepRole::check);
+    add(family.reference_steps, SweepRole::reference);
+  }
+  std::vector<RunSpec> all;
+  for (const SweepRun& run : grid.runs) all.push_back(run.spec);
+  grid.prepared = prepare_runs(all, scene);
+  check_comparable(grid.prepared);
+  for (const PreparedRun& run : grid.prepared) {
+    const std::unique_ptr<Solver> solver = make_solver(run);
+    steps_per_output_frame(run.scene, *run.model, *solver);
+  }
+  return grid;
+}
+
+// ---- Errors ----
+
+double ErrorFigures::value(ErrorMeasure measure) const {
+  switch (measure) {
+    case ErrorMeasure::rms_mean:
+      return rms_mean;
+    case ErrorMeasure::rms_last:
+      return rms_last;
+    case ErrorMeasure::chamfer_last:
+      return chamfer_last;
+  }
+  return kNaN;
+}
+
+ErrorAccumulator::ErrorAccumulator(const Model& model,
+                                   const std::vector<std::vector<Vec3>>* reference)
+    : model_(model), reference_(reference) {}
+
+void ErrorAccumulator::add(std::int64_t frame, std::span<const Vec3> positions) {
+  if (frame == 0) start_.assign(positions.begin(), positions.end());
+  for (std::size_t i = 0; i < positions.size() && i < start_.size(); ++i) {
+    const double d = (positions[i] - start_[i]).norm();
+    if (!(d <= max_displacement_)) {
+      max_displacement_ = std::isfinite(d) ? d : std::numeric_limits<double>::infinity();
+    }
+  }
+  last_.assign(positions.begin(), positions.end());
+  ++frames_;
+  if (!reference_ || frame >= static_cast<std::int64_t>(reference_->size())) {
+    reference_short_ = true;
+    return;
+  }
+  const double rms = vertex_distance((*reference_)[frame], positions).rms;
+  if (frame > 0) rms_sum_ += rms;
+  rms_last_ = rms;
+}
+
+ErrorFigures ErrorAccumulator::finish() const {
+  const std::int64_t n = model_.frame_count;
+  if (reference_short_ || frames_ != n + 1) return nan_figures();
+  ErrorFigures out;
+  out.rms_mean = n > 0 ? rms_sum_ / static_cast<double>(n) : rms_last_;
+  out.rms_last = rms_last_;
+  const auto finite = [](const std::vector<Vec3>& x) {
+    return std::all_of(x.begin(), x.end(), [](const Vec3& p) { return p.allFinite(); });
+  };
+  const std::vector<Vec3>& ref = (*reference_)[n];
+  out.chamfer_last =
+      finite(ref) && finite(last_) ? surface_distance(model_, ref, last_).chamfer : kNaN;
+  return out;
+}
+
+void apply_absurd_rule(const SceneDef& scene, RunOutcome& outcome) {
+  if (outcome.failed) return;
+  const double width = std::max(scene.cloth.width, scene.cloth.height);
+  if (!(outcome.max_displacement <= kAbsurdWidths * width)) {
+    outcome.failed = true;
+    outcome.failure =
+        format("absurd state: a vertex %.3g m from its start (more than %g cloth widths)",
+               outcome.max_displacement, kAbsurdWidths);
+  } else if (!(outcome.max_strain <= kAbsurdStrain)) {
+    outcome.failed = true;
+    outcome.failure =
+        format("absurd state: max strain %.3g (more than %g)", outcome.max_strain, kAbsurdStrain);
+  }
+}
+
+// ---- Pareto front and verdict ----
+
+std::vector<bool> pareto_front(std::span<const double> cost, std::span<const double> error) {
+  const std::size_t n = std::min(cost.size(), error.size());
+  const auto usable = [&](std::size_t i) {
+    return std::isfinite(cost[i]) && std::isfinite(error[i]) && cost[i] > 0 && error[i] > 0;
+  };
+  std::vector<bool> front(cost.size(), false);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!usable(i)) continue;
+    bool dominated = false;
+    for (std::size_t j = 0; j < n && !dominated; ++j) {
+      if (j == i || !usable(j)) continue;
+      dominated =
+          cost[j] <= cost[i] && error[j] <= error[i] && (cost[j] < cost[i] || error[j] < error[i]);
+    }
+    front[i] = !dominated;
+  }
+  return front;
+}
+
+namespace {
+
+// The smallest of 1, 2, 5 x 10^k at or above `value`.
+double round_up_125(double value) {
+  if (!(value > 0) || !std::isfinite(value)) return value;
+  const double decade = std::pow(10.0, std::floor(std::log10(value)));
+  for (double m : {1.0, 2.0, 5.0, 10.0}) {
+    if (m * decade >= value * (1 - 1e-12)) return m * decade;
+  }
+  return 10 * decade;
+}
+
+std::string step_text(const SweepResult& result, int steps) {
+  return format("dt 1/%g s (%d steps per frame)", result.frames_per_second * steps, steps);
+}
+
+std::string mm(double metres) { return format("%.3g mm", metres * 1e3); }
+
+}  // namespace
+
+SweepVerdict sweep_verdict(const SweepResult& result) {
+  SweepVerdict verdict;
+  const ErrorMeasure measure = result.settings.measure;
+  const auto usable = [&](const SweepPoint& p) {
+    const double e = p.errors.value(measure);
+    return !p.failed && std::isfinite(e) && std::isfinite(p.cost) && p.cost > 0;
+  };
+  double best_mine = kNaN, best_bullet = kNaN;
+  for (const SweepPoint& p : result.points) {
+    if (!usable(p)) continue;
+    double& best = result.families[p.family].bullet ? best_bullet : best_mine;
+    const double e = p.errors.value(measure);
+    if (!(best <= e)) best = e;
+  }
+  if (result.settings.error) {
+    verdict.threshold = *result.settings.error;
+    verdict.threshold_given = true;
+  } else {
+    // The smallest round threshold that both mycloth and Bullet reach, else the one that
+    // whichever has points reaches.
+    double needed = std::isfinite(best_mine) && std::isfinite(best_bullet)
+                        ? std::max(best_mine, best_bullet)
+                    : std::isfinite(best_mine) ? best_mine
+                                               : best_bullet;
+    verdict.threshold = round_up_125(needed);
+  }
+  const double threshold = verdict.threshold;
+  for (const SweepReference& ref : result.references) {
+    if (ref.failed) {
+      verdict.notes.push_back(format("the reference of %s failed (%s): its errors are unknown",
+                                     result.families[ref.family].name.c_str(),
+                                     ref.failure.c_str()));
+    } else if (!ref.converged(measure)) {
+      verdict.notes.push_back(format(
+          "the reference of %s has not converged on the %s: halving its step moves it by %s, "
+          "more than %g x the family's smallest error (%s)",
+          result.families[ref.family].name.c_str(), measure_description(measure),
+          mm(ref.change.value(measure)).c_str(), kConvergedFraction,
+          mm(ref.smallest.value(measure)).c_str()));
+    }
+  }
+  if (!std::isfinite(threshold)) {
+    verdict.text = "no configuration finished with a measurable error on " + result.scene_name;
+    return verdict;
+  }
+  const auto fastest_of = [&](int kind) {  // -1 any, 0 mycloth, 1 Bullet
+    int best = -1;
+    for (std::size_t i = 0; i < result.points.size(); ++i) {
+      const SweepPoint& p = result.points[i];
+      if (!usable(p) || p.errors.value(measure) > threshold) continue;
+      if (kind >= 0 && result.families[p.family].bullet != (kind == 1)) continue;
+      if (best < 0 || p.cost < result.points[best].cost) best = static_cast<int>(i);
+    }
+    return best;
+  };
+  verdict.fastest = fastest_of(-1);
+  std::string text = format("for %s <= %s on %s ", measure_description(measure),
+                            mm(threshold).c_str(), result.scene_name.c_str());
+  if (verdict.fastest < 0) {
+    verdict.text =
+        text + "no configuration qualifies (smallest error: " +
+        mm(std::isfinite(best_mine)
+               ? std::min(best_mine, std::isfinite(best_bullet) ? best_bullet : best_mine)
+               : best_bullet) +
+        ")";
+    return verdict;
+  }
+  const SweepPoint& fast = result.points[verdict.fastest];
+  const bool fast_bullet = result.families[fast.family].bullet;
+  text += format("the fastest is %s at %s: %.3g s per simulated second",
+                 result.families[fast.family].name.c_str(), step_text(result, fast.steps).c_str(),
+                 fast.cost);
+  verdict.fastest_other = fastest_of(fast_bullet ? 0 : 1);
+  const char* other = fast_bullet ? "mycloth" : "Bullet";
+  if (verdict.fastest_other >= 0) {
+    const SweepPoint& slow = result.points[verdict.fastest_other];
+    verdict.ratio = slow.cost / fast.cost;
+    text += format(
+        ", %.3gx faster than the fastest %s run at that error (%s at %s: %.3g s per "
+        "simulated second)",
+        verdict.ratio, other, result.families[slow.family].name.c_str(),
+        step_text(result, slow.steps).c_str(), slow.cost);
+  } else {
+    const double best_other = fast_bullet ? best_mine : best_bullet;
+    text += format("; no %s run reaches that error", other);
+    if (std::isfinite(best_other)) text += " (its smallest: " + mm(best_other) + ")";
+  }
+  verdict.text = text;
+  return verdict;
+}
+
+bool SweepReference::converged(ErrorMeasure measure) const {
+  const double c = change.value(measure), s = smallest.value(measure);
+  return !failed && std::isfinite(c) && (!std::isfinite(s) || c <= kConvergedFraction * s);
+}
+
+// ---- Assembling the result ----
+
+SweepResult assemble_sweep(const SweepScene& scene, const SweepGrid& grid,
+                           const SweepSettings& settings, std::vector<RunOutcome>& outcomes,
+                           const Model& model, bool collected) {
+  SweepResult result;
+  result.scene_name = scene.name;
+  result.settings = settings;
+  result.families = grid.families;
+  result.collected = collected;
+  result.vertices = model.vertex_count();
+  result.frames_per_second = scene.scene.simulation.frames_per_second;
+  for (RunOutcome& outcome : outcomes) apply_absurd_rule(scene.scene, outcome);
+
+  const auto cost_of = [&](const RunOutcome& o) {
+    std::vector<double> per_second;
+    for (double w : o.wall_seconds)
+      per_second.push_back(o.simulated_seconds > 0 ? w / o.simulated_seconds : kNaN);
+    return median(per_second);
+  };
+  for (std::size_t r = 0; r < grid.runs.size(); ++r) {
+    const SweepRun& run = grid.runs[r];
+    if (std::find(grid.families[run.family].ladder.begin(), grid.families[run.family].ladder.end(),
+                  run.steps) == grid.families[run.family].ladder.end()) {
+      continue;
+    }
+    const RunOutcome& o = outcomes[r];
+    SweepPoint p;
+    p.run = static_cast<int>(r);
+    p.family = run.family;
+    p.steps = run.steps;
+    p.label = run.spec.label;
+    p.failed = o.failed;
+    p.failure = o.failure;
+    p.errors = o.failed ? nan_figures() : o.errors;
+    p.order = nan_figures();
+    p.cost = cost_of(o);
+    const double wall = median(o.wall_seconds);
+    p.us_per_step = o.steps > 0 ? 1e6 * wall / static_cast<double>(o.steps) : kNaN;
+    p.ns_per_vertex_step = p.us_per_step * 1e3 / model.vertex_count();
+    p.repeats = static_cast<int>(o.wall_seconds.size());
+    result.points.push_back(p);
+  }
+  // Observed order from the previous rung of the same family: log(e1/e2) / log(n2/n1).
+  for (std::size_t i = 1; i < result.points.size(); ++i) {
+    SweepPoint& p = result.points[i];
+    const SweepPoint& q = result.points[i - 1];
+    if (q.family != p.family) continue;
+    const double h = std::log(static_cast<double>(p.steps) / q.steps);
+    p.order.rms_mean = std::log(q.errors.rms_mean / p.errors.rms_mean) / h;
+    p.order.rms_last = std::log(q.errors.rms_last / p.errors.rms_last) / h;
+    p.order.chamfer_last = std::log(q.errors.chamfer_last / p.errors.chamfer_last) / h;
+  }
+  std::vector<double> cost, error;
+  for (const SweepPoint& p : result.points) {
+    cost.push_back(p.cost);
+    error.push_back(p.failed ? kNaN : p.errors.value(settings.measure));
+  }
+  const std::vector<bool> front = pareto_front(cost, error);
+  for (std::size_t i = 0; i < result.points.size(); ++i) result.points[i].pareto = front[i];
+
+  for (std::size_t f = 0; f < grid.families.size(); ++f) {
+    const SweepFamily& family = grid.families[f];
+    SweepReference ref;
+    ref.family = static_cast<int>(f);
+    ref.steps = family.reference_steps;
+    const int r = grid.find(ref.family, ref.steps);
+    ref.label = grid.runs[r].spec.label;
+    ref.failed = outcomes[r].failed;
+    ref.failure = outcomes[r].failure;
+    ref.cost = cost_of(outcomes[r]);
+    ref.check_steps = family.check_steps;
+    const int c = family.check_steps > 0 ? grid.find(ref.family, family.check_steps) : -1;
+    ref.change = c >= 0 && !outcomes[c].failed && !ref.failed ? outcomes[c].errors : nan_figures();
+    ref.smallest = nan_figures();
+    for (const SweepPoint& p : result.points) {
+      if (p.family != ref.family || p.failed) continue;
+      for (ErrorMeasure m :
+           {ErrorMeasure::rms_mean, ErrorMeasure::rms_last, ErrorMeasure::chamfer_last}) {
+        double& s = m == ErrorMeasure::rms_mean   ? ref.smallest.rms_mean
+                    : m == ErrorMeasure::rms_last ? ref.smallest.rms_last
+                                                  : ref.smallest.chamfer_last;
+        const double e = p.errors.value(m);
+        if (std::isfinite(e) && !(s <= e)) s = e;
+      }
+    }
+    result.references.push_back(ref);
+  }
+  for (std::size_t a = 0; a < grid.families.size(); ++a) {
+    for (std::size_t b = a + 1; b < grid.families.size(); ++b) {
+      SweepDiscrepancy d;
+      d.a = static_cast<int>(a);
+      d.b = static_cast<int>(b);
+      const RunOutcome& ra = outcomes[grid.find(d.a, grid.families[a].reference_steps)];
+      const RunOutcome& rb = outcomes[grid.find(d.b, grid.families[b].reference_steps)];
+      if (ra.failed || rb.failed) {
+        d.figures = nan_figures();
+      } else {
+        ErrorAccumulator acc(model, &ra.frames);
+        for (std::size_t k = 0; k < rb.frames.size(); ++k)
+          acc.add(static_cast<std::int64_t>(k), rb.frames[k]);
+        d.figures = acc.finish();
+      }
+      result.discrepancies.push_back(d);
+    }
+  }
+  result.verdict = sweep_verdict(result);
+  return result;
+}
+
+// ---- Running ----
+
+namespace {
+
+// One run in process. `keep`: keep every frame's positions; `reference`: accumulate errors
+// against it (null for references).
+RunOutcome simulate_outcome(const PreparedRun& run, bool keep,
+                            const std::vector<std::vector<Vec3>>* reference,
+                            std::atomic<std::int64_t>& frames_done) {
+  RunOutcome outcome;
+  const std::unique_ptr<Solver> solver = make_solver(run);
+  ErrorAccumulator acc(*run.model, reference);
+  SimulateOptions options;
+  options.label = run.label();
+  options.observer = [&](std::int64_t frame, double, std::span<const Vec3> x,
+                         std::span<const Vec3>) {
+    acc.add(frame, x);
+    if (keep) outcome.frames.emplace_back(x.begin(), x.end());
+    frames_done.fetch_add(1, std::memory_order_relaxed);
+  };
+  const RunRecord record = simulate(run.scene, *run.model, *solver, options);
+  outcome.failed = record.failure.failed;
+  if (outcome.failed) {
+    outcome.failure = format("stopped at t = %.6f s: vertex %d: %s", record.failure.time,
+                             record.failure.vertex, record.failure.reason.c_str());
+  }
+  outcome.wall_seconds.push_back(record.wall_seconds);
+  outcome.steps = record.steps;
+  outcome.simulated_seconds = record.samples.empty() ? 0.0 : record.samples.back().time;
+  for (const FrameSample& s : record.samples) {
+    if (!(s.figures.max_strain <= outcome.max_strain)) outcome.max_strain = s.figures.max_strain;
+  }
+  outcome.max_displacement = acc.max_displacement();
+  outcome.errors = reference ? acc.finish() : nan_figures();
+  return outcome;
+}
+
+// Runs `tasks` on up to `threads` threads, each task one thread's work from start to end.
+void parallel_tasks(std::size_t count, int threads, const std::function<void(std::size_t)>& task) {
+  std::vector<std::exception_ptr> errors(count);
+  std::atomic<std::size_t> next{0};
+  const auto worker = [&] {
+    for (std::size_t k = next++; k < count; k = next++) {
+      try {
+        task(k);
+      } catch (...) {
+        errors[k] = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  const int workers =
+      std::clamp<int>(threads, 1, static_cast<int>(std::max<std::size_t>(count, 1)));
+  for (int w = 0; w < workers; ++w) pool.emplace_back(worker);
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& error : errors) {
+    if (error) std::rethrow_exception(error);
+  }
+}
+
+}  // namespace
+
+std::vector<RunOutcome> run_sweep(const SceneDef&, const SweepGrid& grid, int repeats, int threads,
+                                  bool progress) {
+  const std::size_t n = grid.runs.size();
+  std::vector<RunOutcome> outcomes(n);
+  std::vector<std::size_t> first, second;  // references and checks; then the ladder
+  for (std::size_t r = 0; r < n; ++r) {
+    const SweepFamily& family = grid.families[grid.runs[r].family];
+    (grid.runs[r].steps == family.reference_steps ? first : second).push_back(r);
+  }
+  std::int64_t total = 0;
+  for (std::size_t r = 0; r < n; ++r) {
+    const bool is_reference =
+        grid.runs[r].steps == grid.families[grid.runs[r].family].reference_steps;
+    total += (grid.prepared[r].model->frame_count + 1) * (is_reference ? 1 : repeats);
+  }
+  std::atomic<std::int64_t> frames_done{0};
+  ProgressBar bar("sweep", total, progress);
+  std::atomic<bool> finished{false};
+  std::thread drawer([&] {
+    while (!finished.load()) {
+      bar.update(frames_done.load());
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  });
+  try {
+    // References first (every frame kept), then every other run against its reference.
+    parallel_tasks(first.size(), threads, [&](std::size_t k) {
+      const std::size_t r = first[k];
+      outcomes[r] = simulate_outcome(grid.prepared[r], true, nullptr, frames_done);
+    });
+    std::vector<std::pair<std::size_t, int>> tasks;  // run, repeat
+    for (int rep = 0; rep < repeats; ++rep) {
+      for (std::size_t r : second) tasks.emplace_back(r, rep);
+    }
+    std::vector<RunOutcome> timed(tasks.size());
+    parallel_tasks(tasks.size(), threads, [&](std::size_t k) {
+      const auto [r, rep] = tasks[k];
+      const SweepRun& run = grid.runs[r];
+      const int ref = grid.find(run.family, grid.families[run.family].reference_steps);
+      timed[k] = simulate_outcome(grid.prepared[r], false, &outcomes[ref].frames, frames_done);
+    });
+    // Repeat 0 gives the figures (every repeat is the same run, bit for bit); all give times.
+    for (std::size_t k = 0; k < tasks.size(); ++k) {
+      const auto [r, rep] = tasks[k];
+      if (rep == 0) {
+        outcomes[r] = std::move(timed[k]);
+      } else {
+        outcomes[r].wall_seconds.push_back(timed[k].wall_seconds.front());
+      }
+    }
+  } catch (...) {
+    finished = true;
+    drawer.join();
+    throw;
+  }
+  finished = true;
+  drawer.join();
+  bar.finish();
+  return outcomes;
+}
+
+// ---- Collecting run directories ----
+
+std::vector<RunOutcome> collect_sweep(const SceneDef& scene, const SweepGrid& grid,
+                                      const std::vector<std::filesystem::path>& dirs) {
+  namespace fs = std::filesystem;
+  std::map<std::string, fs::path> found;  // label -> run directory
+  const auto add = [&](const fs::path& dir) {
+    const fs::path summary_path = dir / "summary.json";
+    const nlohmann::json summary = nlohmann::json::parse(read_text(summary_path), nullptr, false);
+    if (summary.is_discarded() || !summary.is_object() || !summary.contains("label") ||
+        !summary["label"].is_string()) {
+      throw BadInput(summary_path.string() + ": expected a clothcmp run summary with a label");
+    }
+    const std::string label = summary["label"].get<std::string>();
+    const auto [at, inserted] = found.emplace(label, dir);
+    if (!inserted) {
+      throw BadInput(summary_path.string() + ": run " + label + " also found in " +
+                     at->second.string());
+    }
+  };
+  for (const fs::path& dir : dirs) {
+    std::error_code error;
+    if (!fs::is_directory(dir, error)) throw BadInput(dir.string() + ": expected a run directory");
+    if (fs::exists(dir / "summary.json", error)) {
+      add(dir);
+      continue;
+    }
+    std::vector<fs::path> children;
+    for (const fs::directory_entry& e : fs::directory_iterator(dir, error)) {
+      if (e.is_directory() && fs::exists(e.path() / "summary.json")) children.push_back(e.path());
+    }
+    std::sort(children.begin(), children.end());
+    if (children.empty())
+      throw BadInput(dir.string() + ": expected run directories (with summary.json)");
+    for (const fs::path& child : children) add(child);
+  }
+  for (const SweepRun& run : grid.runs) {
+    if (!found.count(run.spec.label)) {
+      throw BadInput("--collect: no run directory for " + run.spec.label + " (the plan's runs/" +
+                     run.spec.label + "; were all its lines run?)");
+    }
+  }
+
+  const Model model = build_model(scene);
+  std::vector<RunOutcome> outcomes(grid.runs.size());
+  const auto read_one = [&](std::size_t r, bool keep,
+                            const std::vector<std::vector<Vec3>>* reference) {
+    const fs::path dir = found.at(grid.runs[r].spec.label);
+    const fs::path summary_path = dir / "summary.json";
+    const nlohmann::json summary = nlohmann::json::parse(read_text(summary_path), nullptr, false);
+    RunOutcome& o = outcomes[r];
+    try {
+      const std::string spec = summary.at("spec").get<std::string>();
+      const std::string expected = to_text(grid.runs[r].spec);
+      if (spec != expected) {
+        throw BadInput(summary_path.string() + ": expected the run " + expected + ", got " + spec);
+      }
+      const std::string status = summary.at("status").get<std::string>();
+      if (status != "ok" && status != "failed") {
+        throw BadInput(summary_path.string() + ": /status: expected \"ok\" or \"failed\", got \"" +
+                       status + "\"");
+      }
+      o.failed = status == "failed";
+      if (o.failed) {
+        const nlohmann::json& f = summary.at("failure");
+        o.failure = format("stopped at t = %.6f s: vertex %d: %s", f.value("time", 0.0),
+                           f.value("vertex", -1), f.value("reason", std::string("?")).c_str());
+      }
+      o.steps = summary.at("steps").get<std::int64_t>();
+      o.simulated_seconds = summary.at("simulated_seconds").get<double>();
+      const double us = summary.at("microseconds_per_step").get<double>();
+      if (!(us >= 0) || !std::isfinite(us) || o.steps < 0 || !(o.simulated_seconds >= 0)) {
+        throw BadInput(summary_path.string() + ": expected non-negative steps, time and cost");
+      }
+      o.wall_seconds.push_back(us * 1e-6 * static_cast<double>(o.steps));
+    } catch (const nlohmann::json::exception& error) {
+      throw BadInput(summary_path.string() + ": expected a clothcmp run summary: " + error.what());
+    }
+    SampledRun loaded;
+    try {
+      loaded = load_run(dir, model);
+    } catch (const BadInput&) {
+      throw;
+    } catch (const std::exception& error) {
+      throw BadInput(error.what());
+    }
+    if (loaded.positions.empty())
+      throw BadInput((dir / "states.bin").string() + ": expected frames");
+    ErrorAccumulator acc(model, reference);
+    for (std::size_t k = 0; k < loaded.positions.size(); ++k) {
+      acc.add(static_cast<std::int64_t>(k), loaded.positions[k]);
+    }
+    for (const FrameSample& s : loaded.record.samples) {
+      if (!(s.figures.max_strain <= o.max_strain)) o.max_strain = s.figures.max_strain;
+    }
+    o.max_displacement = acc.max_displacement();
+    o.errors = reference ? acc.finish() : nan_figures();
+    if (!o.failed && static_cast<int>(loaded.positions.size()) != model.frame_count + 1) {
+      throw BadInput((dir / "states.bin").string() + ": expected " +
+                     std::to_string(model.frame_count + 1) + " frames of a finished run");
+    }
+    if (keep) o.frames = std::move(loaded.positions);
+  };
+  for (std::size_t r = 0; r < grid.runs.size(); ++r) {
+    if (grid.runs[r].steps == grid.families[grid.runs[r].family].reference_steps)
+      read_one(r, true, nullptr);
+  }
+  for (std::size_t r = 0; r < grid.runs.size(); ++r) {
+    const SweepRun& run = grid.runs[r];
+    const SweepFamily& family = grid.families[run.family];
+    if (run.steps == family.reference_steps) continue;
+    read_one(r, false, &outcomes[grid.find(run.family, family.reference_steps)].frames);
+  }
+  return outcomes;
+}
+
+// ---- Plans ----
+
+std::string shell_quote(const std::string& word) {
+  const bool safe = !word.empty() && std::all_of(word.begin(), word.end(), [](char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
+           std::string_view("_-./=+,@%").find(c) != std::string_view::npos;
+  });
+  if (safe) return word;
+  std::string out = "'";
+  for (char c : word) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::vector<std::string> shell_split(const std::string& line) {
+  std::vector<std::string> words;
+  std::size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && line[i] == ' ') ++i;
+    if (i >= line.size()) break;
+    std::string word;
+    while (i < line.size() && line[i] != ' ') {
+      const char c = line[i];
+      if (c == '\'') {
+        const std::size_t end = line.find('\'', i + 1);
+        if (end == std::string::npos) throw BadInput("plan line: unterminated quote: " + line);
+        word += line.substr(i + 1, end - i - 1);
+        i = end + 1;
+      } else if (c == '\\' && i + 1 < line.size() && line[i + 1] == '\'') {
+        word += '\'';
+        i += 2;
+      } else if (std::string_view("\"$`\\!*?[]{}();&|<>~#\t\n").find(c) != std::string_view::npos) {
+        throw BadInput(std::string("plan line: unexpected '") + c + "': " + line);
+      } else {
+        word += c;
+        ++i;
+      }
+    }
+    words.push_back(word);
+  }
+  return words;
+}
+
+std::string plan_text(const std::string& binary, const std::filesystem::path& scene_file,
+                      const SweepGrid& grid, const std::filesystem::path& runs_dir) {
+  std::string text;
+  for (const SweepRun& run : grid.runs) {
+    const std::vector<std::string> words = {binary,
+                                            "run",
+                                            scene_file.string(),
+                                            "--solver",
+                                            to_text(run.spec),
+                                            "-o",
+                                            (runs_dir / run.spec.label).string(),
+                                            "-q"};
+    for (std::size_t k = 0; k < words.size(); ++k) text += (k ? " " : "") + shell_quote(words[k]);
+    text += "\n";
+  }
+  return text;
+}
+
+// ---- Outputs ----
+
+namespace {
+
+std::string number(double value) { return std::isfinite(value) ? format_double(value) : ""; }
+
+nlohmann::json json_number(double value) {
+  return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr);
+}
+
+nlohmann::json figures_json(const ErrorFigures& f) {
+  return {{"rms_mean", json_number(f.rms_mean)},
+          {"rms_last", json_number(f.rms_last)},
+          {"chamfer_last", json_number(f.chamfer_last)}};
+}
+
+std::string shown_mm(double metres) {
+  return std::isfinite(metres) ? format("%.4g", metres * 1e3) : "-";
+}
+
+WorkPrecisionPlot plot_of(const SweepResult& result) {
+  WorkPrecisionPlot plot;
+  plot.title = "Work-precision on " + result.scene_name + ": " +
+               measure_description(result.settings.measure) + " to the own converged run";
+  plot.x_label = "cost: wall seconds per simulated second (one thread)";
+  plot.y_label = "error (mm)";
+  for (std::size_t f = 0; f < result.families.size(); ++f) {
+    WorkPrecisionCurve curve;
+    curve.name = result.families[f].name;
+    curve.dashed = result.families[f].bullet;
+    for (const SweepPoint& p : result.points) {
+      if (p.family != static_cast<int>(f)) continue;
+      curve.points.push_back({p.cost, p.errors.value(result.settings.measure), p.failed, p.pareto,
+                              p.label + format(": %.3g s/s, ", p.cost) +
+                                  shown_mm(p.errors.value(result.settings.measure)) + " mm"});
+    }
+    plot.curves.push_back(std::move(curve));
+  }
+  return plot;
+}
+
+}  // namespace
+
+std::string sweep_csv(const SweepResult& result) {
+  std::string csv = csv_row({"family", "solver", "label", "spec", "steps_per_frame", "dt", "status",
+                             "failure", "rms_mean", "rms_last", "chamfer_last", "order_rms_mean",
+                             "order_rms_last", "order_chamfer_last", "repeats", "cost",
+                             "us_per_step", "ns_per_vertex_step", "pareto"});
+  for (const SweepPoint& p : result.points) {
+    const SweepFamily& family = result.families[p.family];
+    RunSpec spec = family.base;
+    spec.options.emplace_back(family.steps_option, p.steps);
+    spec.label = p.label;
+    csv += csv_row(
+        {family.name, family.base.solver, p.label, to_text(spec), std::to_string(p.steps),
+         format_double(1.0 / (result.frames_per_second * p.steps)), p.failed ? "failed" : "ok",
+         p.failure, number(p.errors.rms_mean), number(p.errors.rms_last),
+         number(p.errors.chamfer_last), number(p.order.rms_mean), number(p.order.rms_last),
+         number(p.order.chamfer_last), std::to_string(p.repeats), number(p.cost),
+         number(p.us_per_step), number(p.ns_per_vertex_step), p.pareto ? "1" : "0"});
+  }
+  return csv;
+}
+
+nlohmann::json sweep_json(const SweepResult& result) {
+  nlohmann::json families = nlohmann::json::array();
+  for (const SweepFamily& f : result.families) {
+    families.push_back({{"name", f.name},
+                        {"solver", f.base.solver},
+                        {"spec", to_text(f.base)},
+                        {"steps_option", f.steps_option},
+                        {"ladder", f.ladder},
+                        {"reference_steps", f.reference_steps},
+                        {"check_steps", f.check_steps},
+                        {"bullet", f.bullet}});
+  }
+  nlohmann::json points = nlohmann::json::array();
+  for (const SweepPoint& p : result.points) {
+    points.push_back({{"family", result.families[p.family].name},
+                      {"label", p.label},
+                      {"steps_per_frame", p.steps},
+                      {"status", p.failed ? "failed" : "ok"},
+                      {"failure", p.failure},
+                      {"error", figures_json(p.errors)},
+                      {"observed_order", figures_json(p.order)},
+                      {"repeats", p.repeats},
+                      {"cost_seconds_per_simulated_second", json_number(p.cost)},
+                      {"microseconds_per_step", json_number(p.us_per_step)},
+                      {"nanoseconds_per_vertex_step", json_number(p.ns_per_vertex_step)},
+                      {"pareto", p.pareto}});
+  }
+  nlohmann::json references = nlohmann::json::array();
+  for (const SweepReference& r : result.references) {
+    nlohmann::json converged;
+    for (ErrorMeasure m :
+         {ErrorMeasure::rms_mean, ErrorMeasure::rms_last, ErrorMeasure::chamfer_last}) {
+      converged[measure_name(m)] = r.converged(m);
+    }
+    references.push_back({{"family", result.families[r.family].name},
+                          {"label", r.label},
+                          {"steps_per_frame", r.steps},
+                          {"status", r.failed ? "failed" : "ok"},
+                          {"failure", r.failure},
+                          {"check_steps_per_frame", r.check_steps},
+                          {"change_from_check", figures_json(r.change)},
+                          {"smallest_error_of_ladder", figures_json(r.smallest)},
+                          {"converged", converged},
+                          {"cost_seconds_per_simulated_second", json_number(r.cost)}});
+  }
+  nlohmann::json discrepancies = nlohmann::json::array();
+  for (const SweepDiscrepancy& d : result.discrepancies) {
+    discrepancies.push_back({{"a", result.families[d.a].name},
+                             {"b", result.families[d.b].name},
+                             {"figures", figures_json(d.figures)}});
+  }
+  return {
+      {"scene", result.scene_name},
+      {"collected", result.collected},
+      {"vertices", result.vertices},
+      {"frames_per_second", result.frames_per_second},
+      {"measure", measure_name(result.settings.measure)},
+      {"reference_factor", result.settings.reference_factor},
+      {"repeats", result.settings.repeats},
+      {"converged_fraction", kConvergedFraction},
+      {"stability_rule",
+       format("stand-in until issue 9: failed when the solver stops, a vertex goes more than "
+              "%g cloth widths from its start, or a strain exceeds %g",
+              kAbsurdWidths, kAbsurdStrain)},
+      {"families", families},
+      {"points", points},
+      {"references", references},
+      {"discrepancies", discrepancies},
+      {"verdict",
+       {{"text", result.verdict.text},
+        {"threshold", json_number(result.verdict.threshold)},
+        {"threshold_given", result.verdict.threshold_given},
+        {"fastest", result.verdict.fastest >= 0
+                        ? nlohmann::json(result.points[result.verdict.fastest].label)
+                        : nlohmann::json(nullptr)},
+        {"fastest_other", result.verdict.fastest_other >= 0
+                              ? nlohmann::json(result.points[result.verdict.fastest_other].label)
+                              : nlohmann::json(nullptr)},
+        {"ratio", json_number(result.verdict.ratio)},
+        {"notes", result.verdict.notes}}}};
+}
+
+std::string sweep_table(const SweepResult& result) {
+  std::string text = format("%-40s %6s %10s %10s %10s %8s %10s %s\n", "configuration", "steps",
+                            "rms_mean", "rms_last", "chamfer", "order", "s/sim s", "");
+  for (const SweepPoint& p : result.points) {
+    text +=
+        format("%-40s %6d %10s %10s %10s %8s %10.4g %s%s\n", p.label.c_str(), p.steps,
+               shown_mm(p.errors.rms_mean).c_str(), shown_mm(p.errors.rms_last).c_str(),
+               shown_mm(p.errors.chamfer_last).c_str(),
+               std::isfinite(p.order.value(result.settings.measure))
+                   ? format("%.2f", p.order.value(result.settings.measure)).c_str()
+                   : "-",
+               p.cost, p.pareto ? "front" : "", p.failed ? ("FAILED: " + p.failure).c_str() : "");
+  }
+  text +=
+      "errors in mm against each family's own reference; references (change when the step is "
+      "doubled):\n";
+  for (const SweepReference& r : result.references) {
+    text += format("  %-38s %6d %10s %10s %10s %s\n", r.label.c_str(), r.steps,
+                   shown_mm(r.change.rms_mean).c_str(), shown_mm(r.change.rms_last).c_str(),
+                   shown_mm(r.change.chamfer_last).c_str(),
+                   r.failed                               ? ("FAILED: " + r.failure).c_str()
+                   : r.converged(result.settings.measure) ? "converged"
+                                                          : "NOT converged");
+  }
+  text += "model discrepancy between references (mm; a floor under any cross-solver gap):\n";
+  for (const SweepDiscrepancy& d : result.discrepancies) {
+    text += format("  %-30s %-30s %10s %10s %10s\n", result.families[d.a].name.c_str(),
+                   result.families[d.b].name.c_str(), shown_mm(d.figures.rms_mean).c_str(),
+                   shown_mm(d.figures.rms_last).c_str(), shown_mm(d.figures.chamfer_last).c_str());
+  }
+  for (const std::string& note : result.verdict.notes) text += "note: " + note + "\n";
+  text += result.verdict.text + "\n";
+  return text;
+}
+
+std::string sweep_html(const SweepResult& result) {
+  std::string html =
+      "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>clothcmp sweep: " +
+      html_escape(result.scene_name) +
+      "</title><style>body{font-family:sans-serif;margin:2em;max-width:1100px}"
+      "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:2px 6px;"
+      "text-align:right}th{background:#eee}td.l{text-align:left}.failed{color:#c00}"
+      ".front{font-weight:bold}</style></head><body>\n";
+  html += "<h1>Speed against error on " + html_escape(result.scene_name) + "</h1>\n";
+  html += "<p><b>" + html_escape(result.verdict.text) + "</b></p>\n";
+  for (const std::string& note : result.verdict.notes)
+    html += "<p>Note: " + html_escape(note) + "</p>\n";
+  html +=
+      "<p>Error: distance of each run to its own family's converged reference (the same run "
+      "at " +
+      std::to_string(result.settings.reference_factor) +
+      "x its finest ladder step count per frame). Cost: wall seconds per simulated second, one "
+      "thread, " +
+      (result.collected ? std::string("from each run's summary (one run each)")
+                        : "median of " + std::to_string(result.settings.repeats) + " runs") +
+      ". The Pareto front is ringed; failed runs are red crosses along the top edge. " +
+      html_escape(format("Stability (a stand-in until issue 9): failed when the solver stops, a "
+                         "vertex goes more than %g cloth widths from its start, or a strain "
+                         "exceeds %g.",
+                         kAbsurdWidths, kAbsurdStrain)) +
+      "</p>\n";
+  html += work_precision_svg(plot_of(result));
+  html +=
+      "<h2>Configurations</h2>\n<table><tr><th>configuration</th><th>steps/frame</th>"
+      "<th>rms mean (mm)</th><th>rms last (mm)</th><th>Chamfer last (mm)</th><th>order "
+      "(rms mean)</th><th>s per sim s</th><th>ns/vertex/step</th><th>status</th></tr>\n";
+  for (const SweepPoint& p : result.points) {
+    html += std::string("<tr") + (p.pareto ? " class=\"front\"" : "") + "><td class=\"l\">" +
+            html_escape(p.label) + "</td><td>" + std::to_string(p.steps) + "</td><td>" +
+            shown_mm(p.errors.rms_mean) + "</td><td>" + shown_mm(p.errors.rms_last) + "</td><td>" +
+            shown_mm(p.errors.chamfer_last) + "</td><td>" +
+            (std::isfinite(p.order.rms_mean) ? format("%.2f", p.order.rms_mean) : "-") +
+            "</td><td>" + format("%.4g", p.cost) + "</td><td>" +
+            format("%.4g", p.ns_per_vertex_step) + "</td><td class=\"l" +
+            (p.failed ? " failed" : "") + "\">" +
+            (p.failed   ? "failed: " + html_escape(p.failure)
+             : p.pareto ? "Pareto front"
+                        : "ok") +
+            "</td></tr>\n";
+  }
+  html +=
+      "</table>\n<h2>References</h2>\n<p>Each reference against the same run at twice its "
+      "step (the check run): for a first-order method this is about the reference's own "
+      "error. Converged: the change is at most " +
+      format("%g", kConvergedFraction) +
+      " x the family's smallest error shown.</p>\n<table><tr><th>reference</th>"
+      "<th>steps/frame</th><th>check steps</th><th>rms mean change (mm)</th><th>rms last "
+      "change (mm)</th><th>Chamfer change (mm)</th><th>converged (" +
+      std::string(measure_name(result.settings.measure)) + ")</th></tr>\n";
+  for (const SweepReference& r : result.references) {
+    html += "<tr><td class=\"l\">" + html_escape(r.label) + "</td><td>" + std::to_string(r.steps) +
+            "</td><td>" + std::to_string(r.check_steps) + "</td><td>" +
+            shown_mm(r.change.rms_mean) + "</td><td>" + shown_mm(r.change.rms_last) + "</td><td>" +
+            shown_mm(r.change.chamfer_last) + "</td><td class=\"l\">" +
+            (r.failed                               ? "failed: " + html_escape(r.failure)
+             : r.converged(result.settings.measure) ? "yes"
+                                                    : "no") +
+            "</td></tr>\n";
+  }
+  html +=
+      "</table>\n<h2>Model discrepancy</h2>\n<p>Distance between the families' converged "
+      "references: the model difference, a floor under the cross-solver difference at any "
+      "step.</p>\n<table><tr><th>a</th><th>b</th><th>rms mean (mm)</th><th>rms last "
+      "(mm)</th><th>Chamfer last (mm)</th></tr>\n";
+  for (const SweepDiscrepancy& d : result.discrepancies) {
+    html += "<tr><td class=\"l\">" + html_escape(result.families[d.a].name) +
+            "</td><td class=\"l\">" + html_escape(result.families[d.b].name) + "</td><td>" +
+            shown_mm(d.figures.rms_mean) + "</td><td>" + shown_mm(d.figures.rms_last) +
+            "</td><td>" + shown_mm(d.figures.chamfer_last) + "</td></tr>\n";
+  }
+  html += "</table>\n</body></html>\n";
+  return html;
+}
+
+render::Image sweep_image(const SweepResult& result) {
+  return work_precision_image(plot_of(result));
+}
+
+}  // namespace clothcmp

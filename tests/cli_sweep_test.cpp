@@ -1,0 +1,158 @@
+// `clothcmp sweep` through the binary: a small sweep's files and verdict, a plan run through
+// GNU parallel and collected back to the same error table, and bad input (exit 2, one line,
+// nothing written).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli_process.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kSmallScene = std::string(CLOTHCMP_SOURCE_DIR) + "/tests/data/sweep_small.json";
+
+using cli_process::read_text;
+using cli_process::Result;
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+// The fields of a CSV line without quoted commas (sweep.csv's failure column is empty here).
+std::vector<std::string> fields_of(const std::string& line) {
+  std::vector<std::string> fields;
+  std::string field;
+  for (char c : line) {
+    if (c == ',') {
+      fields.push_back(field);
+      field.clear();
+    } else {
+      field += c;
+    }
+  }
+  fields.push_back(field);
+  return fields;
+}
+
+class CliSweep : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("clothcmp_cli_sweep_" + std::to_string(getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // Runs `program` with an argument vector (no shell).
+  Result spawn(std::vector<std::string> args) const {
+    const std::string program = args.front();
+    args.erase(args.begin());
+    return cli_process::run(program, args, dir_);
+  }
+  Result clothcmp(const std::vector<std::string>& arguments) const {
+    return cli_process::run(CLOTHCMP_BINARY, arguments, dir_);
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(CliSweep, SmallSweepWritesItsFilesAndAVerdictNamingAConfiguration) {
+  const fs::path out = dir_ / "sweep";
+  const Result r = clothcmp({"sweep", kSmallScene, "-o", out.string(), "--threads", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* name : {"sweep.csv", "sweep.json", "sweep.html", "sweep.png"}) {
+    EXPECT_TRUE(fs::exists(out / name)) << name;
+  }
+  const std::string html = read_text(out / "sweep.html");
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  EXPECT_EQ(read_text(out / "sweep.png").substr(1, 3), "PNG");
+
+  // The verdict names a configuration of the table: a family and its steps per frame.
+  std::string verdict;
+  for (const std::string& line : lines_of(r.out)) {
+    if (line.rfind("for ", 0) == 0) verdict = line;
+  }
+  ASSERT_FALSE(verdict.empty()) << r.out;
+  bool named = false;
+  const std::vector<std::string> rows = lines_of(read_text(out / "sweep.csv"));
+  ASSERT_GT(rows.size(), 1u);
+  EXPECT_EQ(fields_of(rows[0])[0], "family");
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const std::vector<std::string> f = fields_of(rows[i]);
+    const std::string is = "the fastest is " + f[0] + " at dt";
+    const std::string steps = "(" + f[4] + " steps per frame)";
+    const std::size_t at = verdict.find(is);
+    if (at != std::string::npos && verdict.find(steps, at) == verdict.find('(', at)) named = true;
+  }
+  EXPECT_TRUE(named) << verdict;
+}
+
+TEST_F(CliSweep, PlanThroughGnuParallelCollectsToTheSameErrors) {
+  if (!fs::exists("/usr/bin/parallel")) GTEST_SKIP() << "GNU parallel is not installed";
+  const fs::path in_process = dir_ / "in_process", planned = dir_ / "planned",
+                 collected = dir_ / "collected", plan = dir_ / "plan.txt";
+  ASSERT_EQ(clothcmp({"sweep", kSmallScene, "-o", in_process.string(), "-q"}).exit_code, 0);
+  const Result p =
+      clothcmp({"sweep", kSmallScene, "-o", planned.string(), "--plan", plan.string()});
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  const std::vector<std::string> plan_lines = lines_of(read_text(plan));
+  ASSERT_EQ(plan_lines.size(), 14u);  // 8 rungs, 3 references, 3 check runs
+  const Result g = spawn(
+      {"/usr/bin/parallel", "--will-cite", "--halt", "now,fail=1", "-j", "2", "-a", plan.string()});
+  ASSERT_EQ(g.exit_code, 0) << g.out << g.err;
+  const Result c = clothcmp(
+      {"sweep", kSmallScene, "-o", collected.string(), "--collect", (planned / "runs").string()});
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+
+  // Every column up to the observed orders (all but repeats, costs and the front) is equal.
+  const std::vector<std::string> a = lines_of(read_text(in_process / "sweep.csv"));
+  const std::vector<std::string> b = lines_of(read_text(collected / "sweep.csv"));
+  ASSERT_EQ(a.size(), b.size());
+  const std::vector<std::string> header = fields_of(a[0]);
+  ASSERT_EQ(header[13], "order_chamfer_last");
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::vector<std::string> fa = fields_of(a[i]), fb = fields_of(b[i]);
+    for (std::size_t k = 0; k <= 13; ++k) {
+      EXPECT_EQ(fa[k], fb[k]) << "row " << i << " column " << header[k];
+    }
+  }
+}
+
+TEST_F(CliSweep, BadInputExitsTwoWithOneLineAndWritesNothing) {
+  const fs::path out = dir_ / "out";
+  const auto one_line = [](const Result& r) {
+    return r.err.size() > 0 && r.err.find('\n') == r.err.size() - 1;
+  };
+  Result r = clothcmp({"sweep", (dir_ / "missing.json").string(), "-o", out.string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(one_line(r)) << r.err;
+  r = clothcmp({"sweep", kSmallScene, "-o", out.string(), "--solvers", "mycloth:integratr=xpbd"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(one_line(r)) << r.err;
+  EXPECT_NE(r.err.find("integrator"), std::string::npos) << r.err;
+  r = clothcmp({"sweep", kSmallScene, "-o", out.string(), "--measure", "worst"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(one_line(r)) << r.err;
+  fs::create_directories(dir_ / "empty");
+  r = clothcmp({"sweep", kSmallScene, "-o", out.string(), "--collect", (dir_ / "empty").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(one_line(r)) << r.err;
+  r = clothcmp({"sweep", kSmallScene, "-o", out.string(), "--plan", "p.txt", "--collect",
+                (dir_ / "empty").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace

@@ -1,0 +1,359 @@
+// `clothcmp sweep` in process: the Pareto front (constructed data and a real small sweep),
+// the verdict naming an existing configuration, the grid, plan lines that parse back, the
+// stand-in stability rule, and bad input.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "compare/sweep.h"
+#include "core/text.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace clothcmp;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+const std::string kSmallScene = std::string(CLOTHCMP_SOURCE_DIR) + "/tests/data/sweep_small.json";
+
+// Every front point is dominated by no usable point; every other usable point is dominated.
+void expect_front_exact(const std::vector<double>& cost, const std::vector<double>& error,
+                        const std::vector<bool>& front) {
+  ASSERT_EQ(front.size(), cost.size());
+  const auto usable = [&](std::size_t i) {
+    return std::isfinite(cost[i]) && std::isfinite(error[i]) && cost[i] > 0 && error[i] > 0;
+  };
+  for (std::size_t i = 0; i < cost.size(); ++i) {
+    if (!usable(i)) {
+      EXPECT_FALSE(front[i]) << i;
+      continue;
+    }
+    bool dominated = false;
+    for (std::size_t j = 0; j < cost.size(); ++j) {
+      if (j != i && usable(j) && cost[j] <= cost[i] && error[j] <= error[i] &&
+          (cost[j] < cost[i] || error[j] < error[i])) {
+        dominated = true;
+      }
+    }
+    EXPECT_EQ(front[i], !dominated) << "point " << i;
+  }
+}
+
+TEST(SweepPareto, ConstructedData) {
+  //                         0    1    2    3    4     5    6    7
+  const std::vector<double> cost = {1.0, 2.0, 3.0, 1.5, 4.0, kNaN, 0.5, 2.0};
+  const std::vector<double> error = {5.0, 2.0, 1.0, 6.0, 0.5, 0.1, kNaN, 2.0};
+  const std::vector<bool> front = pareto_front(cost, error);
+  // 0, 1, 2, 4 form the front; 3 is dominated by 0; 5 and 6 are not usable; 7 ties 1 (a tie
+  // dominates neither, so both stay).
+  EXPECT_EQ(front, (std::vector<bool>{true, true, true, false, true, false, false, true}));
+  expect_front_exact(cost, error, front);
+}
+
+TEST(SweepPareto, EmptyAndSingle) {
+  EXPECT_TRUE(pareto_front(std::vector<double>{}, std::vector<double>{}).empty());
+  EXPECT_EQ(pareto_front(std::vector<double>{1.0}, std::vector<double>{1.0}),
+            std::vector<bool>{true});
+}
+
+class SmallSweep : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scene_ = new SweepScene(load_sweep_scene(kSmallScene));
+    settings_ = new SweepSettings(settings_from_section(*scene_));
+    grid_ = new SweepGrid(make_grid(scene_->scene, *settings_));
+    std::vector<RunOutcome> outcomes = run_sweep(scene_->scene, *grid_, 1, 2, false);
+    result_ = new SweepResult(assemble_sweep(*scene_, *grid_, *settings_, outcomes,
+                                             *grid_->prepared.front().model, false));
+  }
+  static void TearDownTestSuite() {
+    delete result_;
+    delete grid_;
+    delete settings_;
+    delete scene_;
+  }
+  static SweepScene* scene_;
+  static SweepSettings* settings_;
+  static SweepGrid* grid_;
+  static SweepResult* result_;
+};
+SweepScene* SmallSweep::scene_ = nullptr;
+SweepSettings* SmallSweep::settings_ = nullptr;
+SweepGrid* SmallSweep::grid_ = nullptr;
+SweepResult* SmallSweep::result_ = nullptr;
+
+TEST_F(SmallSweep, GridHasLaddersReferencesAndStepIndependentLaws) {
+  ASSERT_EQ(grid_->families.size(), 3u);
+  EXPECT_EQ(grid_->families[0].name, "mycloth-verlet");
+  EXPECT_EQ(grid_->families[0].ladder, (std::vector<int>{4, 8, 16}));
+  EXPECT_EQ(grid_->families[0].reference_steps, 4 * 16);
+  EXPECT_EQ(grid_->families[0].check_steps, 2 * 16);
+  EXPECT_TRUE(grid_->families[2].bullet);
+  for (const SweepRun& run : grid_->runs) {
+    if (run.spec.solver != "mycloth") continue;
+    const std::string text = to_text(run.spec);
+    EXPECT_NE(text.find("damping_model=per_second"), std::string::npos) << text;
+    EXPECT_NE(text.find("friction_model=per_second"), std::string::npos) << text;
+  }
+  EXPECT_EQ(result_->points.size(), 8u);  // 3 + 3 + 2 ladder rungs
+  EXPECT_EQ(result_->references.size(), 3u);
+  EXPECT_EQ(result_->discrepancies.size(), 3u);
+}
+
+TEST_F(SmallSweep, ParetoFrontPointsAreNonDominated) {
+  std::vector<double> cost, error;
+  for (const SweepPoint& p : result_->points) {
+    cost.push_back(p.cost);
+    error.push_back(p.failed ? kNaN : p.errors.value(settings_->measure));
+  }
+  std::vector<bool> front;
+  for (const SweepPoint& p : result_->points) front.push_back(p.pareto);
+  expect_front_exact(cost, error, front);
+  EXPECT_GT(std::count(front.begin(), front.end(), true), 0);
+}
+
+TEST_F(SmallSweep, VerdictNamesAnExistingConfiguration) {
+  const SweepVerdict& v = result_->verdict;
+  ASSERT_GE(v.fastest, 0) << v.text;
+  const SweepPoint& fastest = result_->points[v.fastest];
+  EXPECT_FALSE(fastest.failed);
+  EXPECT_LE(fastest.errors.value(settings_->measure), v.threshold);
+  EXPECT_NE(v.text.find(result_->families[fastest.family].name), std::string::npos) << v.text;
+  EXPECT_NE(v.text.find("(" + std::to_string(fastest.steps) + " steps per frame)"),
+            std::string::npos)
+      << v.text;
+  EXPECT_GE(grid_->find(fastest.family, fastest.steps), 0);
+  for (const SweepPoint& p : result_->points) {  // nothing faster qualifies
+    if (!p.failed && p.errors.value(settings_->measure) <= v.threshold) {
+      EXPECT_GE(p.cost, fastest.cost) << p.label;
+    }
+  }
+}
+
+TEST_F(SmallSweep, ErrorsShrinkWithTheStepAndDoNotDependOnThreads) {
+  // verlet before contact: first order, so each halving roughly halves the error.
+  EXPECT_GT(result_->points[0].errors.rms_mean, result_->points[1].errors.rms_mean);
+  EXPECT_GT(result_->points[1].errors.rms_mean, result_->points[2].errors.rms_mean);
+  std::vector<RunOutcome> again = run_sweep(scene_->scene, *grid_, 1, 1, false);
+  const SweepResult one =
+      assemble_sweep(*scene_, *grid_, *settings_, again, *grid_->prepared.front().model, false);
+  ASSERT_EQ(one.points.size(), result_->points.size());
+  for (std::size_t i = 0; i < one.points.size(); ++i) {
+    EXPECT_EQ(one.points[i].errors.rms_mean, result_->points[i].errors.rms_mean);
+    EXPECT_EQ(one.points[i].errors.rms_last, result_->points[i].errors.rms_last);
+    EXPECT_EQ(one.points[i].errors.chamfer_last, result_->points[i].errors.chamfer_last);
+  }
+}
+
+TEST_F(SmallSweep, PlanLinesParseBack) {
+  const std::string text =
+      plan_text("/opt/my tools/clothcmp", "/tmp/a b/scene.json", *grid_, "/tmp/it's/runs");
+  std::vector<std::string> lines;
+  std::string line;
+  for (char c : text) {
+    if (c == '\n') {
+      lines.push_back(line);
+      line.clear();
+    } else {
+      line += c;
+    }
+  }
+  ASSERT_EQ(lines.size(), grid_->runs.size());
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const std::vector<std::string> words = shell_split(lines[i]);
+    ASSERT_EQ(words.size(), 8u) << lines[i];
+    EXPECT_EQ(words[0], "/opt/my tools/clothcmp");
+    EXPECT_EQ(words[1], "run");
+    EXPECT_EQ(words[2], "/tmp/a b/scene.json");
+    EXPECT_EQ(words[3], "--solver");
+    EXPECT_EQ(words[4], to_text(grid_->runs[i].spec));
+    const RunSpec back = parse_run_spec(words[4], "plan");
+    EXPECT_EQ(to_text(back), to_text(grid_->runs[i].spec));
+    EXPECT_EQ(words[5], "-o");
+    EXPECT_EQ(words[6], "/tmp/it's/runs/" + grid_->runs[i].spec.label);
+    EXPECT_EQ(words[7], "-q");
+  }
+}
+
+TEST(SweepShell, QuoteRoundTrips) {
+  for (const std::string word : {"plain", "a b", "it's", "''", "$HOME", "x;rm -rf /", "[1,2]",
+                                 "back\\slash", "\"q\"", "tab\there", "*"}) {
+    const std::vector<std::string> words = shell_split(shell_quote(word) + " next");
+    ASSERT_EQ(words.size(), 2u) << word;
+    EXPECT_EQ(words[0], word);
+  }
+  EXPECT_THROW(shell_split("a 'unterminated"), BadInput);
+  EXPECT_THROW(shell_split("a $(evil)"), BadInput);
+}
+
+TEST(SweepStability, AbsurdStatesAreFailed) {
+  SceneDef scene;
+  RunOutcome far;
+  far.max_displacement = 10.5;  // m, more than 10 widths of a 1 m cloth
+  apply_absurd_rule(scene, far);
+  EXPECT_TRUE(far.failed);
+  EXPECT_NE(far.failure.find("cloth widths"), std::string::npos);
+  RunOutcome stretched;
+  stretched.max_strain = 1.5;
+  apply_absurd_rule(scene, stretched);
+  EXPECT_TRUE(stretched.failed);
+  RunOutcome fine;
+  fine.max_displacement = 0.9;
+  fine.max_strain = 0.1;
+  apply_absurd_rule(scene, fine);
+  EXPECT_FALSE(fine.failed);
+  RunOutcome nan;
+  nan.max_displacement = kNaN;
+  apply_absurd_rule(scene, nan);
+  EXPECT_TRUE(nan.failed);
+}
+
+// The verdict on constructed points: threshold from the data, the fastest named, the ratio.
+TEST(SweepVerdictTest, ConstructedResult) {
+  SweepResult r;
+  r.scene_name = "made_up";
+  r.frames_per_second = 90;
+  SweepFamily mine, bullet;
+  mine.name = "mycloth-implicit_euler";
+  bullet.name = "bullet-deformable";
+  bullet.bullet = true;
+  r.families = {mine, bullet};
+  const auto point = [](int family, int steps, double cost, double error, bool failed = false) {
+    SweepPoint p;
+    p.family = family;
+    p.steps = steps;
+    p.cost = cost;
+    p.errors = {error, error, error};
+    p.failed = failed;
+    return p;
+  };
+  r.points = {point(0, 1, 0.05, 0.004), point(0, 2, 0.1, 0.0015),  point(0, 4, 0.2, 0.0007),
+              point(1, 10, 2.0, 0.003), point(1, 20, 4.0, 0.0009), point(1, 5, 0.01, 0, true)};
+  SweepVerdict v = sweep_verdict(r);
+  EXPECT_DOUBLE_EQ(v.threshold, 0.001);  // both reach 0.9 mm -> 1 mm
+  ASSERT_EQ(v.fastest, 2);
+  ASSERT_EQ(v.fastest_other, 4);
+  EXPECT_DOUBLE_EQ(v.ratio, 20.0);
+  EXPECT_NE(v.text.find("mycloth-implicit_euler at dt 1/360 s (4 steps per frame)"),
+            std::string::npos)
+      << v.text;
+  EXPECT_NE(v.text.find("20x faster than the fastest Bullet run"), std::string::npos) << v.text;
+  r.settings.error = 0.005;
+  v = sweep_verdict(r);
+  EXPECT_EQ(v.fastest, 0);  // the failed Bullet run does not count, however cheap
+  EXPECT_EQ(v.fastest_other, 3);
+  r.settings.error = 0.0001;
+  v = sweep_verdict(r);
+  EXPECT_EQ(v.fastest, -1);
+  EXPECT_NE(v.text.find("no configuration qualifies"), std::string::npos) << v.text;
+}
+
+class SweepBadInput : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("clothcmp_sweep_bad_" + std::to_string(getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  // The small scene with its sweep section replaced.
+  std::string scene_with(const std::string& sweep) {
+    const fs::path path = dir_ / "scene.json";
+    std::ofstream(path) << R"({"cloth": {"num_width_points": 4, "num_height_points": 4},
+      "simulation": {"duration": 0.05}, "sweep": )"
+                        << sweep << "}";
+    return path.string();
+  }
+  // The one-line message of the BadInput `body` throws.
+  template <typename F>
+  std::string message(F body) {
+    try {
+      body();
+    } catch (const BadInput& error) {
+      const std::string text = error.what();
+      EXPECT_EQ(text.find('\n'), std::string::npos) << text;
+      return text;
+    }
+    ADD_FAILURE() << "expected BadInput";
+    return "";
+  }
+  std::string grid_message(const std::string& sweep) {
+    return message([&] {
+      const SweepScene s = load_sweep_scene(scene_with(sweep));
+      make_grid(s.scene, settings_from_section(s));
+    });
+  }
+  fs::path dir_;
+};
+
+TEST_F(SweepBadInput, SectionAndLadders) {
+  EXPECT_NE(
+      grid_message(R"({"step": [1]})").find("/sweep/step: unknown key; did you mean \"steps\"?"),
+      std::string::npos);
+  EXPECT_NE(grid_message(R"({"steps": [0, 1]})").find("/sweep/steps"), std::string::npos);
+  EXPECT_NE(grid_message(R"({"steps": "1,2"})").find("/sweep/steps"), std::string::npos);
+  EXPECT_NE(grid_message(R"({"repeats": 0})").find("/sweep/repeats"), std::string::npos);
+  EXPECT_NE(grid_message(R"({"measure": "max"})").find("rms_mean"), std::string::npos);
+  EXPECT_NE(grid_message(R"({"runs": ["mycloth:steps_per_frame=[1,x]"]})").find("steps"),
+            std::string::npos);
+  EXPECT_NE(grid_message(R"({"runs": ["mycloth:damping_model=per_step"]})").find("per_second"),
+            std::string::npos);
+  EXPECT_NE(grid_message(R"({"runs": ["mycloth:dt=0.001"]})").find("not dt"), std::string::npos);
+  EXPECT_NE(grid_message(R"({"runs": ["mycloth", "mycloth"]})").find("twice"), std::string::npos);
+  EXPECT_NE(grid_message(R"({"runs": ["mycloht"]})").find("mycloth"), std::string::npos);
+  EXPECT_NE(grid_message(R"({"runs": ["mycloth:integrater=xpbd"]})").find("integrator"),
+            std::string::npos);
+  EXPECT_NE(grid_message(R"([1])").find("/sweep: expected an object"), std::string::npos);
+}
+
+TEST_F(SweepBadInput, SceneErrorsStillNamedByTheLoader) {
+  const fs::path path = dir_ / "bad.json";
+  std::ofstream(path) << R"({"cloth": {"ks": 0}, "sweep": {}})";
+  EXPECT_NE(message([&] { load_sweep_scene(path.string()); }).find("/cloth/ks"), std::string::npos);
+  std::ofstream(dir_ / "broken.json") << "{";
+  EXPECT_NE(message([&] { load_sweep_scene((dir_ / "broken.json").string()); }).find("line"),
+            std::string::npos);
+  EXPECT_NE(
+      message([&] { load_sweep_scene((dir_ / "missing.json").string()); }).find("cannot open"),
+      std::string::npos);
+}
+
+TEST_F(SweepBadInput, CollectedRunDirectories) {
+  const SweepScene s = load_sweep_scene(scene_with(R"({"runs": ["mycloth:steps_per_frame=[1]"]})"));
+  const SweepGrid grid = make_grid(s.scene, settings_from_section(s));
+  // Nothing there.
+  fs::create_directories(dir_ / "empty");
+  EXPECT_NE(message([&] { collect_sweep(s.scene, grid, {dir_ / "empty"}); }).find("expected run"),
+            std::string::npos);
+  // A summary that is not JSON.
+  fs::create_directories(dir_ / "runs" / "x");
+  std::ofstream(dir_ / "runs" / "x" / "summary.json") << "not json";
+  EXPECT_NE(message([&] { collect_sweep(s.scene, grid, {dir_ / "runs"}); }).find("summary.json"),
+            std::string::npos);
+  // A well-formed summary of a run the plan does not have, and the plan's runs missing.
+  std::ofstream(dir_ / "runs" / "x" / "summary.json") << R"({"label": "other"})";
+  EXPECT_NE(
+      message([&] { collect_sweep(s.scene, grid, {dir_ / "runs"}); }).find("no run directory"),
+      std::string::npos);
+  // The right label with a mis-typed field.
+  fs::create_directories(dir_ / "runs" / "y");
+  for (const SweepRun& run : grid.runs) {
+    fs::create_directories(dir_ / "runs" / run.spec.label);
+    std::ofstream(dir_ / "runs" / run.spec.label / "summary.json")
+        << R"({"label": ")" << run.spec.label << R"(", "spec": ")" << to_text(run.spec)
+        << R"(", "status": 3})";
+  }
+  EXPECT_NE(message([&] { collect_sweep(s.scene, grid, {dir_ / "runs"}); }).find("summary.json"),
+            std::string::npos);
+}
+
+}  // namespace
