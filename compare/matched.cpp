@@ -93,10 +93,26 @@ MatchedReport matched_report(const std::vector<PairSeries>& pairs,
   if (pairs.empty() || pairs.front().metrics.empty()) return report;
   const PairSeries& matched = pairs.front();
   report.bullet = matched.a;
-  // 1 s (the fall is over and the cloth is on the sphere in the canonical scenes) and the
-  // last frame the matched pair reached.
+  const std::vector<MetricsColumn> columns = metrics_columns(pairs);
+  const RunRefinement* bullet = nullptr;
+  const RunRefinement* ours = nullptr;
+  for (const RunRefinement& run : refinement) {
+    if (run.label == matched.a) bullet = &run;
+    if (run.label == matched.b) ours = &run;
+  }
+  // The end of the fall (before any contact: what the two models share apart from the
+  // contact rule), 1 s (the cloth is on the sphere in the canonical scenes) and the last
+  // frame the matched pair reached.
+  double fall_end = -1.0;
+  for (const PhaseVerdicts& phase : phase_verdicts(matched, bullet, ours, columns)) {
+    if (phase.phase != "fall" || phase.last + 1 >= matched.frames.size()) continue;
+    report.frames.push_back(matched.frames[phase.last]);
+    report.times.push_back(matched.times[phase.last]);
+    fall_end = matched.times[phase.last];
+  }
   for (std::size_t k = 0; k < matched.times.size(); ++k) {
-    if (matched.times[k] >= 1.0 - 1e-9 && k + 1 < matched.times.size()) {
+    if (matched.times[k] >= 1.0 - 1e-9 && matched.times[k] > fall_end &&
+        k + 1 < matched.times.size()) {
       report.frames.push_back(matched.frames[k]);
       report.times.push_back(matched.times[k]);
       break;
@@ -105,7 +121,6 @@ MatchedReport matched_report(const std::vector<PairSeries>& pairs,
   report.frames.push_back(matched.frames.back());
   report.times.push_back(matched.times.back());
 
-  const std::vector<MetricsColumn> columns = metrics_columns(pairs);
   for (const std::string_view name : kFigures) {
     const MetricsColumn* column = column_named(columns, name);
     if (column == nullptr) continue;
@@ -124,35 +139,27 @@ MatchedReport matched_report(const std::vector<PairSeries>& pairs,
     }
   }
 
-  const RunRefinement* bullet = nullptr;
-  const RunRefinement* ours = nullptr;
-  for (const RunRefinement& run : refinement) {
-    if (run.label == matched.a) bullet = &run;
-    if (run.label == matched.b) ours = &run;
-  }
-  for (const FigureVerdict& v :
-       pair_verdicts(matched, bullet, ours, columns, matched.metrics.size() - 1)) {
+  const std::vector<FigureVerdict> last =
+      pair_verdicts(matched, bullet, ours, columns, matched.metrics.size() - 1);
+  for (const FigureVerdict& v : last) {
     if (v.column->of != Of::pair ||
         std::find(std::begin(kFigures), std::end(kFigures), v.column->name) == std::end(kFigures)) {
       continue;
     }
     report.verdicts.emplace_back(v.column->name, v.verdict);
-    if (v.column->name != "rms") continue;
-    switch (v.verdict.verdict) {
-      case Verdict::within_error:
-        report.summary = matched.b + " is within the two runs' combined refinement error of " +
-                         matched.a + " (RMS: " + v.verdict.why + ")";
-        break;
-      case Verdict::differ:
-        report.summary = matched.b + " differs from " + matched.a +
-                         " by more than the two runs' refinement error (RMS: " + v.verdict.why +
-                         "): what our code does not match is the contact rule (CS184's "
-                         "projection with (1 - friction) of the tangential step against "
-                         "Bullet's margin, SDF and friction cone)";
-        break;
-      default:
-        report.summary = "no verdict on the matched model (RMS): " + v.verdict.why;
-    }
+  }
+  report.summary =
+      matched.b + " against " + matched.a + " at the last frame: " + pair_conclusion(last) + ".";
+  if (fall_end >= 0.0 && !report.figures.empty() && report.figures.front().name == "rms") {
+    const MatchedFigure& rms = report.figures.front();
+    report.summary += text_of(
+        " Before contact (the end of the fall, t = %.3f s) they are %s mm apart (RMS), %s mm at "
+        "the last frame: the integrator, springs and drag match, and what our code does not "
+        "match is the contact rule (CS184 projects a vertex to the surface and keeps (1 - "
+        "friction) of its tangential step; Bullet corrects velocities at a margin against a "
+        "signed distance field and sticks inside the friction cone).",
+        fall_end, shown(rms.unit, rms.matched_gap.front()).c_str(),
+        shown(rms.unit, rms.matched_gap.back()).c_str());
   }
   return report;
 }

@@ -124,11 +124,19 @@ TEST_F(CliVerdict, MatchedIsCloserAndEachTermMovesTheGapAsItShould) {
     EXPECT_LT(std::abs(contribution("per_step_damping", t)), 1e-9);
     EXPECT_LT(std::abs(contribution("per_step_friction", t)), 1e-9);
   }
-  // The cap is the largest term: switched on, it moves the cloth by millimetres at impact.
-  EXPECT_GT(std::abs(contribution("cap", 0)), 1e-3);
+  // The first time is the end of the fall: before contact the matched model is Bullet's
+  // recurrence (the same springs, integrator and drag), and the cap has nothing to do.
+  ASSERT_EQ(matched.at("times").size(), 2u);  // the end of the fall, and 1 s (the last frame)
+  EXPECT_LT(matched.at("times").at(0).get<double>(), 0.6);
+  EXPECT_LT(rms.at("matched_gap").at(0).get<double>(), 1e-6);
+  EXPECT_LT(std::abs(contribution("cap", 0)), 1e-9);
+  // After contact the cap is the largest term: switched on, it moves the cloth by
+  // millimetres.
+  EXPECT_GT(std::abs(contribution("cap", 1)), 1e-3);
   // Verlet against symplectic Euler differs only in whether the drag takes its share of
   // the step's gravity: a small term.
-  EXPECT_LT(std::abs(contribution("verlet", 0)), std::abs(contribution("cap", 0)));
+  EXPECT_LT(std::abs(contribution("verlet", 1)), std::abs(contribution("cap", 1)));
+  EXPECT_NE(matched.at("summary").get<std::string>().find("contact rule"), std::string::npos);
   EXPECT_NE(r.out.find("matched model:"), std::string::npos);
   EXPECT_NE(read_text(out / "report.html").find("id=\"matched\""), std::string::npos);
 
