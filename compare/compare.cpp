@@ -123,6 +123,7 @@ SampledRun load_run(const std::filesystem::path& run_dir, const Model& model) {
     run.record.label = summary.value("label", run.record.solver);
     run.record.spec = summary.value("spec", run.record.solver);
     run.record.settings = summary.value("settings", nlohmann::json::object());
+    run.record.counters = summary.value("counters", nlohmann::json::object());
     run.record.wall_seconds = summary.value("wall_seconds", 0.0);
     run.record.steps = summary.value("steps", std::int64_t{0});
   } catch (const nlohmann::json::exception& error) {

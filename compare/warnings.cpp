@@ -16,6 +16,22 @@ std::string text_of(const char* format, Args... args) {
   return buffer;
 }
 
+// A field of a run's settings or counters, which may have been read back from an untrusted
+// summary.json: the fallback unless it is there with the expected type.
+std::int64_t integer_or(const nlohmann::json& j, const char* key, std::int64_t fallback) {
+  const auto it = j.is_object() ? j.find(key) : j.end();
+  return j.is_object() && it != j.end() && it->is_number_integer() ? it->get<std::int64_t>()
+                                                                   : fallback;
+}
+double number_or(const nlohmann::json& j, const char* key, double fallback) {
+  const auto it = j.is_object() ? j.find(key) : j.end();
+  return j.is_object() && it != j.end() && it->is_number() ? it->get<double>() : fallback;
+}
+bool boolean_or(const nlohmann::json& j, const char* key, bool fallback) {
+  const auto it = j.is_object() ? j.find(key) : j.end();
+  return j.is_object() && it != j.end() && it->is_boolean() ? it->get<bool>() : fallback;
+}
+
 bool runs_solver(const std::vector<SampledRun>& runs, const std::string& solver) {
   return std::any_of(runs.begin(), runs.end(),
                      [&solver](const SampledRun& run) { return run.record.solver == solver; });
@@ -41,12 +57,10 @@ void not_at_rest(const SampledRun& run, std::vector<std::string>& out) {
 
 void deformation_cap(const SampledRun& run, std::vector<std::string>& out) {
   const RunRecord& r = run.record;
-  if (!r.settings.is_object() || !r.settings.value("deformation_cap", false)) return;
-  const double ratio = r.settings.value("deformation_cap_ratio", 1.1);
-  const std::int64_t corrections =
-      r.counters.is_object() ? r.counters.value("cap_corrections", std::int64_t{0}) : 0;
-  const std::int64_t cap_steps =
-      r.counters.is_object() ? r.counters.value("cap_steps", std::int64_t{0}) : 0;
+  if (!boolean_or(r.settings, "deformation_cap", false)) return;
+  const double ratio = number_or(r.settings, "deformation_cap_ratio", 1.1);
+  const std::int64_t corrections = integer_or(r.counters, "cap_corrections", 0);
+  const std::int64_t cap_steps = integer_or(r.counters, "cap_steps", 0);
   if (corrections > 0 && r.steps > 0) {
     out.push_back(text_of(
         "%s: CS184's deformation cap acted in %lld of %lld steps (%.1f %%), shortening %.0f "

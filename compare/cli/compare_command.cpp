@@ -109,6 +109,11 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
     const std::string verdict = verdict_table(refinement, pairs) + matched_table(matched);
     std::string notes;
     for (const std::string& w : warnings) notes += "warning: " + w + "\n";
+    if (!args.runs.empty()) {
+      notes +=
+          "note: saved runs have no error bars (compare simulates and refines them when "
+          "given --solvers instead of --runs)\n";
+    }
     std::printf("%s\n%s%s%s%swrote %s\n", summary_table(runs, pairs).c_str(), verdict.c_str(),
                 verdict.empty() ? "" : "\n", notes.c_str(), notes.empty() ? "" : "\n",
                 output_dir.string().c_str());
