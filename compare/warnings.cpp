@@ -61,7 +61,13 @@ void deformation_cap(const SampledRun& run, std::vector<std::string>& out) {
   const double ratio = number_or(r.settings, "deformation_cap_ratio", 1.1);
   const std::int64_t corrections = integer_or(r.counters, "cap_corrections", 0);
   const std::int64_t cap_steps = integer_or(r.counters, "cap_steps", 0);
-  if (corrections > 0 && r.steps > 0) {
+  if (corrections > 0 && r.steps > 0 && cap_steps == 0) {  // a run saved before cap_steps
+    out.push_back(text_of(
+        "%s: CS184's deformation cap shortened %lld springs over %lld steps; "
+        "Bullet has no cap, so this term is part of the gap (compare "
+        "--matched measures it)",
+        r.label.c_str(), static_cast<long long>(corrections), static_cast<long long>(r.steps)));
+  } else if (corrections > 0 && r.steps > 0) {
     out.push_back(text_of(
         "%s: CS184's deformation cap acted in %lld of %lld steps (%.1f %%), shortening %.0f "
         "springs per step where it acted; Bullet has no cap, so this term is part of the gap "
