@@ -15,6 +15,7 @@
 
 #include "compare/figures.h"
 #include "compare/progress.h"
+#include "compare/refinement.h"
 #include "compare/report.h"
 #include "compare/run.h"
 #include "compare/work_precision_plot.h"
@@ -31,9 +32,12 @@ constexpr double kAbsurdStrain = 1.0;       // and strain
 
 template <typename... Args>
 std::string format(const char* pattern, Args... args) {
-  char buffer[512];
-  std::snprintf(buffer, sizeof buffer, pattern, args...);
-  return buffer;
+  const int n = std::snprintf(nullptr, 0, pattern, args...);
+  if (n <= 0) return "";
+  std::string out(static_cast<std::size_t>(n) + 1, '\0');
+  std::snprintf(out.data(), out.size(), pattern, args...);
+  out.resize(static_cast<std::size_t>(n));
+  return out;
 }
 
 std::string read_text(const std::filesystem::path& path) {
@@ -96,7 +100,7 @@ double median(std::vector<double> values) {
   return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
-ErrorFigures nan_figures() { return {kNaN, kNaN, kNaN}; }
+ErrorFigures nan_figures() { return {}; }
 
 }  // namespace
 
@@ -105,20 +109,13 @@ ErrorFigures nan_figures() { return {kNaN, kNaN, kNaN}; }
 SweepScene load_sweep_scene(const std::string& path) {
   SweepScene out;
   out.name = std::filesystem::path(path).stem().string();
-  std::ifstream probe(path, std::ios::binary);
-  if (!probe) return {load_scene(path), out.name, "", nullptr, ""};  // the loader's message
-  const std::string text = read_text(path);
-  nlohmann::json document = nlohmann::json::parse(text, nullptr, false);
-  if (document.is_discarded() || !document.is_object() || !document.contains("sweep")) {
-    out.scene = load_scene(path);  // the loader judges it, with its own messages
-    out.text = out.scene.text;
-    return out;
+  out.scene = load_scene(path);  // judges the file, with its own messages; accepts `sweep`
+  out.text = out.scene.text;
+  const nlohmann::json document = nlohmann::json::parse(out.text, nullptr, false);
+  if (!document.is_discarded() && document.is_object() && document.contains("sweep")) {
+    out.section = document["sweep"];
+    out.section_origin = path + ": /sweep";
   }
-  out.section = document["sweep"];
-  out.section_origin = path + ": /sweep";
-  document.erase("sweep");
-  out.text = document.dump(2) + "\n";
-  out.scene = parse_scene(out.text, path);
   return out;
 }
 
@@ -130,6 +127,16 @@ const char* measure_name(ErrorMeasure measure) {
       return "rms_last";
     case ErrorMeasure::chamfer_last:
       return "chamfer_last";
+    case ErrorMeasure::centre_height:
+      return "centre_height";
+    case ErrorMeasure::rms_fall:
+      return "rms_fall";
+    case ErrorMeasure::rms_impact:
+      return "rms_impact";
+    case ErrorMeasure::rms_settling:
+      return "rms_settling";
+    case ErrorMeasure::rms_rest:
+      return "rms_rest";
   }
   return "?";
 }
@@ -142,16 +149,31 @@ const char* measure_description(ErrorMeasure measure) {
       return "RMS vertex distance at the last frame";
     case ErrorMeasure::chamfer_last:
       return "Chamfer distance at the last frame";
+    case ErrorMeasure::centre_height:
+      return "time-averaged centre-of-mass height difference";
+    case ErrorMeasure::rms_fall:
+      return "RMS vertex distance at the end of the fall";
+    case ErrorMeasure::rms_impact:
+      return "RMS vertex distance at the end of the impact";
+    case ErrorMeasure::rms_settling:
+      return "RMS vertex distance at the end of the settling";
+    case ErrorMeasure::rms_rest:
+      return "RMS vertex distance at the end of the rest";
   }
   return "?";
 }
 
+bool fold_insensitive(ErrorMeasure measure) {
+  return measure == ErrorMeasure::chamfer_last || measure == ErrorMeasure::centre_height;
+}
+
 ErrorMeasure parse_measure(const std::string& name, const std::string& origin) {
-  for (ErrorMeasure m :
-       {ErrorMeasure::rms_mean, ErrorMeasure::rms_last, ErrorMeasure::chamfer_last}) {
+  std::vector<std::string_view> names;
+  for (ErrorMeasure m : kAllMeasures) {
     if (name == measure_name(m)) return m;
+    names.push_back(measure_name(m));
   }
-  throw BadInput(origin + ": expected rms_mean, rms_last or chamfer_last, got \"" + name + "\"");
+  throw BadInput(origin + ": expected one of " + join(names) + ", got \"" + name + "\"");
 }
 
 std::vector<std::string> default_sweep_families() {
@@ -206,6 +228,7 @@ SweepSettings settings_from_section(const SweepScene& scene) {
     } else if (key == "measure") {
       if (!value.is_string()) throw BadInput(where + ": expected a string, got " + value.dump());
       settings.measure = parse_measure(value.get<std::string>(), where);
+      settings.measure_given = true;
     }
   }
   return settings;
@@ -306,6 +329,12 @@ SweepGrid make_grid(const SceneDef& scene, const SweepSettings& settings) {
   for (const SweepRun& run : grid.runs) all.push_back(run.spec);
   grid.prepared = prepare_runs(all, scene);
   check_comparable(grid.prepared);
+  for (const SweepRun& run : grid.runs) {
+    if (run.steps == grid.families[run.family].reference_steps) {
+      grid.families[run.family].expected_order =
+          expected_order(grid.prepared[&run - &grid.runs[0]]);
+    }
+  }
   for (const PreparedRun& run : grid.prepared) {
     const std::unique_ptr<Solver> solver = make_solver(run);
     steps_per_output_frame(run.scene, *run.model, *solver);
@@ -316,6 +345,10 @@ SweepGrid make_grid(const SceneDef& scene, const SweepSettings& settings) {
 // ---- Errors ----
 
 double ErrorFigures::value(ErrorMeasure measure) const {
+  return const_cast<ErrorFigures&>(*this).at(measure);
+}
+
+double& ErrorFigures::at(ErrorMeasure measure) {
   switch (measure) {
     case ErrorMeasure::rms_mean:
       return rms_mean;
@@ -323,8 +356,18 @@ double ErrorFigures::value(ErrorMeasure measure) const {
       return rms_last;
     case ErrorMeasure::chamfer_last:
       return chamfer_last;
+    case ErrorMeasure::centre_height:
+      return centre_height;
+    case ErrorMeasure::rms_fall:
+      return rms_fall;
+    case ErrorMeasure::rms_impact:
+      return rms_impact;
+    case ErrorMeasure::rms_settling:
+      return rms_settling;
+    case ErrorMeasure::rms_rest:
+      break;
   }
-  return kNaN;
+  return rms_rest;
 }
 
 ErrorAccumulator::ErrorAccumulator(const Model& model,
@@ -343,10 +386,17 @@ void ErrorAccumulator::add(std::int64_t frame, std::span<const Vec3> positions) 
   ++frames_;
   if (!reference_ || frame >= static_cast<std::int64_t>(reference_->size())) {
     reference_short_ = true;
+    rms_series_.push_back(kNaN);
     return;
   }
-  const double rms = vertex_distance((*reference_)[frame], positions).rms;
-  if (frame > 0) rms_sum_ += rms;
+  const std::vector<Vec3>& ref = (*reference_)[frame];
+  const double rms = vertex_distance(ref, positions).rms;
+  rms_series_.push_back(rms);
+  if (frame > 0) {
+    rms_sum_ += rms;
+    centre_sum_ +=
+        std::abs(centre_of_mass_height(model_, positions) - centre_of_mass_height(model_, ref));
+  }
   rms_last_ = rms;
 }
 
@@ -356,6 +406,7 @@ ErrorFigures ErrorAccumulator::finish() const {
   ErrorFigures out;
   out.rms_mean = n > 0 ? rms_sum_ / static_cast<double>(n) : rms_last_;
   out.rms_last = rms_last_;
+  out.centre_height = n > 0 ? centre_sum_ / static_cast<double>(n) : 0.0;
   const auto finite = [](const std::vector<Vec3>& x) {
     return std::all_of(x.begin(), x.end(), [](const Vec3& p) { return p.allFinite(); });
   };
@@ -363,6 +414,29 @@ ErrorFigures ErrorAccumulator::finish() const {
   out.chamfer_last =
       finite(ref) && finite(last_) ? surface_distance(model_, ref, last_).chamfer : kNaN;
   return out;
+}
+
+RunPhases sweep_phases(const Model& model, std::span<const double> times,
+                       std::span<const double> kinetic,
+                       const std::vector<std::vector<Vec3>>& frames) {
+  const std::size_t n = std::min({times.size(), kinetic.size(), frames.size()});
+  std::vector<double> contact(n);
+  for (std::size_t k = 0; k < n; ++k) contact[k] = contact_areas(model, frames[k]).any_area;
+  return run_phases(times.first(n), kinetic.first(n), contact);
+}
+
+void set_phase_errors(ErrorFigures& figures, std::span<const double> rms_series,
+                      const RunPhases& phases) {
+  const std::pair<ErrorMeasure, FrameRange> named[] = {
+      {ErrorMeasure::rms_fall, phases.fall},
+      {ErrorMeasure::rms_impact, phases.impact},
+      {ErrorMeasure::rms_settling, phases.settling},
+      {ErrorMeasure::rms_rest, phases.rest}};
+  for (const auto& [measure, range] : named) {
+    const bool known = std::isfinite(figures.rms_mean) && !range.empty() &&
+                       static_cast<std::size_t>(range.end - 1) < rms_series.size();
+    figures.at(measure) = known ? rms_series[range.end - 1] : kNaN;
+  }
 }
 
 void apply_absurd_rule(const SceneDef& scene, RunOutcome& outcome) {
@@ -419,15 +493,218 @@ std::string step_text(const SweepResult& result, int steps) {
 
 std::string mm(double metres) { return format("%.3g mm", metres * 1e3); }
 
+std::string order_text(double order) {
+  return std::isfinite(order) ? format("%.2f", order) : std::string("none");
+}
+
 }  // namespace
+
+MeasureOrder observed_order(std::span<const int> steps, std::span<const double> errors,
+                            int expected) {
+  MeasureOrder out;
+  std::vector<double> x, y;  // ln dt (up to a constant: -ln steps), ln error
+  std::vector<int> n;
+  for (std::size_t i = 0; i < std::min(steps.size(), errors.size()); ++i) {
+    if (!(std::isfinite(errors[i]) && errors[i] > 0) || steps[i] <= 0) continue;
+    x.push_back(-std::log(static_cast<double>(steps[i])));
+    y.push_back(std::log(errors[i]));
+    n.push_back(steps[i]);
+  }
+  out.rungs = static_cast<int>(x.size());
+  if (out.rungs < 2) {
+    out.why = format("%d rung%s with a finite positive error: no order", out.rungs,
+                     out.rungs == 1 ? "" : "s");
+    return out;
+  }
+  double mx = 0, my = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    mx += x[i];
+    my += y[i];
+  }
+  mx /= static_cast<double>(x.size());
+  my /= static_cast<double>(y.size());
+  double sxx = 0, sxy = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sxx += (x[i] - mx) * (x[i] - mx);
+    sxy += (x[i] - mx) * (y[i] - my);
+  }
+  out.order = sxx > 0 ? sxy / sxx : kNaN;
+  for (std::size_t i = 1; i < x.size(); ++i) {
+    const double q = (y[i - 1] - y[i]) / (x[i - 1] - x[i]);
+    if (!(out.lowest <= q)) out.lowest = q;
+    if (!(out.highest >= q)) out.highest = q;
+  }
+  const double p = out.order;
+  if (std::abs(p - expected) <= kOrderTolerance) {
+    out.converges = true;
+    out.why = format("order %.2f within %g of the expected %d", p, kOrderTolerance, expected);
+  } else if (out.rungs >= kConsistentRungs && p >= kPositiveOrder && out.lowest > 0) {
+    out.converges = true;
+    out.why = format(
+        "order %.2f, not the expected %d, but >= %g and the error falls at every "
+        "rung (rung orders %.2f to %.2f)",
+        p, expected, kPositiveOrder, out.lowest, out.highest);
+  } else {
+    out.why = format(
+        "order %.2f (rung orders %.2f to %.2f over %d rungs): not within %g of the "
+        "expected %d, nor >= %g with the error falling at each of >= %d rungs",
+        p, out.lowest, out.highest, out.rungs, kOrderTolerance, expected, kPositiveOrder,
+        kConsistentRungs);
+  }
+  return out;
+}
+
+std::vector<FamilyOrders> family_orders(const SweepResult& result) {
+  std::vector<FamilyOrders> orders;
+  for (std::size_t f = 0; f < result.families.size(); ++f) {
+    FamilyOrders fo;
+    fo.family = static_cast<int>(f);
+    fo.expected_order = result.families[f].expected_order;
+    std::vector<const SweepPoint*> rungs;
+    for (const SweepPoint& p : result.points) {
+      if (p.family == fo.family) rungs.push_back(&p);
+    }
+    std::sort(rungs.begin(), rungs.end(),
+              [](const SweepPoint* a, const SweepPoint* b) { return a->steps < b->steps; });
+    std::vector<int> steps;
+    for (const SweepPoint* p : rungs) steps.push_back(p->steps);
+    for (ErrorMeasure m : kAllMeasures) {
+      std::vector<double> errors;
+      for (const SweepPoint* p : rungs) errors.push_back(p->failed ? kNaN : p->errors.value(m));
+      fo.measures[static_cast<std::size_t>(m)] = observed_order(steps, errors, fo.expected_order);
+    }
+    orders.push_back(std::move(fo));
+  }
+  return orders;
+}
+
+namespace {
+// The phase a phase measure reads when the reference run does not have it, else null.
+const char* missing_phase(const SweepReference& ref, ErrorMeasure measure) {
+  switch (measure) {
+    case ErrorMeasure::rms_fall:
+      return ref.phases.fall.empty() ? "fall" : nullptr;
+    case ErrorMeasure::rms_impact:
+      return ref.phases.impact.empty() ? "impact" : nullptr;
+    case ErrorMeasure::rms_settling:
+      return ref.phases.settling.empty() ? "settling" : nullptr;
+    case ErrorMeasure::rms_rest:
+      return ref.phases.rest.empty() ? "rest" : nullptr;
+    default:
+      return nullptr;
+  }
+}
+
+const SweepReference* reference_of(const SweepResult& result, int family) {
+  for (const SweepReference& r : result.references) {
+    if (r.family == family) return &r;
+  }
+  return nullptr;
+}
+}  // namespace
+
+std::string left_out_reason(const SweepResult& result, const std::vector<FamilyOrders>& orders,
+                            int family, ErrorMeasure measure) {
+  const SweepReference* ref = reference_of(result, family);
+  if (!ref) return "it has no reference";
+  if (ref->failed) return "its reference failed (" + ref->failure + ")";
+  if (const char* phase = missing_phase(*ref, measure)) {
+    return std::string("its reference run has no ") + phase + " phase";
+  }
+  if (!ref->converged(measure)) {
+    const double c = ref->change.value(measure);
+    if (!std::isfinite(c)) {
+      return std::string("its reference did not converge: no ") + measure_name(measure) +
+             " change from its check run";
+    }
+    return format(
+        "its reference did not converge on the %s (halving its step moves it %s, more "
+        "than %g x the family's smallest error %s)",
+        measure_name(measure), mm(c).c_str(), kConvergedFraction,
+        mm(ref->smallest.value(measure)).c_str());
+  }
+  for (const FamilyOrders& fo : orders) {
+    if (fo.family != family) continue;
+    const MeasureOrder& o = fo.of(measure);
+    if (!o.converges) {
+      return std::string("its ") + measure_name(measure) +
+             " does not converge along its ladder: " + o.why;
+    }
+    return "";
+  }
+  return "it has no observed order";
+}
 
 SweepVerdict sweep_verdict(const SweepResult& result) {
   SweepVerdict verdict;
-  const ErrorMeasure measure = result.settings.measure;
+  const std::vector<FamilyOrders> orders = family_orders(result);
+  const auto qualifying = [&](ErrorMeasure m) {
+    std::vector<int> used;
+    for (std::size_t f = 0; f < result.families.size(); ++f) {
+      if (left_out_reason(result, orders, static_cast<int>(f), m).empty())
+        used.push_back(static_cast<int>(f));
+    }
+    return used;
+  };
+  const auto has_mycloth = [&](const std::vector<int>& families) {
+    return std::any_of(families.begin(), families.end(),
+                       [&](int f) { return !result.families[f].bullet; });
+  };
+  const bool any_mycloth = std::any_of(result.families.begin(), result.families.end(),
+                                       [](const SweepFamily& f) { return !f.bullet; });
+  ErrorMeasure measure = result.settings.measure;
+  std::vector<int> used = qualifying(measure);
+  std::string switched;
+  if (!result.settings.measure_given && any_mycloth && !has_mycloth(used)) {
+    for (ErrorMeasure m : {ErrorMeasure::centre_height, ErrorMeasure::chamfer_last}) {
+      if (m == measure) continue;
+      std::vector<int> other = qualifying(m);
+      if (!has_mycloth(other)) continue;
+      switched = format(
+          "measure chosen automatically: the %s converges for no mycloth family, "
+          "the fold-insensitive %s does (--measure keeps one)",
+          measure_name(measure), measure_name(m));
+      measure = m;
+      used = std::move(other);
+      verdict.measure_automatic = true;
+      break;
+    }
+  }
+  verdict.measure = measure;
+  verdict.families_used = used;
+  std::vector<std::string> left_names;
+  for (std::size_t f = 0; f < result.families.size(); ++f) {
+    const std::string why = left_out_reason(result, orders, static_cast<int>(f), measure);
+    if (why.empty()) continue;
+    verdict.left_out.push_back(result.families[f].name + " left out: " + why);
+    left_names.push_back(result.families[f].name);
+  }
+  const auto in_use = [&](int family) {
+    return std::find(used.begin(), used.end(), family) != used.end();
+  };
   const auto usable = [&](const SweepPoint& p) {
     const double e = p.errors.value(measure);
-    return !p.failed && std::isfinite(e) && std::isfinite(p.cost) && p.cost > 0;
+    return in_use(p.family) && !p.failed && std::isfinite(e) && std::isfinite(p.cost) && p.cost > 0;
   };
+  // Short reasons for the line; the full ones are the notes.
+  std::string left_text;
+  for (std::size_t f = 0; f < result.families.size(); ++f) {
+    if (in_use(static_cast<int>(f))) continue;
+    const SweepReference* ref = reference_of(result, static_cast<int>(f));
+    const std::string brief =
+        !ref || ref->failed ? "its reference failed"
+        : missing_phase(*ref, measure)
+            ? std::string("its reference run has no ") + missing_phase(*ref, measure) + " phase"
+        : !ref->converged(measure)
+            ? "its reference did not converge"
+            : format("its %s does not converge (observed order %s, expected %d)",
+                     measure_name(measure), order_text(orders[f].of(measure).order).c_str(),
+                     orders[f].expected_order);
+    left_text += "; " + result.families[f].name + " left out: " + brief;
+  }
+  if (!switched.empty()) left_text += "; " + switched;
+  verdict.notes = verdict.left_out;
+
   double best_mine = kNaN, best_bullet = kNaN;
   for (const SweepPoint& p : result.points) {
     if (!usable(p)) continue;
@@ -448,22 +725,17 @@ SweepVerdict sweep_verdict(const SweepResult& result) {
     verdict.threshold = round_up_125(needed);
   }
   const double threshold = verdict.threshold;
-  for (const SweepReference& ref : result.references) {
-    if (ref.failed) {
-      verdict.notes.push_back(format("the reference of %s failed (%s): its errors are unknown",
-                                     result.families[ref.family].name.c_str(),
-                                     ref.failure.c_str()));
-    } else if (!ref.converged(measure)) {
-      verdict.notes.push_back(format(
-          "the reference of %s has not converged on the %s: halving its step moves it by %s, "
-          "more than %g x the family's smallest error (%s)",
-          result.families[ref.family].name.c_str(), measure_description(measure),
-          mm(ref.change.value(measure)).c_str(), kConvergedFraction,
-          mm(ref.smallest.value(measure)).c_str()));
-    }
+  if (used.empty()) {
+    verdict.text = format(
+                       "no family qualifies for a verdict on %s (its reference and its %s "
+                       "must converge), so no configuration is named",
+                       result.scene_name.c_str(), measure_name(measure)) +
+                   left_text;
+    return verdict;
   }
   if (!std::isfinite(threshold)) {
-    verdict.text = "no configuration finished with a measurable error on " + result.scene_name;
+    verdict.text =
+        "no configuration finished with a measurable error on " + result.scene_name + left_text;
     return verdict;
   }
   const auto fastest_of = [&](int kind) {  // -1 any, 0 mycloth, 1 Bullet
@@ -485,7 +757,7 @@ SweepVerdict sweep_verdict(const SweepResult& result) {
         mm(std::isfinite(best_mine)
                ? std::min(best_mine, std::isfinite(best_bullet) ? best_bullet : best_mine)
                : best_bullet) +
-        ")";
+        ")" + left_text;
     return verdict;
   }
   const SweepPoint& fast = result.points[verdict.fastest];
@@ -505,10 +777,10 @@ SweepVerdict sweep_verdict(const SweepResult& result) {
         step_text(result, slow.steps).c_str(), slow.cost);
   } else {
     const double best_other = fast_bullet ? best_mine : best_bullet;
-    text += format("; no %s run reaches that error", other);
+    text += format("; no qualifying %s run reaches that error", other);
     if (std::isfinite(best_other)) text += " (its smallest: " + mm(best_other) + ")";
   }
-  verdict.text = text;
+  verdict.text = text + left_text;
   return verdict;
 }
 
@@ -530,6 +802,18 @@ SweepResult assemble_sweep(const SweepScene& scene, const SweepGrid& grid,
   result.vertices = model.vertex_count();
   result.frames_per_second = scene.scene.simulation.frames_per_second;
   for (RunOutcome& outcome : outcomes) apply_absurd_rule(scene.scene, outcome);
+  // The phases of each family's reference, where the rms_<phase> figures are read.
+  std::vector<RunPhases> phases(grid.families.size());
+  for (std::size_t f = 0; f < grid.families.size(); ++f) {
+    const RunOutcome& ref =
+        outcomes[grid.find(static_cast<int>(f), grid.families[f].reference_steps)];
+    if (!ref.failed) phases[f] = sweep_phases(model, ref.times, ref.kinetic, ref.frames);
+  }
+  const auto errors_of = [&](const RunOutcome& o, int family) {
+    ErrorFigures e = o.failed ? nan_figures() : o.errors;
+    set_phase_errors(e, o.rms_series, phases[family]);
+    return e;
+  };
 
   const auto cost_of = [&](const RunOutcome& o) {
     std::vector<double> per_second;
@@ -551,7 +835,7 @@ SweepResult assemble_sweep(const SweepScene& scene, const SweepGrid& grid,
     p.label = run.spec.label;
     p.failed = o.failed;
     p.failure = o.failure;
-    p.errors = o.failed ? nan_figures() : o.errors;
+    p.errors = errors_of(o, run.family);
     p.order = nan_figures();
     p.cost = cost_of(o);
     const double wall = median(o.wall_seconds);
@@ -566,17 +850,9 @@ SweepResult assemble_sweep(const SweepScene& scene, const SweepGrid& grid,
     const SweepPoint& q = result.points[i - 1];
     if (q.family != p.family) continue;
     const double h = std::log(static_cast<double>(p.steps) / q.steps);
-    p.order.rms_mean = std::log(q.errors.rms_mean / p.errors.rms_mean) / h;
-    p.order.rms_last = std::log(q.errors.rms_last / p.errors.rms_last) / h;
-    p.order.chamfer_last = std::log(q.errors.chamfer_last / p.errors.chamfer_last) / h;
+    for (ErrorMeasure m : kAllMeasures)
+      p.order.at(m) = std::log(q.errors.value(m) / p.errors.value(m)) / h;
   }
-  std::vector<double> cost, error;
-  for (const SweepPoint& p : result.points) {
-    cost.push_back(p.cost);
-    error.push_back(p.failed ? kNaN : p.errors.value(settings.measure));
-  }
-  const std::vector<bool> front = pareto_front(cost, error);
-  for (std::size_t i = 0; i < result.points.size(); ++i) result.points[i].pareto = front[i];
 
   for (std::size_t f = 0; f < grid.families.size(); ++f) {
     const SweepFamily& family = grid.families[f];
@@ -590,15 +866,14 @@ SweepResult assemble_sweep(const SweepScene& scene, const SweepGrid& grid,
     ref.cost = cost_of(outcomes[r]);
     ref.check_steps = family.check_steps;
     const int c = family.check_steps > 0 ? grid.find(ref.family, family.check_steps) : -1;
-    ref.change = c >= 0 && !outcomes[c].failed && !ref.failed ? outcomes[c].errors : nan_figures();
+    ref.change = c >= 0 && !outcomes[c].failed && !ref.failed ? errors_of(outcomes[c], ref.family)
+                                                              : nan_figures();
+    ref.phases = phases[f];
     ref.smallest = nan_figures();
     for (const SweepPoint& p : result.points) {
       if (p.family != ref.family || p.failed) continue;
-      for (ErrorMeasure m :
-           {ErrorMeasure::rms_mean, ErrorMeasure::rms_last, ErrorMeasure::chamfer_last}) {
-        double& s = m == ErrorMeasure::rms_mean   ? ref.smallest.rms_mean
-                    : m == ErrorMeasure::rms_last ? ref.smallest.rms_last
-                                                  : ref.smallest.chamfer_last;
+      for (ErrorMeasure m : kAllMeasures) {
+        double& s = ref.smallest.at(m);
         const double e = p.errors.value(m);
         if (std::isfinite(e) && !(s <= e)) s = e;
       }
@@ -619,11 +894,21 @@ SweepResult assemble_sweep(const SweepScene& scene, const SweepGrid& grid,
         for (std::size_t k = 0; k < rb.frames.size(); ++k)
           acc.add(static_cast<std::int64_t>(k), rb.frames[k]);
         d.figures = acc.finish();
+        set_phase_errors(d.figures, acc.rms_series(), phases[a]);
       }
       result.discrepancies.push_back(d);
     }
   }
+  result.orders = family_orders(result);
   result.verdict = sweep_verdict(result);
+  // The front on the verdict's measure (the default, or the one it chose).
+  std::vector<double> cost, error;
+  for (const SweepPoint& p : result.points) {
+    cost.push_back(p.cost);
+    error.push_back(p.failed ? kNaN : p.errors.value(result.verdict.measure));
+  }
+  const std::vector<bool> front = pareto_front(cost, error);
+  for (std::size_t i = 0; i < result.points.size(); ++i) result.points[i].pareto = front[i];
   return result;
 }
 
@@ -658,9 +943,12 @@ RunOutcome simulate_outcome(const PreparedRun& run, bool keep,
   outcome.simulated_seconds = record.samples.empty() ? 0.0 : record.samples.back().time;
   for (const FrameSample& s : record.samples) {
     if (!(s.figures.max_strain <= outcome.max_strain)) outcome.max_strain = s.figures.max_strain;
+    outcome.times.push_back(s.time);
+    outcome.kinetic.push_back(s.energies.kinetic);
   }
   outcome.max_displacement = acc.max_displacement();
   outcome.errors = reference ? acc.finish() : nan_figures();
+  if (reference) outcome.rms_series = acc.rms_series();
   return outcome;
 }
 
@@ -844,9 +1132,12 @@ std::vector<RunOutcome> collect_sweep(const SceneDef& scene, const SweepGrid& gr
     }
     for (const FrameSample& s : loaded.record.samples) {
       if (!(s.figures.max_strain <= o.max_strain)) o.max_strain = s.figures.max_strain;
+      o.times.push_back(s.time);
+      o.kinetic.push_back(s.energies.kinetic);
     }
     o.max_displacement = acc.max_displacement();
     o.errors = reference ? acc.finish() : nan_figures();
+    if (reference) o.rms_series = acc.rms_series();
     if (!o.failed && static_cast<int>(loaded.positions.size()) != model.frame_count + 1) {
       throw BadInput((dir / "states.bin").string() + ": expected " +
                      std::to_string(model.frame_count + 1) + " frames of a finished run");
@@ -937,19 +1228,51 @@ nlohmann::json json_number(double value) {
 }
 
 nlohmann::json figures_json(const ErrorFigures& f) {
-  return {{"rms_mean", json_number(f.rms_mean)},
-          {"rms_last", json_number(f.rms_last)},
-          {"chamfer_last", json_number(f.chamfer_last)}};
+  nlohmann::json out = nlohmann::json::object();
+  for (ErrorMeasure m : kAllMeasures) out[measure_name(m)] = json_number(f.value(m));
+  return out;
 }
 
 std::string shown_mm(double metres) {
   return std::isfinite(metres) ? format("%.4g", metres * 1e3) : "-";
 }
 
+std::string shown_order(double order) { return std::isfinite(order) ? format("%.2f", order) : "-"; }
+
+const char* kOrderMethod =
+    "least-squares slope of ln(error) against ln(dt) over the ladder's rungs with a finite "
+    "positive error; rung-to-rung orders ln(e_i/e_i+1)/ln(n_i+1/n_i) give its range";
+
+std::string order_rule_text() {
+  return format(
+      "A family enters the verdict on a measure only when (1) its reference converged on it "
+      "(halving the reference's step moves it by at most %g x the family's smallest error) and "
+      "(2) the measure converges along its ladder: the observed order p (%s) is within %g of "
+      "the integrator's expected order, or, over at least %d rungs, p >= %g and the error falls "
+      "at every rung (positive and consistent). Families that fail either are left out, and "
+      "the verdict line says which and why. Without --measure, when the default measure "
+      "qualifies no mycloth family, the verdict takes the first fold-insensitive measure "
+      "(centre_height, then chamfer_last) that qualifies one, and says so.",
+      kConvergedFraction, kOrderMethod, kOrderTolerance, kConsistentRungs, kPositiveOrder);
+}
+
+std::string phase_text(const RunPhases& ph, double fps) {
+  const std::pair<const char*, FrameRange> named[] = {
+      {"fall", ph.fall}, {"impact", ph.impact}, {"settling", ph.settling}, {"rest", ph.rest}};
+  std::string text;
+  for (const auto& [name, range] : named) {
+    if (!text.empty()) text += ", ";
+    text += range.empty() ? std::string(name) + " none"
+                          : format("%s to %.3f s", name, (range.end - 1) / fps);
+  }
+  return text;
+}
+
 WorkPrecisionPlot plot_of(const SweepResult& result) {
+  const ErrorMeasure measure = result.verdict.measure;
   WorkPrecisionPlot plot;
-  plot.title = "Work-precision on " + result.scene_name + ": " +
-               measure_description(result.settings.measure) + " to the own converged run";
+  plot.title = "Work-precision on " + result.scene_name + ": " + measure_description(measure) +
+               " to the own converged run";
   plot.x_label = "cost: wall seconds per simulated second (one thread)";
   plot.y_label = "error (mm)";
   for (std::size_t f = 0; f < result.families.size(); ++f) {
@@ -958,9 +1281,9 @@ WorkPrecisionPlot plot_of(const SweepResult& result) {
     curve.dashed = result.families[f].bullet;
     for (const SweepPoint& p : result.points) {
       if (p.family != static_cast<int>(f)) continue;
-      curve.points.push_back({p.cost, p.errors.value(result.settings.measure), p.failed, p.pareto,
-                              p.label + format(": %.3g s/s, ", p.cost) +
-                                  shown_mm(p.errors.value(result.settings.measure)) + " mm"});
+      curve.points.push_back(
+          {p.cost, p.errors.value(measure), p.failed, p.pareto,
+           p.label + format(": %.3g s/s, ", p.cost) + shown_mm(p.errors.value(measure)) + " mm"});
     }
     plot.curves.push_back(std::move(curve));
   }
@@ -970,22 +1293,32 @@ WorkPrecisionPlot plot_of(const SweepResult& result) {
 }  // namespace
 
 std::string sweep_csv(const SweepResult& result) {
-  std::string csv = csv_row({"family", "solver", "label", "spec", "steps_per_frame", "dt", "status",
-                             "failure", "rms_mean", "rms_last", "chamfer_last", "order_rms_mean",
-                             "order_rms_last", "order_chamfer_last", "repeats", "cost",
-                             "us_per_step", "ns_per_vertex_step", "pareto"});
+  std::vector<std::string> header = {"family",          "solver", "label",  "spec",
+                                     "steps_per_frame", "dt",     "status", "failure"};
+  for (ErrorMeasure m : kAllMeasures) header.push_back(measure_name(m));
+  for (ErrorMeasure m : kAllMeasures) header.push_back(std::string("order_") + measure_name(m));
+  for (const char* name : {"repeats", "cost", "us_per_step", "ns_per_vertex_step", "pareto"})
+    header.push_back(name);
+  std::string csv = csv_row(header);
   for (const SweepPoint& p : result.points) {
     const SweepFamily& family = result.families[p.family];
     RunSpec spec = family.base;
     spec.options.emplace_back(family.steps_option, p.steps);
     spec.label = p.label;
-    csv += csv_row(
-        {family.name, family.base.solver, p.label, to_text(spec), std::to_string(p.steps),
-         format_double(1.0 / (result.frames_per_second * p.steps)), p.failed ? "failed" : "ok",
-         p.failure, number(p.errors.rms_mean), number(p.errors.rms_last),
-         number(p.errors.chamfer_last), number(p.order.rms_mean), number(p.order.rms_last),
-         number(p.order.chamfer_last), std::to_string(p.repeats), number(p.cost),
-         number(p.us_per_step), number(p.ns_per_vertex_step), p.pareto ? "1" : "0"});
+    std::vector<std::string> row = {family.name,
+                                    family.base.solver,
+                                    p.label,
+                                    to_text(spec),
+                                    std::to_string(p.steps),
+                                    format_double(1.0 / (result.frames_per_second * p.steps)),
+                                    p.failed ? "failed" : "ok",
+                                    p.failure};
+    for (ErrorMeasure m : kAllMeasures) row.push_back(number(p.errors.value(m)));
+    for (ErrorMeasure m : kAllMeasures) row.push_back(number(p.order.value(m)));
+    for (const std::string& v : {std::to_string(p.repeats), number(p.cost), number(p.us_per_step),
+                                 number(p.ns_per_vertex_step), std::string(p.pareto ? "1" : "0")})
+      row.push_back(v);
+    csv += csv_row(row);
   }
   return csv;
 }
@@ -1000,6 +1333,7 @@ nlohmann::json sweep_json(const SweepResult& result) {
                         {"ladder", f.ladder},
                         {"reference_steps", f.reference_steps},
                         {"check_steps", f.check_steps},
+                        {"expected_order", f.expected_order},
                         {"bullet", f.bullet}});
   }
   nlohmann::json points = nlohmann::json::array();
@@ -1017,13 +1351,16 @@ nlohmann::json sweep_json(const SweepResult& result) {
                       {"nanoseconds_per_vertex_step", json_number(p.ns_per_vertex_step)},
                       {"pareto", p.pareto}});
   }
+  const auto range_json = [&](const FrameRange& r) {
+    if (r.empty()) return nlohmann::json(nullptr);
+    return nlohmann::json{{"first_frame", r.begin},
+                          {"last_frame", r.end - 1},
+                          {"end_time", (r.end - 1) / result.frames_per_second}};
+  };
   nlohmann::json references = nlohmann::json::array();
   for (const SweepReference& r : result.references) {
     nlohmann::json converged;
-    for (ErrorMeasure m :
-         {ErrorMeasure::rms_mean, ErrorMeasure::rms_last, ErrorMeasure::chamfer_last}) {
-      converged[measure_name(m)] = r.converged(m);
-    }
+    for (ErrorMeasure m : kAllMeasures) converged[measure_name(m)] = r.converged(m);
     references.push_back({{"family", result.families[r.family].name},
                           {"label", r.label},
                           {"steps_per_frame", r.steps},
@@ -1033,7 +1370,28 @@ nlohmann::json sweep_json(const SweepResult& result) {
                           {"change_from_check", figures_json(r.change)},
                           {"smallest_error_of_ladder", figures_json(r.smallest)},
                           {"converged", converged},
+                          {"phases",
+                           {{"fall", range_json(r.phases.fall)},
+                            {"impact", range_json(r.phases.impact)},
+                            {"settling", range_json(r.phases.settling)},
+                            {"rest", range_json(r.phases.rest)}}},
                           {"cost_seconds_per_simulated_second", json_number(r.cost)}});
+  }
+  nlohmann::json orders = nlohmann::json::array();
+  for (const FamilyOrders& fo : result.orders) {
+    nlohmann::json measures = nlohmann::json::object();
+    for (ErrorMeasure m : kAllMeasures) {
+      const MeasureOrder& o = fo.of(m);
+      measures[measure_name(m)] = {{"order", json_number(o.order)},
+                                   {"lowest_rung_order", json_number(o.lowest)},
+                                   {"highest_rung_order", json_number(o.highest)},
+                                   {"rungs", o.rungs},
+                                   {"converges", o.converges},
+                                   {"why", o.why}};
+    }
+    orders.push_back({{"family", result.families[fo.family].name},
+                      {"expected_order", fo.expected_order},
+                      {"measures", measures}});
   }
   nlohmann::json discrepancies = nlohmann::json::array();
   for (const SweepDiscrepancy& d : result.discrepancies) {
@@ -1041,15 +1399,20 @@ nlohmann::json sweep_json(const SweepResult& result) {
                              {"b", result.families[d.b].name},
                              {"figures", figures_json(d.figures)}});
   }
+  nlohmann::json used = nlohmann::json::array();
+  for (int f : result.verdict.families_used) used.push_back(result.families[f].name);
   return {
       {"scene", result.scene_name},
       {"collected", result.collected},
       {"vertices", result.vertices},
       {"frames_per_second", result.frames_per_second},
       {"measure", measure_name(result.settings.measure)},
+      {"measure_given", result.settings.measure_given},
       {"reference_factor", result.settings.reference_factor},
       {"repeats", result.settings.repeats},
       {"converged_fraction", kConvergedFraction},
+      {"order_method", kOrderMethod},
+      {"verdict_rule", order_rule_text()},
       {"stability_rule",
        format("stand-in until issue 9: failed when the solver stops, a vertex goes more than "
               "%g cloth widths from its start, or a strain exceeds %g",
@@ -1057,11 +1420,16 @@ nlohmann::json sweep_json(const SweepResult& result) {
       {"families", families},
       {"points", points},
       {"references", references},
+      {"observed_orders", orders},
       {"discrepancies", discrepancies},
       {"verdict",
        {{"text", result.verdict.text},
+        {"measure", measure_name(result.verdict.measure)},
+        {"measure_automatic", result.verdict.measure_automatic},
         {"threshold", json_number(result.verdict.threshold)},
         {"threshold_given", result.verdict.threshold_given},
+        {"families_used", used},
+        {"left_out", result.verdict.left_out},
         {"fastest", result.verdict.fastest >= 0
                         ? nlohmann::json(result.points[result.verdict.fastest].label)
                         : nlohmann::json(nullptr)},
@@ -1073,34 +1441,48 @@ nlohmann::json sweep_json(const SweepResult& result) {
 }
 
 std::string sweep_table(const SweepResult& result) {
-  std::string text = format("%-40s %6s %10s %10s %10s %8s %10s %s\n", "configuration", "steps",
-                            "rms_mean", "rms_last", "chamfer", "order", "s/sim s", "");
+  const ErrorMeasure vm = result.verdict.measure;
+  std::string text = format("%-36s %5s", "configuration", "steps");
+  for (ErrorMeasure m : kAllMeasures) text += format(" %9.9s", measure_name(m));
+  text += format(" %6s %9s\n", "order", "s/sim s");
   for (const SweepPoint& p : result.points) {
-    text +=
-        format("%-40s %6d %10s %10s %10s %8s %10.4g %s%s\n", p.label.c_str(), p.steps,
-               shown_mm(p.errors.rms_mean).c_str(), shown_mm(p.errors.rms_last).c_str(),
-               shown_mm(p.errors.chamfer_last).c_str(),
-               std::isfinite(p.order.value(result.settings.measure))
-                   ? format("%.2f", p.order.value(result.settings.measure)).c_str()
-                   : "-",
-               p.cost, p.pareto ? "front" : "", p.failed ? ("FAILED: " + p.failure).c_str() : "");
+    text += format("%-36s %5d", p.label.c_str(), p.steps);
+    for (ErrorMeasure m : kAllMeasures) text += format(" %9s", shown_mm(p.errors.value(m)).c_str());
+    text += format(" %6s %9.4g %s%s\n", shown_order(p.order.value(vm)).c_str(), p.cost,
+                   p.pareto ? "front" : "", p.failed ? ("FAILED: " + p.failure).c_str() : "");
   }
-  text +=
-      "errors in mm against each family's own reference; references (change when the step is "
-      "doubled):\n";
+  text += std::string(
+              "errors in mm against each family's own reference; order: from the "
+              "previous rung, on the ") +
+          measure_name(vm) + "\n";
+  text += std::string("observed order per family (") + kOrderMethod +
+          "; * converges along the ladder):\n";
+  text += format("  %-34s %3s", "family", "exp");
+  for (ErrorMeasure m : kAllMeasures) text += format(" %9.9s", measure_name(m));
+  text += "\n";
+  for (const FamilyOrders& fo : result.orders) {
+    text += format("  %-34s %3d", result.families[fo.family].name.c_str(), fo.expected_order);
+    for (ErrorMeasure m : kAllMeasures) {
+      const MeasureOrder& o = fo.of(m);
+      text += format(" %9s", (shown_order(o.order) + (o.converges ? "*" : " ")).c_str());
+    }
+    text += "\n";
+  }
+  text += "references (change in mm when the step is doubled) and the phases of their runs:\n";
   for (const SweepReference& r : result.references) {
-    text += format("  %-38s %6d %10s %10s %10s %s\n", r.label.c_str(), r.steps,
-                   shown_mm(r.change.rms_mean).c_str(), shown_mm(r.change.rms_last).c_str(),
-                   shown_mm(r.change.chamfer_last).c_str(),
-                   r.failed                               ? ("FAILED: " + r.failure).c_str()
-                   : r.converged(result.settings.measure) ? "converged"
-                                                          : "NOT converged");
+    text += format("  %-34s %5d", r.label.c_str(), r.steps);
+    for (ErrorMeasure m : kAllMeasures) text += format(" %9s", shown_mm(r.change.value(m)).c_str());
+    text += format(" %s\n", r.failed          ? ("FAILED: " + r.failure).c_str()
+                            : r.converged(vm) ? "converged"
+                                              : "NOT converged");
+    if (!r.failed) text += "    phases: " + phase_text(r.phases, result.frames_per_second) + "\n";
   }
   text += "model discrepancy between references (mm; a floor under any cross-solver gap):\n";
   for (const SweepDiscrepancy& d : result.discrepancies) {
-    text += format("  %-30s %-30s %10s %10s %10s\n", result.families[d.a].name.c_str(),
+    text += format("  %-30s %-30s %10s %10s %10s %10s\n", result.families[d.a].name.c_str(),
                    result.families[d.b].name.c_str(), shown_mm(d.figures.rms_mean).c_str(),
-                   shown_mm(d.figures.rms_last).c_str(), shown_mm(d.figures.chamfer_last).c_str());
+                   shown_mm(d.figures.rms_last).c_str(), shown_mm(d.figures.chamfer_last).c_str(),
+                   shown_mm(d.figures.centre_height).c_str());
   }
   for (const std::string& note : result.verdict.notes) text += "note: " + note + "\n";
   text += result.verdict.text + "\n";
@@ -1108,23 +1490,31 @@ std::string sweep_table(const SweepResult& result) {
 }
 
 std::string sweep_html(const SweepResult& result) {
+  const ErrorMeasure vm = result.verdict.measure;
   std::string html =
       "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>clothcmp sweep: " +
       html_escape(result.scene_name) +
-      "</title><style>body{font-family:sans-serif;margin:2em;max-width:1100px}"
+      "</title><style>body{font-family:sans-serif;margin:2em;max-width:1200px}"
       "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:2px 6px;"
       "text-align:right}th{background:#eee}td.l{text-align:left}.failed{color:#c00}"
-      ".front{font-weight:bold}</style></head><body>\n";
+      ".front{font-weight:bold}td.conv{background:#dfd}</style></head><body>\n";
   html += "<h1>Speed against error on " + html_escape(result.scene_name) + "</h1>\n";
   html += "<p><b>" + html_escape(result.verdict.text) + "</b></p>\n";
   for (const std::string& note : result.verdict.notes)
     html += "<p>Note: " + html_escape(note) + "</p>\n";
+  html += "<p>Verdict rule: " + html_escape(order_rule_text()) + "</p>\n";
   html +=
       "<p>Error: distance of each run to its own family's converged reference (the same run "
       "at " +
       std::to_string(result.settings.reference_factor) +
-      "x its finest ladder step count per frame). Cost: wall seconds per simulated second, one "
-      "thread, " +
+      "x its finest ladder step count per frame). Measures: rms_mean (RMS vertex distance "
+      "averaged over frames), rms_last (at the last frame), chamfer_last (Chamfer distance at "
+      "the last frame, fold-insensitive), centre_height (|centre-of-mass height difference| "
+      "averaged over frames, fold-insensitive), rms_fall, rms_impact, rms_settling, rms_rest "
+      "(RMS vertex distance at the last frame of each phase of the reference run, from its "
+      "kinetic energy and contact; - where the phase does not exist). The plot and the front "
+      "use the verdict's measure, " +
+      std::string(measure_name(vm)) + ". Cost: wall seconds per simulated second, one thread, " +
       (result.collected ? std::string("from each run's summary (one run each)")
                         : "median of " + std::to_string(result.settings.repeats) + " runs") +
       ". The Pareto front is ringed; failed runs are red crosses along the top edge. " +
@@ -1134,53 +1524,77 @@ std::string sweep_html(const SweepResult& result) {
                          kAbsurdWidths, kAbsurdStrain)) +
       "</p>\n";
   html += work_precision_svg(plot_of(result));
-  html +=
-      "<h2>Configurations</h2>\n<table><tr><th>configuration</th><th>steps/frame</th>"
-      "<th>rms mean (mm)</th><th>rms last (mm)</th><th>Chamfer last (mm)</th><th>order "
-      "(rms mean)</th><th>s per sim s</th><th>ns/vertex/step</th><th>status</th></tr>\n";
+  html += "<h2>Configurations</h2>\n<table><tr><th>configuration</th><th>steps/frame</th>";
+  for (ErrorMeasure m : kAllMeasures) html += std::string("<th>") + measure_name(m) + " (mm)</th>";
+  html += std::string("<th>order (") + measure_name(vm) +
+          ", from the previous rung)</th><th>s per sim s</th><th>ns/vertex/step</th>"
+          "<th>status</th></tr>\n";
   for (const SweepPoint& p : result.points) {
     html += std::string("<tr") + (p.pareto ? " class=\"front\"" : "") + "><td class=\"l\">" +
-            html_escape(p.label) + "</td><td>" + std::to_string(p.steps) + "</td><td>" +
-            shown_mm(p.errors.rms_mean) + "</td><td>" + shown_mm(p.errors.rms_last) + "</td><td>" +
-            shown_mm(p.errors.chamfer_last) + "</td><td>" +
-            (std::isfinite(p.order.rms_mean) ? format("%.2f", p.order.rms_mean) : "-") +
-            "</td><td>" + format("%.4g", p.cost) + "</td><td>" +
-            format("%.4g", p.ns_per_vertex_step) + "</td><td class=\"l" +
+            html_escape(p.label) + "</td><td>" + std::to_string(p.steps) + "</td>";
+    for (ErrorMeasure m : kAllMeasures) html += "<td>" + shown_mm(p.errors.value(m)) + "</td>";
+    html += "<td>" + shown_order(p.order.value(vm)) + "</td><td>" + format("%.4g", p.cost) +
+            "</td><td>" + format("%.4g", p.ns_per_vertex_step) + "</td><td class=\"l" +
             (p.failed ? " failed" : "") + "\">" +
             (p.failed   ? "failed: " + html_escape(p.failure)
              : p.pareto ? "Pareto front"
                         : "ok") +
             "</td></tr>\n";
   }
+  html += "</table>\n<h2>Observed order of convergence</h2>\n<p>Per family and measure: " +
+          html_escape(kOrderMethod) +
+          ". Shaded: the measure converges along the ladder by the rule above (hover for "
+          "why).</p>\n<table><tr><th>family</th><th>expected order</th>";
+  for (ErrorMeasure m : kAllMeasures) html += std::string("<th>") + measure_name(m) + "</th>";
+  html += "</tr>\n";
+  for (const FamilyOrders& fo : result.orders) {
+    html += "<tr><td class=\"l\">" + html_escape(result.families[fo.family].name) + "</td><td>" +
+            std::to_string(fo.expected_order) + "</td>";
+    for (ErrorMeasure m : kAllMeasures) {
+      const MeasureOrder& o = fo.of(m);
+      html += std::string("<td") + (o.converges ? " class=\"conv\"" : "") + " title=\"" +
+              html_escape(o.why) + "\">" + shown_order(o.order) +
+              (std::isfinite(o.lowest) && o.rungs > 2
+                   ? " (" + shown_order(o.lowest) + " to " + shown_order(o.highest) + ")"
+                   : "") +
+              "</td>";
+    }
+    html += "</tr>\n";
+  }
   html +=
       "</table>\n<h2>References</h2>\n<p>Each reference against the same run at twice its "
       "step (the check run): for a first-order method this is about the reference's own "
       "error. Converged: the change is at most " +
       format("%g", kConvergedFraction) +
-      " x the family's smallest error shown.</p>\n<table><tr><th>reference</th>"
-      "<th>steps/frame</th><th>check steps</th><th>rms mean change (mm)</th><th>rms last "
-      "change (mm)</th><th>Chamfer change (mm)</th><th>converged (" +
-      std::string(measure_name(result.settings.measure)) + ")</th></tr>\n";
+      " x the family's smallest error shown. Phases: of the reference run, from its kinetic "
+      "energy and contact.</p>\n<table><tr><th>reference</th><th>steps/frame</th><th>check "
+      "steps</th>";
+  for (ErrorMeasure m : kAllMeasures)
+    html += std::string("<th>") + measure_name(m) + " change (mm)</th>";
+  html += std::string("<th>converged (") + measure_name(vm) + ")</th><th>phases</th></tr>\n";
   for (const SweepReference& r : result.references) {
     html += "<tr><td class=\"l\">" + html_escape(r.label) + "</td><td>" + std::to_string(r.steps) +
-            "</td><td>" + std::to_string(r.check_steps) + "</td><td>" +
-            shown_mm(r.change.rms_mean) + "</td><td>" + shown_mm(r.change.rms_last) + "</td><td>" +
-            shown_mm(r.change.chamfer_last) + "</td><td class=\"l\">" +
-            (r.failed                               ? "failed: " + html_escape(r.failure)
-             : r.converged(result.settings.measure) ? "yes"
-                                                    : "no") +
+            "</td><td>" + std::to_string(r.check_steps) + "</td>";
+    for (ErrorMeasure m : kAllMeasures) html += "<td>" + shown_mm(r.change.value(m)) + "</td>";
+    html += std::string("<td class=\"l\">") +
+            (r.failed          ? "failed: " + html_escape(r.failure)
+             : r.converged(vm) ? "yes"
+                               : "no") +
+            "</td><td class=\"l\">" +
+            (r.failed ? "" : html_escape(phase_text(r.phases, result.frames_per_second))) +
             "</td></tr>\n";
   }
   html +=
       "</table>\n<h2>Model discrepancy</h2>\n<p>Distance between the families' converged "
       "references: the model difference, a floor under the cross-solver difference at any "
-      "step.</p>\n<table><tr><th>a</th><th>b</th><th>rms mean (mm)</th><th>rms last "
-      "(mm)</th><th>Chamfer last (mm)</th></tr>\n";
+      "step.</p>\n<table><tr><th>a</th><th>b</th>";
+  for (ErrorMeasure m : kAllMeasures) html += std::string("<th>") + measure_name(m) + " (mm)</th>";
+  html += "</tr>\n";
   for (const SweepDiscrepancy& d : result.discrepancies) {
     html += "<tr><td class=\"l\">" + html_escape(result.families[d.a].name) +
-            "</td><td class=\"l\">" + html_escape(result.families[d.b].name) + "</td><td>" +
-            shown_mm(d.figures.rms_mean) + "</td><td>" + shown_mm(d.figures.rms_last) +
-            "</td><td>" + shown_mm(d.figures.chamfer_last) + "</td></tr>\n";
+            "</td><td class=\"l\">" + html_escape(result.families[d.b].name) + "</td>";
+    for (ErrorMeasure m : kAllMeasures) html += "<td>" + shown_mm(d.figures.value(m)) + "</td>";
+    html += "</tr>\n";
   }
   html += "</table>\n</body></html>\n";
   return html;

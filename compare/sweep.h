@@ -6,9 +6,11 @@
 // configuration: its cost, its error against its own family's reference, its stability;
 // between families: the discrepancy of their references. The Pareto front of cost against
 // error and a one-line verdict come from these, as pure functions.
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <span>
@@ -20,24 +22,45 @@
 #include "core/model.h"
 #include "core/run_spec.h"
 #include "core/scene.h"
+#include "core/shape_figures.h"
 
 namespace clothcmp {
 
-// A scene file that may hold a `sweep` section: the scene without it (validated by the
-// scene loader) and the section itself. Throws BadInput (SceneError) naming the file.
+// A scene file that may hold a `sweep` section (the scene loader accepts the key and
+// leaves it alone): the scene and the section. Throws BadInput (SceneError) naming the file.
 struct SweepScene {
   SceneDef scene;
   std::string name;            // the file's stem: "drape_sphere"
-  std::string text;            // the scene's JSON text without `sweep` (what `run` reads)
+  std::string text;            // the scene's JSON text (what `run` reads)
   nlohmann::json section;      // the `sweep` section, or null
   std::string section_origin;  // "FILE: /sweep", for messages
 };
 SweepScene load_sweep_scene(const std::string& path);
 
-// The error figures a sweep can rank configurations by.
-enum class ErrorMeasure { rms_mean, rms_last, chamfer_last };
+// The error figures a sweep measures and can rank configurations by. Vertex RMS over the
+// whole run and at the last frame, the fold-insensitive Chamfer distance at the last frame
+// and centre-of-mass height (time-averaged), and the RMS at the end of each phase of the
+// reference run (fall, impact, settling, rest: core/shape_figures.h's run_phases on the
+// reference's kinetic energy and contact).
+enum class ErrorMeasure {
+  rms_mean,
+  rms_last,
+  chamfer_last,
+  centre_height,
+  rms_fall,
+  rms_impact,
+  rms_settling,
+  rms_rest
+};
+inline constexpr std::size_t kMeasureCount = 8;
+inline constexpr std::array<ErrorMeasure, kMeasureCount> kAllMeasures = {
+    ErrorMeasure::rms_mean,      ErrorMeasure::rms_last, ErrorMeasure::chamfer_last,
+    ErrorMeasure::centre_height, ErrorMeasure::rms_fall, ErrorMeasure::rms_impact,
+    ErrorMeasure::rms_settling,  ErrorMeasure::rms_rest};
 const char* measure_name(ErrorMeasure measure);
 const char* measure_description(ErrorMeasure measure);
+// Chamfer and centre height: they do not depend on which vertex lies in which fold.
+bool fold_insensitive(ErrorMeasure measure);
 ErrorMeasure parse_measure(const std::string& name, const std::string& origin);  // BadInput
 
 // What the sweep was asked for: from flags, else the scene's `sweep` section, else defaults.
@@ -50,6 +73,9 @@ struct SweepSettings {
   int repeats = 3;              // timed runs per configuration (median)
   std::optional<double> error;  // m, the verdict's threshold; none: from the data
   ErrorMeasure measure = ErrorMeasure::rms_mean;
+  // --measure or the section's `measure` given: the verdict keeps it even when it does not
+  // converge; otherwise it may switch to a fold-insensitive measure (sweep_verdict).
+  bool measure_given = false;
 };
 // The families run when none are given: every mycloth integrator, bullet-classic at two
 // iteration counts, bullet-deformable.
@@ -69,6 +95,7 @@ struct SweepFamily {
   int reference_steps = 0;   // reference_factor x ladder.back()
   int check_steps = 0;       // reference_steps / 2 (0 when odd): shows the reference converged
   bool bullet = false;       // a Bullet path (the verdict compares mycloth with Bullet)
+  int expected_order = 1;    // the integrator's order (compare/solvers.h's expected_order)
 };
 
 enum class SweepRole { ladder, check, reference };
@@ -96,11 +123,20 @@ SweepGrid make_grid(const SceneDef& scene, const SweepSettings& settings);
 
 // Distances of one run's frames to a reference's, accumulated frame by frame so a run
 // need not be kept. Also the stand-in stability rule's displacement (until issue 9's rules).
+// Every figure is NaN when unknown (a failed run, a missing phase).
 struct ErrorFigures {
-  double rms_mean = 0.0;      // m, mean over frames 1..N of the RMS vertex distance
-  double rms_last = 0.0;      // m, RMS vertex distance at the last frame
-  double chamfer_last = 0.0;  // m, Chamfer distance at the last frame (fold-insensitive)
+  static constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
+  double rms_mean = kUnknown;       // m, mean over frames 1..N of the RMS vertex distance
+  double rms_last = kUnknown;       // m, RMS vertex distance at the last frame
+  double chamfer_last = kUnknown;   // m, Chamfer distance at the last frame (fold-insensitive)
+  double centre_height = kUnknown;  // m, mean over frames 1..N of |centre-of-mass height
+                                    // difference| (fold-insensitive)
+  double rms_fall = kUnknown;       // m, RMS vertex distance at the last frame of each phase
+  double rms_impact = kUnknown;     //    of the reference run (set_phase_errors)
+  double rms_settling = kUnknown;
+  double rms_rest = kUnknown;
   double value(ErrorMeasure measure) const;
+  double& at(ErrorMeasure measure);
 };
 class ErrorAccumulator {
  public:
@@ -108,10 +144,12 @@ class ErrorAccumulator {
   ErrorAccumulator(const Model& model, const std::vector<std::vector<Vec3>>* reference);
   // Frames in order from 0.
   void add(std::int64_t frame, std::span<const Vec3> positions);
-  // Figures over the frames added; NaN when the run or the reference did not reach the
-  // model's last frame.
+  // Figures over the frames added (the phase figures NaN: set_phase_errors); NaN when the
+  // run or the reference did not reach the model's last frame.
   ErrorFigures finish() const;
   double max_displacement() const { return max_displacement_; }  // m, from frame 0
+  // The RMS vertex distance at every frame added (NaN where the reference has none).
+  const std::vector<double>& rms_series() const { return rms_series_; }
 
  private:
   const Model& model_;
@@ -121,9 +159,23 @@ class ErrorAccumulator {
   std::int64_t frames_ = 0;  // frames added
   double rms_sum_ = 0.0;
   double rms_last_ = 0.0;
+  double centre_sum_ = 0.0;
+  std::vector<double> rms_series_;
   bool reference_short_ = false;
   double max_displacement_ = 0.0;
 };
+
+// The phases of a reference run: run_phases on its kinetic energy per frame and its contact
+// area (core/shape_figures.h's contact_areas().any_area of each kept frame).
+RunPhases sweep_phases(const Model& model, std::span<const double> times,
+                       std::span<const double> kinetic,
+                       const std::vector<std::vector<Vec3>>& frames);
+// rms_fall ... rms_rest of `figures`: the RMS vertex distance at the last frame of each
+// phase, from a run's rms_series; NaN for a phase that does not exist (e.g. no rest: the
+// reference still moves at its end) or a frame the series does not reach, and all NaN
+// when the run's whole-run figures are unknown.
+void set_phase_errors(ErrorFigures& figures, std::span<const double> rms_series,
+                      const RunPhases& phases);
 
 // What a run gave the sweep: in process or read back from its run directory.
 struct RunOutcome {
@@ -135,6 +187,8 @@ struct RunOutcome {
   double max_strain = 0.0;                // over every frame
   double max_displacement = 0.0;          // m, over every frame and vertex, from the start
   ErrorFigures errors;                    // against the family's reference (NaN for a reference)
+  std::vector<double> rms_series;         // RMS vertex distance per frame (ErrorAccumulator)
+  std::vector<double> times, kinetic;     // s and J per frame (the reference's phases)
   std::vector<std::vector<Vec3>> frames;  // positions, kept for references and checks
 };
 
@@ -152,7 +206,7 @@ struct SweepPoint {
   bool failed = false;
   std::string failure;
   ErrorFigures errors;              // NaN when failed
-  ErrorFigures order;               // observed order from the previous rung
+  ErrorFigures order;               // observed order from the previous rung (NaN for the first)
   double cost = 0.0;                // wall s per simulated s, median over repeats
   double us_per_step = 0.0;         // median
   double ns_per_vertex_step = 0.0;  // median
@@ -171,6 +225,7 @@ struct SweepReference {
   ErrorFigures change;    // check run against the reference: an upper estimate of its error
   ErrorFigures smallest;  // the smallest error of the family's ladder, per measure
   double cost = 0.0;      // wall s per simulated s (one run)
+  RunPhases phases;       // of the reference run: where the rms_<phase> figures are taken
   // change <= 0.2 x smallest for the measure: the reference is converged enough for the
   // errors shown.
   bool converged(ErrorMeasure measure) const;
@@ -183,12 +238,48 @@ struct SweepDiscrepancy {
   ErrorFigures figures;
 };
 
+// The observed order of convergence of one measure along a family's ladder.
+// Method: the least-squares slope of ln(error) against ln(dt) (dt = 1 / (fps x steps))
+// over the rungs with a finite positive error; also the range of the rung-to-rung orders
+// ln(e_i / e_(i+1)) / ln(n_(i+1) / n_i). With errors halving per halved step it is 1.
+// The rule (the measure converges along the ladder), with p the slope, q the expected
+// order of the family's integrator:
+//   (a) at least 2 such rungs and |p - q| <= kOrderTolerance (0.5, compare/refinement.h), or
+//   (b) at least kConsistentRungs (3) such rungs, p >= kPositiveOrder (0.5) and every
+//       rung-to-rung order > 0 (the error falls at every refinement): positive and
+//       consistent, though not at the expected order (contact, the cap, friction).
+inline constexpr double kPositiveOrder = 0.5;
+inline constexpr int kConsistentRungs = 3;
+struct MeasureOrder {
+  double order = ErrorFigures::kUnknown;    // p, the least-squares slope
+  double lowest = ErrorFigures::kUnknown;   // the smallest rung-to-rung order
+  double highest = ErrorFigures::kUnknown;  // the largest
+  int rungs = 0;                            // rungs with a finite positive error
+  bool converges = false;                   // by the rule above
+  std::string why;                          // which part of the rule holds, or fails
+};
+MeasureOrder observed_order(std::span<const int> steps, std::span<const double> errors,
+                            int expected_order);
+struct FamilyOrders {
+  int family = 0;
+  int expected_order = 1;
+  std::array<MeasureOrder, kMeasureCount> measures;  // in kAllMeasures order
+  const MeasureOrder& of(ErrorMeasure measure) const {
+    return measures[static_cast<std::size_t>(measure)];
+  }
+};
+
 struct SweepVerdict {
   double threshold = 0.0;  // m
   bool threshold_given = false;
+  ErrorMeasure measure = ErrorMeasure::rms_mean;  // the measure the verdict (and front) use
+  bool measure_automatic = false;                 // switched from the default (see text)
   int fastest = -1;                // index into points: the fastest at or under the threshold
   int fastest_other = -1;          // the fastest of the other kind (mycloth / Bullet), -1 if none
   double ratio = 0.0;              // cost of fastest_other / cost of fastest
+  std::vector<int> families_used;  // the families that qualify on `measure`
+  // One per family left out: "bullet-classic left out: its reference did not converge ..."
+  std::vector<std::string> left_out;
   std::string text;                // the printed line
   std::vector<std::string> notes;  // references not converged on the measure, etc.
 };
@@ -199,12 +290,23 @@ struct SweepResult {
   std::vector<SweepFamily> families;
   std::vector<SweepPoint> points;
   std::vector<SweepReference> references;
+  std::vector<FamilyOrders> orders;  // one per family (family_orders)
   std::vector<SweepDiscrepancy> discrepancies;
   SweepVerdict verdict;
   bool collected = false;  // from run directories (costs from one run each)
   int vertices = 0;
   double frames_per_second = 90.0;
 };
+
+// The observed order of every family and measure, from the points (pure).
+std::vector<FamilyOrders> family_orders(const SweepResult& result);
+
+// Why a family is left out of a verdict on `measure` ("" when it qualifies): its reference
+// is missing or failed, its reference did not converge on the measure
+// (SweepReference::converged), or the measure does not converge along its ladder
+// (MeasureOrder::converges). `orders`: family_orders(result).
+std::string left_out_reason(const SweepResult& result, const std::vector<FamilyOrders>& orders,
+                            int family, ErrorMeasure measure);
 
 // The Pareto front of (cost, error): true for each point no other point dominates (no
 // more costly and no less accurate, better in one). Points with a non-finite or
@@ -217,7 +319,12 @@ SweepResult assemble_sweep(const SweepScene& scene, const SweepGrid& grid,
                            const SweepSettings& settings, std::vector<RunOutcome>& outcomes,
                            const Model& model, bool collected);
 
-// The verdict of points already ranked (pure).
+// The verdict (pure), built only on the families that qualify on the measure
+// (left_out_reason). The measure is settings.measure; when that was not given and no
+// mycloth family qualifies on it, the first fold-insensitive measure (centre_height, then
+// chamfer_last) on which one does, and the text says so. No qualifying family: the text
+// says so and names no configuration. The threshold, when not given, comes from the
+// qualifying families' points.
 SweepVerdict sweep_verdict(const SweepResult& result);
 
 // Runs the grid in process: references and checks first, then every configuration

@@ -3,6 +3,7 @@
 // nothing written).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -116,15 +117,23 @@ TEST_F(CliSweep, PlanThroughGnuParallelCollectsToTheSameErrors) {
       {"sweep", kSmallScene, "-o", collected.string(), "--collect", (planned / "runs").string()});
   ASSERT_EQ(c.exit_code, 0) << c.err;
 
-  // Every column up to the observed orders (all but repeats, costs and the front) is equal.
+  // Every column up to the observed orders (all but repeats, costs and the front) is equal,
+  // the phase errors included (the phases come from the references' kinetic energy, read
+  // back from states.bin).
   const std::vector<std::string> a = lines_of(read_text(in_process / "sweep.csv"));
   const std::vector<std::string> b = lines_of(read_text(collected / "sweep.csv"));
   ASSERT_EQ(a.size(), b.size());
   const std::vector<std::string> header = fields_of(a[0]);
-  ASSERT_EQ(header[13], "order_chamfer_last");
+  const std::size_t repeats =
+      static_cast<std::size_t>(std::find(header.begin(), header.end(), "repeats") - header.begin());
+  ASSERT_LT(repeats, header.size());
+  ASSERT_EQ(header[repeats - 1], "order_rms_rest");
+  for (const char* name : {"centre_height", "rms_fall", "rms_impact", "rms_settling", "rms_rest"}) {
+    EXPECT_NE(std::find(header.begin(), header.end(), name), header.end()) << name;
+  }
   for (std::size_t i = 0; i < a.size(); ++i) {
     const std::vector<std::string> fa = fields_of(a[i]), fb = fields_of(b[i]);
-    for (std::size_t k = 0; k <= 13; ++k) {
+    for (std::size_t k = 0; k < repeats; ++k) {
       EXPECT_EQ(fa[k], fb[k]) << "row " << i << " column " << header[k];
     }
   }

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -93,8 +94,8 @@ TEST_F(SmallSweep, GridHasLaddersReferencesAndStepIndependentLaws) {
   ASSERT_EQ(grid_->families.size(), 3u);
   EXPECT_EQ(grid_->families[0].name, "mycloth-verlet");
   EXPECT_EQ(grid_->families[0].ladder, (std::vector<int>{4, 8, 16}));
-  EXPECT_EQ(grid_->families[0].reference_steps, 4 * 16);
-  EXPECT_EQ(grid_->families[0].check_steps, 2 * 16);
+  EXPECT_EQ(grid_->families[0].reference_steps, 8 * 16);
+  EXPECT_EQ(grid_->families[0].check_steps, 4 * 16);
   EXPECT_TRUE(grid_->families[2].bullet);
   for (const SweepRun& run : grid_->runs) {
     if (run.spec.solver != "mycloth") continue;
@@ -111,7 +112,7 @@ TEST_F(SmallSweep, ParetoFrontPointsAreNonDominated) {
   std::vector<double> cost, error;
   for (const SweepPoint& p : result_->points) {
     cost.push_back(p.cost);
-    error.push_back(p.failed ? kNaN : p.errors.value(settings_->measure));
+    error.push_back(p.failed ? kNaN : p.errors.value(result_->verdict.measure));
   }
   std::vector<bool> front;
   for (const SweepPoint& p : result_->points) front.push_back(p.pareto);
@@ -124,14 +125,25 @@ TEST_F(SmallSweep, VerdictNamesAnExistingConfiguration) {
   ASSERT_GE(v.fastest, 0) << v.text;
   const SweepPoint& fastest = result_->points[v.fastest];
   EXPECT_FALSE(fastest.failed);
-  EXPECT_LE(fastest.errors.value(settings_->measure), v.threshold);
+  EXPECT_LE(fastest.errors.value(v.measure), v.threshold);
+  // Named from a family that qualifies; every other family is named as left out.
+  EXPECT_NE(std::find(v.families_used.begin(), v.families_used.end(), fastest.family),
+            v.families_used.end());
+  for (std::size_t f = 0; f < result_->families.size(); ++f) {
+    const bool used = std::find(v.families_used.begin(), v.families_used.end(),
+                                static_cast<int>(f)) != v.families_used.end();
+    EXPECT_EQ(v.text.find(result_->families[f].name + " left out") != std::string::npos, !used)
+        << v.text;
+  }
   EXPECT_NE(v.text.find(result_->families[fastest.family].name), std::string::npos) << v.text;
   EXPECT_NE(v.text.find("(" + std::to_string(fastest.steps) + " steps per frame)"),
             std::string::npos)
       << v.text;
   EXPECT_GE(grid_->find(fastest.family, fastest.steps), 0);
   for (const SweepPoint& p : result_->points) {  // nothing faster qualifies
-    if (!p.failed && p.errors.value(settings_->measure) <= v.threshold) {
+    const bool used = std::find(v.families_used.begin(), v.families_used.end(), p.family) !=
+                      v.families_used.end();
+    if (used && !p.failed && p.errors.value(v.measure) <= v.threshold) {
       EXPECT_GE(p.cost, fastest.cost) << p.label;
     }
   }
@@ -146,9 +158,45 @@ TEST_F(SmallSweep, ErrorsShrinkWithTheStepAndDoNotDependOnThreads) {
       assemble_sweep(*scene_, *grid_, *settings_, again, *grid_->prepared.front().model, false);
   ASSERT_EQ(one.points.size(), result_->points.size());
   for (std::size_t i = 0; i < one.points.size(); ++i) {
-    EXPECT_EQ(one.points[i].errors.rms_mean, result_->points[i].errors.rms_mean);
-    EXPECT_EQ(one.points[i].errors.rms_last, result_->points[i].errors.rms_last);
-    EXPECT_EQ(one.points[i].errors.chamfer_last, result_->points[i].errors.chamfer_last);
+    for (ErrorMeasure m : kAllMeasures) {
+      const double a = one.points[i].errors.value(m), b = result_->points[i].errors.value(m);
+      EXPECT_TRUE(a == b || (std::isnan(a) && std::isnan(b))) << measure_name(m) << " " << i;
+    }
+  }
+  EXPECT_EQ(one.verdict.text.substr(0, one.verdict.text.find(" the fastest")),
+            result_->verdict.text.substr(0, result_->verdict.text.find(" the fastest")));
+}
+
+TEST_F(SmallSweep, PhasesOrdersAndColumns) {
+  // Every reference has phases covering its frames, a fall first.
+  for (const SweepReference& r : result_->references) {
+    ASSERT_FALSE(r.failed) << r.label;
+    EXPECT_EQ(r.phases.fall.begin, 0) << r.label;
+    EXPECT_FALSE(r.phases.fall.empty()) << r.label;
+  }
+  // Phase figures of a ladder point: the RMS at the phase's last frame, NaN without it.
+  for (const SweepPoint& p : result_->points) {
+    const SweepReference& r = result_->references[p.family];
+    EXPECT_TRUE(std::isfinite(p.errors.rms_fall)) << p.label;
+    EXPECT_EQ(std::isfinite(p.errors.rms_rest), !r.phases.rest.empty()) << p.label;
+    if (!r.phases.rest.empty()) {
+      EXPECT_EQ(p.errors.rms_rest, p.errors.rms_last) << p.label;
+    }
+    EXPECT_TRUE(std::isfinite(p.errors.centre_height)) << p.label;
+  }
+  ASSERT_EQ(result_->orders.size(), result_->families.size());
+  const nlohmann::json json = sweep_json(*result_);
+  ASSERT_EQ(json["observed_orders"].size(), result_->families.size());
+  for (ErrorMeasure m : kAllMeasures) {
+    EXPECT_TRUE(json["observed_orders"][0]["measures"].contains(measure_name(m)));
+  }
+  EXPECT_NE(sweep_html(*result_).find("Observed order of convergence"), std::string::npos);
+  EXPECT_NE(sweep_table(*result_).find("observed order per family"), std::string::npos);
+  const std::string csv = sweep_csv(*result_);
+  const std::string header = csv.substr(0, csv.find('\n'));
+  for (const char* column : {"centre_height", "rms_fall", "rms_impact", "rms_settling", "rms_rest",
+                             "order_centre_height", "order_rms_rest"}) {
+    EXPECT_NE(header.find(std::string(",") + column + ","), std::string::npos) << column;
   }
 }
 
@@ -215,8 +263,8 @@ TEST(SweepStability, AbsurdStatesAreFailed) {
   EXPECT_TRUE(nan.failed);
 }
 
-// The verdict on constructed points: threshold from the data, the fastest named, the ratio.
-TEST(SweepVerdictTest, ConstructedResult) {
+// Two families, mycloth and Bullet, with converged references.
+SweepResult constructed_result() {
   SweepResult r;
   r.scene_name = "made_up";
   r.frames_per_second = 90;
@@ -230,13 +278,27 @@ TEST(SweepVerdictTest, ConstructedResult) {
     p.family = family;
     p.steps = steps;
     p.cost = cost;
-    p.errors = {error, error, error};
+    p.errors = {error, error, error, error};
     p.failed = failed;
     return p;
   };
-  r.points = {point(0, 1, 0.05, 0.004), point(0, 2, 0.1, 0.0015),  point(0, 4, 0.2, 0.0007),
-              point(1, 10, 2.0, 0.003), point(1, 20, 4.0, 0.0009), point(1, 5, 0.01, 0, true)};
+  r.points = {point(0, 1, 0.05, 0.004),  point(0, 2, 0.1, 0.0015),  point(0, 4, 0.2, 0.0007),
+              point(1, 10, 2.0, 0.0016), point(1, 20, 4.0, 0.0009), point(1, 5, 0.01, 0, true)};
+  for (int f = 0; f < 2; ++f) {
+    SweepReference ref;
+    ref.family = f;
+    ref.change = {1e-6, 1e-6, 1e-6, 1e-6};
+    ref.smallest = {0.0007, 0.0007, 0.0007, 0.0007};
+    r.references.push_back(ref);
+  }
+  return r;
+}
+
+// The verdict on constructed points: threshold from the data, the fastest named, the ratio.
+TEST(SweepVerdictTest, ConstructedResult) {
+  SweepResult r = constructed_result();
   SweepVerdict v = sweep_verdict(r);
+  EXPECT_TRUE(v.left_out.empty()) << v.text;
   EXPECT_DOUBLE_EQ(v.threshold, 0.001);  // both reach 0.9 mm -> 1 mm
   ASSERT_EQ(v.fastest, 2);
   ASSERT_EQ(v.fastest_other, 4);
@@ -245,6 +307,7 @@ TEST(SweepVerdictTest, ConstructedResult) {
             std::string::npos)
       << v.text;
   EXPECT_NE(v.text.find("20x faster than the fastest Bullet run"), std::string::npos) << v.text;
+  EXPECT_EQ(v.text.find("left out"), std::string::npos) << v.text;
   r.settings.error = 0.005;
   v = sweep_verdict(r);
   EXPECT_EQ(v.fastest, 0);  // the failed Bullet run does not count, however cheap
@@ -253,6 +316,150 @@ TEST(SweepVerdictTest, ConstructedResult) {
   v = sweep_verdict(r);
   EXPECT_EQ(v.fastest, -1);
   EXPECT_NE(v.text.find("no configuration qualifies"), std::string::npos) << v.text;
+}
+
+TEST(SweepVerdictTest, SkipsAFamilyWhoseReferenceDidNotConverge) {
+  SweepResult r = constructed_result();
+  r.references[1].change.rms_mean = 0.001;  // more than 0.2 x its smallest error (0.7 mm)
+  SweepVerdict v = sweep_verdict(r);
+  EXPECT_EQ(v.families_used, std::vector<int>{0});
+  ASSERT_EQ(v.left_out.size(), 1u);
+  EXPECT_EQ(v.left_out[0].rfind("bullet-deformable left out: its reference did not converge", 0),
+            0u)
+      << v.left_out[0];
+  EXPECT_NE(v.text.find("bullet-deformable left out: its reference did not converge"),
+            std::string::npos)
+      << v.text;
+  // The Bullet points, cheaper at 1.6 mm than mycloth at 4 mm, no longer count.
+  r.settings.error = 0.005;
+  v = sweep_verdict(r);
+  EXPECT_EQ(v.fastest, 0);
+  EXPECT_EQ(v.fastest_other, -1);
+  EXPECT_NE(v.text.find("mycloth-implicit_euler"), std::string::npos) << v.text;
+  // A phase measure of a reference without that phase (constructed: no phases at all).
+  SweepResult no_rest = constructed_result();
+  no_rest.settings.measure = ErrorMeasure::rms_rest;
+  no_rest.settings.measure_given = true;
+  EXPECT_NE(sweep_verdict(no_rest).text.find(
+                "bullet-deformable left out: its reference run has no rest phase"),
+            std::string::npos);
+  // A failed reference is left out too; with neither family left, no configuration is named.
+  r.references[0].failed = true;
+  r.references[0].failure = "stopped";
+  v = sweep_verdict(r);
+  EXPECT_EQ(v.fastest, -1);
+  EXPECT_TRUE(v.families_used.empty());
+  EXPECT_NE(v.text.find("no family qualifies"), std::string::npos) << v.text;
+  EXPECT_NE(v.text.find("mycloth-implicit_euler left out: its reference failed"), std::string::npos)
+      << v.text;
+}
+
+TEST(SweepVerdictTest, MeasureThatDoesNotConvergeIsLeftOutOrReplaced) {
+  SweepResult r = constructed_result();
+  // mycloth's RMS does not converge (order 0), its centre height halves with the step.
+  r.points[0].errors.rms_mean = r.points[1].errors.rms_mean = r.points[2].errors.rms_mean = 0.004;
+  r.points[0].errors.centre_height = 0.004;
+  r.points[1].errors.centre_height = 0.002;
+  r.points[2].errors.centre_height = 0.001;
+  r.references[0].smallest.rms_mean = 0.004;
+  SweepVerdict v = sweep_verdict(r);
+  EXPECT_EQ(v.measure, ErrorMeasure::centre_height);
+  EXPECT_TRUE(v.measure_automatic);
+  EXPECT_NE(v.text.find("measure chosen automatically"), std::string::npos) << v.text;
+  EXPECT_NE(v.text.find("time-averaged centre-of-mass height difference"), std::string::npos)
+      << v.text;
+  r.settings.measure_given = true;  // --measure rms_mean: kept, mycloth left out
+  v = sweep_verdict(r);
+  EXPECT_EQ(v.measure, ErrorMeasure::rms_mean);
+  EXPECT_FALSE(v.measure_automatic);
+  EXPECT_EQ(v.families_used, std::vector<int>{1});
+  EXPECT_NE(v.text.find("mycloth-implicit_euler left out: its rms_mean does not converge"),
+            std::string::npos)
+      << v.text;
+}
+
+TEST(SweepOrder, HalvingErrorsGiveOrderOne) {
+  const std::vector<int> steps = {1, 2, 4, 8, 16};
+  const std::vector<double> errors = {0.08, 0.04, 0.02, 0.01, 0.005};
+  const MeasureOrder o = observed_order(steps, errors, 1);
+  EXPECT_NEAR(o.order, 1.0, 1e-9);
+  EXPECT_NEAR(o.lowest, 1.0, 1e-9);
+  EXPECT_NEAR(o.highest, 1.0, 1e-9);
+  EXPECT_EQ(o.rungs, 5);
+  EXPECT_TRUE(o.converges) << o.why;
+  // Quartering: order 2, too far from 1 but positive and consistent over >= 3 rungs.
+  const MeasureOrder two =
+      observed_order(steps, std::vector<double>{0.16, 0.04, 0.01, 0.0025, 0.000625}, 1);
+  EXPECT_NEAR(two.order, 2.0, 1e-9);
+  EXPECT_TRUE(two.converges) << two.why;
+  // Flat: order 0, no convergence; a failed rung (NaN) is skipped; one rung gives none.
+  EXPECT_FALSE(
+      observed_order(steps, std::vector<double>{0.01, 0.011, 0.0095, 0.0102, 0.01}, 1).converges);
+  EXPECT_NEAR(observed_order(steps, std::vector<double>{kNaN, 0.04, 0.02, 0.01, 0.005}, 1).order,
+              1.0, 1e-9);
+  const MeasureOrder one =
+      observed_order(steps, std::vector<double>{kNaN, kNaN, kNaN, kNaN, 0.005}, 1);
+  EXPECT_TRUE(std::isnan(one.order));
+  EXPECT_FALSE(one.converges);
+  // Order 2 over only 2 rungs, expected 1: neither part of the rule holds.
+  EXPECT_FALSE(
+      observed_order(std::vector<int>{1, 2}, std::vector<double>{0.04, 0.01}, 1).converges);
+  // The family orders read the points the same way.
+  SweepResult r = constructed_result();
+  for (int k = 0; k < 3; ++k) r.points[k].errors.centre_height = 0.004 / (1 << k);
+  const std::vector<FamilyOrders> orders = family_orders(r);
+  EXPECT_NEAR(orders[0].of(ErrorMeasure::centre_height).order, 1.0, 1e-9);
+}
+
+TEST(SweepPhases, PhaseColumnsAreNaNForAMissingPhase) {
+  RunPhases phases;
+  phases.fall = {0, 3};
+  phases.impact = {3, 5};
+  phases.settling = {5, 10};
+  phases.rest = {10, 10};  // still moving at the end: no rest
+  const std::vector<double> rms = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9};
+  ErrorFigures e;
+  e.rms_mean = 1.0;
+  set_phase_errors(e, rms, phases);
+  EXPECT_EQ(e.rms_fall, 2.0);
+  EXPECT_EQ(e.rms_impact, 4.0);
+  EXPECT_EQ(e.rms_settling, 9.0);
+  EXPECT_TRUE(std::isnan(e.rms_rest));
+  ErrorFigures unknown;  // a failed run: every phase unknown
+  set_phase_errors(unknown, rms, phases);
+  EXPECT_TRUE(std::isnan(unknown.rms_fall));
+
+  // In sweep.csv the columns exist and a missing phase is an empty field.
+  SweepResult r = constructed_result();
+  r.points[0].errors.rms_fall = 0.003;
+  r.points[0].errors.rms_rest = kNaN;
+  r.verdict = sweep_verdict(r);
+  const std::string csv = sweep_csv(r);
+  std::vector<std::vector<std::string>> rows;
+  std::vector<std::string> row;
+  std::string field;
+  for (char c : csv) {
+    if (c == ',' || c == '\n') {
+      row.push_back(field);
+      field.clear();
+      if (c == '\n') {
+        rows.push_back(row);
+        row.clear();
+      }
+    } else {
+      field += c;
+    }
+  }
+  ASSERT_GE(rows.size(), 2u);
+  const auto column = [&](const std::string& name) {
+    const auto at = std::find(rows[0].begin(), rows[0].end(), name);
+    EXPECT_NE(at, rows[0].end()) << name;
+    return static_cast<std::size_t>(at - rows[0].begin());
+  };
+  for (const char* name : {"rms_fall", "rms_impact", "rms_settling", "rms_rest"}) column(name);
+  EXPECT_EQ(rows[1][column("rms_fall")], "0.003");
+  EXPECT_EQ(rows[1][column("rms_rest")], "");
+  EXPECT_TRUE(sweep_json(r)["points"][0]["error"]["rms_rest"].is_null());
 }
 
 class SweepBadInput : public ::testing::Test {

@@ -51,7 +51,10 @@ int sweep(const SweepArguments& args, const GlobalFlags& flags) {
   if (args.reference_factor > 0) settings.reference_factor = args.reference_factor;
   if (args.repeats > 0) settings.repeats = args.repeats;
   if (args.error_mm > 0) settings.error = args.error_mm * 1e-3;
-  if (!args.measure.empty()) settings.measure = parse_measure(args.measure, "--measure");
+  if (!args.measure.empty()) {
+    settings.measure = parse_measure(args.measure, "--measure");
+    settings.measure_given = true;
+  }
   if (!args.collect.empty()) settings.repeats = 1;
 
   const std::filesystem::path output_dir = args.output_dir.empty()
@@ -68,7 +71,7 @@ int sweep(const SweepArguments& args, const GlobalFlags& flags) {
     }
     std::filesystem::create_directories(output_dir);
     const std::filesystem::path dir = std::filesystem::absolute(output_dir);
-    // `run` reads the scene without its sweep section (the scene loader does not know it).
+    // The plan's `run` lines read this copy (the loader ignores its `sweep` section).
     write_file_atomically(dir / "scene.json", scene.text);
     write_file_atomically(plan_file,
                           plan_text(own_binary().string(), dir / "scene.json", grid, dir / "runs"));
@@ -137,7 +140,10 @@ Command add_sweep(CLI::App& app, GlobalFlags& flags) {
                   "mycloth and Bullet reach)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--measure", args->measure,
-                  "Error ranked by: rms_mean (default), rms_last or chamfer_last");
+                  "Error the verdict and front use: rms_mean (default), rms_last, chamfer_last, "
+                  "centre_height, rms_fall, rms_impact, rms_settling or rms_rest. Given, the "
+                  "verdict keeps it; otherwise, when rms_mean converges for no mycloth family, "
+                  "it may switch to a fold-insensitive one (centre_height, chamfer_last)");
   cmd->add_option("--plan", args->plan,
                   "Write the runs as shell lines to FILE (for `parallel < FILE`) instead of "
                   "running them; they write DIR/runs/LABEL");
