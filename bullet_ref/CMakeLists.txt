@@ -1,8 +1,16 @@
 #The only target that sees Bullet's headers (PRIVATE: bullet_ref.h is Bullet-free).
-add_library(bullet_ref STATIC mapping.cpp body.cpp classic.cpp deformable.cpp solver.cpp)
+add_library(bullet_ref STATIC mapping.cpp klst_fit.cpp body.cpp classic.cpp deformable.cpp
+                              solver.cpp)
     target_link_libraries(bullet_ref PUBLIC clothcmp_core PRIVATE PkgConfig::BULLET)
 # GCC 12 reports a false -Wmaybe-uninitialized inside Bullet's own btAlignedObjectArray
 # copy (btModifiedGramSchmidt in the deformable headers), depending on what it inlines.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set_property(SOURCE deformable.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-maybe-uninitialized)
 endif()
+
+# Regenerates klst_fit.h, the classic kLST calibration (docs/bullet-mapping.md):
+#   clothcmp_calibrate_klst --out bullet_ref/klst_fit.h  (about 5 minutes on 2 cores)
+add_executable(clothcmp_calibrate_klst calibrate_klst.cpp)
+target_link_libraries(clothcmp_calibrate_klst PRIVATE bullet_ref mycloth Threads::Threads)
+target_compile_definitions(clothcmp_calibrate_klst PRIVATE
+                           CLOTHCMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

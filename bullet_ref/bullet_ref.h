@@ -7,6 +7,7 @@
 #include <array>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
 
 #include "core/model.h"
@@ -33,8 +34,24 @@ struct LinkMaterial {
   clothcmp::SpringKind kind = clothcmp::SpringKind::structural;
   double inverse_mass_sum = 0.0;  // 1/kg, w = w_a + w_b
   double ks = 0.0;                // N/m the links stand for
+  double ks_effective = 0.0;      // N/m put into the formula: klst_factor * ks
   double klst = 1.0;              // Bullet's unitless linear stiffness
 };
+
+// The single-link formula: the kLST that makes one PBD link of combined inverse mass w
+// (1/kg), step h (s) and n passes hold its load like a spring of ks (N/m).
+double klst_formula(double ks, double w, double h, int n);
+
+// The calibrated correction (bullet_ref/klst_fit.h, made by clothcmp_calibrate_klst): a
+// classic mesh whose links get klst_formula(factor * ks, ...) sags as mycloth's springs of
+// ks do. Interpolated in log ks and n; outside the table it is clamped to the edge.
+struct KlstFit {
+  double factor = 1.0;
+  bool clamped = false;  // ks or n outside the table
+  std::string note;      // what was clamped, "" when inside
+};
+KlstFit klst_fit(double ks, int n);
+nlohmann::json klst_fit_table();  // the stored fit with its provenance, for reports
 
 struct SphereCollider {
   Vec3 centre = Vec3::Zero();  // m
@@ -76,6 +93,10 @@ struct BulletParameters {
   // Classic path.
   int piterations = 0;  // position solver passes per step
   double kDP = 0.0;     // velocity damping per step
+  clothcmp::KlstCalibration klst_calibration = clothcmp::KlstCalibration::fit;
+  double klst_factor = 1.0;  // ks_effective / ks of every material (1 for "formula")
+  bool klst_clamped = false;
+  std::string klst_note;  // where the factor came from
 
   // Deformable path.
   double spring_k = 0.0;        // N/m, structural and shearing links
@@ -97,6 +118,10 @@ nlohmann::json to_json(const BulletParameters& parameters);
 // Throws clothcmp::SceneError when the scene's `bullet` section cannot be honoured.
 std::unique_ptr<clothcmp::Solver> make_solver(Path path, const clothcmp::Model& model,
                                               const clothcmp::SceneDef& scene);
+
+// The same from parameters already mapped (the kLST calibration varies them).
+std::unique_ptr<clothcmp::Solver> make_solver(const clothcmp::Model& model,
+                                              BulletParameters parameters);
 
 // What the Bullet body actually holds, read back from btSoftBody (for tests).
 struct Topology {

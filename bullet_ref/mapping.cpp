@@ -45,18 +45,6 @@ double bullet_dt(const Model& model, const SceneDef& scene, int& steps_per_frame
   return model.frame_interval / steps_per_frame;
 }
 
-// kLST that gives one PBD link of combined inverse mass w the static stiffness ks
-// (N/m) with step h and n passes. One link, one free end: each pass removes the
-// fraction kLST of the remaining stretch, so after n passes s = 1 - (1 - kLST)^n is
-// removed; at rest the stretch e satisfies e = (1 - s)(e + g h^2), i.e. the link pulls
-// like a spring of ks = s / ((1 - s) w h^2). Inverted:
-// kLST = 1 - (1 + ks w h^2)^(-1/n). Exact for a single hanging link; a full mesh is
-// only approximately this stiff (Gauss-Seidel passes interact), see the doc.
-double klst_for(double ks, double w, double h, int n) {
-  if (w <= 0.0) return 1.0;  // both ends pinned: the link never moves anything
-  return 1.0 - std::pow(1.0 + ks * w * h * h, -1.0 / n);
-}
-
 // A per-step velocity scale that removes what CS184's percent damping removes per unit
 // time: (1 - d/100) per scene step becomes (1 - d/100)^(h / dt_scene) per Bullet step.
 double per_step_damping(double damping_percent, double h, double scene_dt) {
@@ -64,17 +52,29 @@ double per_step_damping(double damping_percent, double h, double scene_dt) {
 }
 
 int material_for(std::vector<LinkMaterial>& materials, SpringKind kind, double w, double ks,
-                 double h, int n) {
+                 double factor, double h, int n) {
   for (std::size_t i = 0; i < materials.size(); ++i) {
     if (materials[i].kind == kind && materials[i].inverse_mass_sum == w) {
       return static_cast<int>(i);
     }
   }
-  materials.push_back({kind, w, ks, klst_for(ks, w, h, n)});
+  materials.push_back({kind, w, ks, factor * ks, klst_formula(factor * ks, w, h, n)});
   return static_cast<int>(materials.size()) - 1;
 }
 
 }  // namespace
+
+// kLST that gives one PBD link of combined inverse mass w the static stiffness ks
+// (N/m) with step h and n passes. One link, one free end: each pass removes the
+// fraction kLST of the remaining stretch, so after n passes s = 1 - (1 - kLST)^n is
+// removed; at rest the stretch e satisfies e = (1 - s)(e + g h^2), i.e. the link pulls
+// like a spring of ks = s / ((1 - s) w h^2). Inverted:
+// kLST = 1 - (1 + ks w h^2)^(-1/n). Exact for a single hanging link; a full mesh is
+// only approximately this stiff (Gauss-Seidel passes interact), hence the fit.
+double klst_formula(double ks, double w, double h, int n) {
+  if (w <= 0.0) return 1.0;  // both ends pinned: the link never moves anything
+  return 1.0 - std::pow(1.0 + ks * w * h * h, -1.0 / n);
+}
 
 BulletParameters map_parameters(Path path, const Model& model, const SceneDef& scene) {
   const clothcmp::BulletDef& def = scene.bullet;
@@ -128,8 +128,21 @@ BulletParameters map_parameters(Path path, const Model& model, const SceneDef& s
   }
 
   // Links: only enabled kinds, in the Model's spring order; bending ones are flagged.
+  // kLST: the single-link formula at factor * ks, the factor fitted so that a pinned
+  // mesh sags as mycloth's springs do (klst_fit.h), looked up at the structural ks (the
+  // cloth's ks); every kind (bending too) takes the same factor, as in the calibration.
   const int n = def.position_iterations;
   p.piterations = n;
+  p.klst_calibration = def.klst_calibration;
+  if (def.klst_calibration == clothcmp::KlstCalibration::fit) {
+    const KlstFit fit = klst_fit(model.kind_stiffness[static_cast<int>(SpringKind::structural)], n);
+    p.klst_factor = fit.factor;
+    p.klst_clamped = fit.clamped;
+    p.klst_note = fit.note;
+  } else {
+    p.klst_factor = 1.0;
+    p.klst_note = "single-link formula kLST = 1 - (1 + ks w h^2)^(-1/n), no correction";
+  }
   for (std::size_t s = 0; s < model.springs.size(); ++s) {
     const clothcmp::Spring& spring = model.springs[s];
     const int k = static_cast<int>(spring.kind);
@@ -137,7 +150,7 @@ BulletParameters map_parameters(Path path, const Model& model, const SceneDef& s
     const double w = model.inverse_mass[spring.a] + model.inverse_mass[spring.b];
     p.link_spring.push_back(static_cast<int>(s));
     p.link_material.push_back(
-        material_for(p.materials, spring.kind, w, model.kind_stiffness[k], p.dt, n));
+        material_for(p.materials, spring.kind, w, model.kind_stiffness[k], p.klst_factor, p.dt, n));
   }
 
   // Damping. Classic: v = (x - x_prev)/h * (1 - kDP) after the position passes, with
@@ -210,9 +223,15 @@ nlohmann::json to_json(const BulletParameters& p) {
       materials.push_back({{"kind", clothcmp::spring_kind_name(m.kind)},
                            {"inverse_mass_sum", m.inverse_mass_sum},
                            {"ks", m.ks},
+                           {"ks_effective", m.ks_effective},
                            {"kLST", m.klst}});
     }
     j["materials"] = materials;
+    j["klst_calibration"] = {
+        {"mode", p.klst_calibration == clothcmp::KlstCalibration::fit ? "fit" : "formula"},
+        {"factor", p.klst_factor},
+        {"clamped", p.klst_clamped},
+        {"source", p.klst_note}};
   } else {
     j["force"] = "btDeformableMassSpringForce";
     j["spring_k"] = p.spring_k;

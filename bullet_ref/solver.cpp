@@ -22,6 +22,12 @@ std::unique_ptr<clothcmp::Solver> make_solver(Path path, const clothcmp::Model& 
   return make_body_solver(path, model, scene);
 }
 
+std::unique_ptr<clothcmp::Solver> make_solver(const clothcmp::Model& model,
+                                              BulletParameters parameters) {
+  return parameters.path == Path::classic ? internal::make_classic(model, std::move(parameters))
+                                          : internal::make_deformable(model, std::move(parameters));
+}
+
 Topology inspect(Path path, const clothcmp::Model& model, const clothcmp::SceneDef& scene,
                  int steps) {
   auto solver = make_body_solver(path, model, scene);

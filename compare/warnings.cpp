@@ -127,8 +127,9 @@ std::vector<std::string> comparison_warnings(const SceneDef& scene,
     out.push_back(
         "bullet-classic is position-based: its links are PBD distance constraints with a "
         "unitless stiffness kLST per pass, mapped from ks through the step and the iterations "
-        "(docs/bullet-mapping.md), so it is not the springs' model: at CS184's ks it sags 1.3 % "
-        "less, and refining its step changes the stiffness the mapping gives");
+        "and calibrated so that a hanging cloth sags as mycloth's springs do (the factor is in "
+        "its settings, klst_calibration; docs/bullet-mapping.md). Only the static sag is fitted: "
+        "its dynamics, and how its stiffness changes with the step, remain PBD's");
   }
   return out;
 }

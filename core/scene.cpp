@@ -489,8 +489,9 @@ constexpr std::string_view kIntegrators[] = {"verlet", "symplectic_euler", "impl
 constexpr std::string_view kStepLaws[] = {"per_step", "per_second"};
 constexpr std::string_view kBulletKeys[] = {
     "dt",        "substeps_per_frame", "position_iterations", "margin",
-    "sdf_voxel", "contact_hardness",   "deformable_mode"};
+    "sdf_voxel", "contact_hardness",   "deformable_mode",     "klst_calibration"};
 constexpr std::string_view kDeformableModes[] = {"explicit", "implicit"};
+constexpr std::string_view kKlstCalibrations[] = {"fit", "formula"};
 constexpr std::string_view kCompareKeys[] = {"frames", "runs", "refine"};
 
 const Range kFriction = Range::closed(0.0, 1.0);
@@ -696,6 +697,11 @@ BulletDef read_bullet(const Section& bullet, double frame_interval) {
     const std::size_t mode =
         bullet.reader().choice(*value, bullet.path_of("deformable_mode"), kDeformableModes);
     out.deformable_mode = mode == 0 ? DeformableMode::explicit_ : DeformableMode::implicit;
+  }
+  if (const json* value = bullet.find("klst_calibration")) {
+    const std::size_t mode =
+        bullet.reader().choice(*value, bullet.path_of("klst_calibration"), kKlstCalibrations);
+    out.klst_calibration = mode == 0 ? KlstCalibration::fit : KlstCalibration::formula;
   }
   return out;
 }

@@ -74,6 +74,9 @@ struct MyClothDef {
 };
 
 enum class DeformableMode { explicit_, implicit };
+// How the classic path turns ks into kLST: the calibrated fit (bullet_ref/klst_fit.h) or
+// the single-link formula alone (docs/bullet-mapping.md, "ks to kLST (classic)").
+enum class KlstCalibration { fit, formula };
 
 // Bullet's own settings (issue 3). Read by bullet_ref only; parsed and validated here
 // so that a bad section is rejected at load like any other bad input.
@@ -86,6 +89,7 @@ struct BulletDef {
   double sdf_voxel = 0.01;        // m, sparse SDF voxel size (both paths)
   double contact_hardness = 1.0;  // kKHR / kCHR in [0, 1]
   DeformableMode deformable_mode = DeformableMode::explicit_;
+  KlstCalibration klst_calibration = KlstCalibration::fit;
 };
 
 // Settings of `clothcmp compare`.

@@ -77,7 +77,8 @@ class BulletPhysics : public testing::TestWithParam<Path> {
 // Static stretch m g / ks: within 0.1 % for the deformable path's N/m spring; within 1 %
 // for the classic path through the kLST formula (its PBD projection is first-order in
 // the strain: measured -0.24 % at this 0.5 % strain), at several iteration counts and
-// Bullet time steps.
+// Bullet time steps. The formula is exact for one link, so the classic path runs it
+// alone here (klst_calibration "formula"); the fitted factor is for meshes.
 TEST_P(BulletPhysics, HangingSpringStretchesByMgOverKs) {
   const double mass = 0.05, ks = 1000.0, rest = 0.1;
   const Model model = hanging_spring(mass, ks, rest);
@@ -89,6 +90,7 @@ TEST_P(BulletPhysics, HangingSpringStretchesByMgOverKs) {
   for (const Case c : {Case{4, 0}, Case{1, 0}, Case{10, 0}, Case{4, 10}}) {
     SceneDef scene = scene_with_damping(0.2);
     scene.bullet.position_iterations = c.iterations;
+    scene.bullet.klst_calibration = clothcmp::KlstCalibration::formula;
     if (c.substeps > 0) scene.bullet.substeps_per_frame = c.substeps;
     auto solver = bullet_ref::make_solver(GetParam(), model, scene);
     run(*solver, 4.0);
