@@ -46,6 +46,7 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
   std::shared_ptr<const Model> model;
   std::vector<RunRefinement> refinement;
   MatchedReport matched;
+  std::vector<RunRecord> failed_elsewhere;  // refinement and matched runs that failed
   if (args.runs.empty()) {
     std::vector<PreparedRun> prepared =
         prepare_runs(requested_runs(args.solvers, scene, kDefaultRuns), scene);
@@ -78,6 +79,9 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
       std::vector<SampledRun> against = {all[bullet]};
       against.insert(against.end(), all.begin() + compared, all.begin() + plan.compared);
       matched = matched_report(compare_runs(*against.front().model, against, threads), refinement);
+    }
+    for (std::size_t k = compared; k < all.size(); ++k) {
+      if (all[k].record.failure.failed) failed_elsewhere.push_back(all[k].record);
     }
     all.resize(compared);  // the runs compared come first
     runs = std::move(all);
@@ -118,15 +122,19 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
                 verdict.empty() ? "" : "\n", notes.c_str(), notes.empty() ? "" : "\n",
                 output_dir.string().c_str());
   }
-  int status = kDone;
+  // Every run simulated counts, its refinements and matched runs too: a failure at a
+  // smaller step is numerical trouble the error bars cannot hide.
+  std::vector<const RunRecord*> failed;
   for (const SampledRun& run : runs) {
-    const Failure& f = run.record.failure;
-    if (!f.failed) continue;
-    std::fprintf(stderr, "clothcmp: %s stopped at t = %.6f s: vertex %d: %s\n",
-                 run.record.label.c_str(), f.time, f.vertex, f.reason.c_str());
-    status = kRunFailed;
+    if (run.record.failure.failed) failed.push_back(&run.record);
   }
-  return status;
+  for (const RunRecord& record : failed_elsewhere) failed.push_back(&record);
+  for (const RunRecord* record : failed) {
+    const Failure& f = record->failure;
+    std::fprintf(stderr, "clothcmp: %s stopped at t = %.6f s: vertex %d: %s\n",
+                 record->label.c_str(), f.time, f.vertex, f.reason.c_str());
+  }
+  return failed.empty() ? kDone : kRunFailed;
 }
 
 }  // namespace
