@@ -23,7 +23,7 @@ struct ClothDef {
   double height = 1.0;  // m
   int num_width_points = 50;
   int num_height_points = 50;
-  double thickness = 0.0095;  // m; only self-collision reads it (2*thickness apart)
+  double thickness = 0.0095;  // m; self-collision (2*thickness apart) and the contact figures
   Orientation orientation = Orientation::horizontal;
   double density = 150.0;  // kg/m^2 as CS184 uses it: point mass = w*h*density/(nw*nh)
   double ks = 5000.0;      // N/m
