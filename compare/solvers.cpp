@@ -321,6 +321,36 @@ json checked_value(const OptionSpec& o, const json& value, const std::string& wh
   return value;
 }
 
+// A run's scene override that its solver never reads is refused rather than ignored: the
+// run would be the same, bit for bit, under a label that says otherwise. The scene file's
+// own values are shared by every run and only warned about (compare/warnings.h).
+void reject_overrides_without_effect(const RunSpec& spec, const std::string& where) {
+  if (!spec.scene_patch.is_object()) return;
+  struct Unread {
+    std::string_view solver, section, key, reader;  // key "" = the whole section
+  };
+  static constexpr Unread kUnread[] = {
+      {"mycloth", "bullet", "", "the Bullet paths"},
+      {"bullet-classic", "mycloth", "", "mycloth"},
+      {"bullet-deformable", "mycloth", "", "mycloth"},
+      {"bullet-deformable", "bullet", "contact_hardness", "bullet-classic"},
+      {"bullet-deformable", "bullet", "position_iterations", "bullet-classic"},
+      {"bullet-classic", "bullet", "deformable_mode", "bullet-deformable"},
+  };
+  for (const Unread& u : kUnread) {
+    if (spec.solver != u.solver) continue;
+    const auto section = spec.scene_patch.find(std::string(u.section));
+    if (section == spec.scene_patch.end()) continue;
+    if (u.key.empty() || (section->is_object() && section->contains(std::string(u.key)))) {
+      const std::string path =
+          "/" + std::string(u.section) + (u.key.empty() ? "" : "/") + std::string(u.key);
+      throw BadInput(where + ": scene override " + path + " has no effect on " + spec.solver +
+                     " (only " + std::string(u.reader) + " read" +
+                     (u.reader == "the Bullet paths" ? "" : "s") + " it)");
+    }
+  }
+}
+
 }  // namespace
 
 SceneDef scene_with_overrides(const SceneDef& scene, const RunSpec& spec,
@@ -406,6 +436,7 @@ PreparedRun prepare_run(const RunSpec& spec, const SceneDef& scene) {
     run.options[name] = checked_value(*found, value, where);
     run.given.push_back(name);
   }
+  reject_overrides_without_effect(run.spec, where);
   run.scene = scene_with_overrides(scene, spec, run.spec.label);
   for (const OptionSpec& o : run.entry->options) {
     if (!run.options.contains(o.name)) run.options[o.name] = o.default_of(run.scene);

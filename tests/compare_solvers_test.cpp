@@ -118,10 +118,23 @@ TEST(SolverRegistry, SceneOverridesBuildTheirOwnModel) {
 
 TEST(SolverRegistry, BadSpecificationsAreBadInput) {
   const SceneDef scene = scene_file("drape_sphere.json");
-  for (const char* text : {"nosuch", "mycloth:nosuch=1", "mycloth:integrator=3",
-                           "mycloth:steps_per_frame=-1", "mycloth:dt=0", "mycloth:dt=0.003",
-                           "bullet-classic:deformable_mode=implicit", "mycloth:/cloth/ks=\"x\""}) {
+  for (const char* text :
+       {"nosuch", "mycloth:nosuch=1", "mycloth:integrator=3", "mycloth:steps_per_frame=-1",
+        "mycloth:dt=0", "mycloth:dt=0.003", "bullet-classic:deformable_mode=implicit",
+        "mycloth:/cloth/ks=\"x\"",
+        // scene overrides the run's solver never reads
+        "bullet-deformable:/bullet/contact_hardness=0.5",
+        "bullet-deformable:/bullet/position_iterations=8",
+        "bullet-classic:/bullet/deformable_mode=\"implicit\"", "mycloth:/bullet/margin=0.01",
+        "bullet-classic:/mycloth/self_collision=true"}) {
     EXPECT_THROW(prepared(text, scene), BadInput) << text;
+  }
+  // The same overrides where they are read are fine.
+  for (const char* text :
+       {"bullet-classic:/bullet/contact_hardness=0.5",
+        "bullet-deformable:/bullet/deformable_mode=\"implicit\"",
+        "mycloth:/mycloth/self_collision=true", "bullet-deformable:/bullet/margin=0.01"}) {
+    EXPECT_NO_THROW(prepared(text, scene)) << text;
   }
   EXPECT_THROW(clothcmp::prepare_runs({clothcmp::parse_run_spec("mycloth", "a"),
                                        clothcmp::parse_run_spec("mycloth", "b")},
