@@ -26,6 +26,7 @@
 
 #include "bullet_ref/bullet_ref.h"
 #include "core/model.h"
+#include "core/run_files.h"
 #include "core/scene.h"
 #include "mycloth/mycloth.h"
 
@@ -333,7 +334,12 @@ int main(int argc, char** argv) {
   if (s.out.empty()) {
     std::cout << text;
   } else {
-    std::ofstream(s.out) << text;
+    try {  // checked, and under a temporary name until complete
+      clothcmp::write_file_atomically(s.out, text);
+    } catch (const std::exception& error) {
+      std::fprintf(stderr, "clothcmp_calibrate_klst: %s\n", error.what());
+      return 1;
+    }
   }
   return 0;
 }
