@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "bullet_ref/bullet_ref.h"
+#include "core/metrics.h"
 #include "core/model.h"
 #include "core/run_files.h"
 #include "core/scene.h"
@@ -75,12 +76,6 @@ double sag_of(const Model& model, const std::vector<Vec3>& x) {
   return model.initial_positions[model.pinned_indices[0]].y() - lowest;
 }
 
-double rms_between(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-  double sum = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) sum += (a[i] - b[i]).squaredNorm();
-  return std::sqrt(sum / static_cast<double>(a.size()));
-}
-
 struct Point {
   double ks = 0.0;
   int n = 0;
@@ -117,7 +112,7 @@ void fit_point(const Reference& ref, double seconds, double tolerance, Point& po
     auto solver = bullet_ref::make_solver(ref.model, std::move(p));
     const std::vector<Vec3> x = settle(*solver, seconds);
     ++point.runs;
-    const Run r{sag_of(ref.model, x) / ref.sag - 1.0, rms_between(x, ref.x)};
+    const Run r{sag_of(ref.model, x) / ref.sag - 1.0, clothcmp::vertex_distance(x, ref.x).rms};
     std::lock_guard<std::mutex> lock(log_mutex);
     std::fprintf(stderr, "  ks %g n %d c %.6f: sag %+.4f %%, rms %.5f m\n", point.ks, point.n, c,
                  100.0 * r.error, r.rms);

@@ -196,14 +196,10 @@ std::vector<PairSeries> compare_runs(const Model& model, const std::vector<Sampl
   return pairs;
 }
 
-namespace {
-
 PairFrame pair_frame(const PairSeries& series, std::size_t k) {
   return {series.metrics[k], series.metrics.front().a.energies.total(),
           series.metrics.front().b.energies.total()};
 }
-
-}  // namespace
 
 std::vector<MetricsColumn> metrics_columns(const std::vector<PairSeries>& pairs) {
   // Every state of a comparison is measured with one model: any state gives the layout.
@@ -303,14 +299,6 @@ nlohmann::json compare_summary(const SceneDef& scene, const Model& model,
 
 namespace {
 
-// printf into a std::string.
-template <class... Args>
-std::string printf_text(const char* format, Args... args) {
-  char buffer[512];
-  std::snprintf(buffer, sizeof buffer, format, args...);
-  return buffer;
-}
-
 // A column's header in the terminal: its name and the unit it is shown in.
 std::string header(const std::string& name, const FigureUnit& unit) {
   return name + " " + std::string(unit.shown);
@@ -327,20 +315,20 @@ std::string summary_table(const std::vector<SampledRun>& runs,
   int width = 18;
   for (const SampledRun& run : runs)
     width = std::max(width, static_cast<int>(run.record.label.size()));
-  std::string text = printf_text("%-*s %8s %10s", width, "run", "status", "wall s");
+  std::string text = format_text("%-*s %8s %10s", width, "run", "status", "wall s");
   for (const RunColumn& column : run_headline) {
-    text += printf_text(" %12s", header(column.name, column.row->text.unit).c_str());
+    text += format_text(" %12s", header(column.name, column.row->text.unit).c_str());
   }
   text += '\n';
   for (const SampledRun& run : runs) {
-    text += printf_text("%-*s %8s %10.2f", width, run.record.label.c_str(),
+    text += format_text("%-*s %8s %10.2f", width, run.record.label.c_str(),
                         run.record.failure.failed ? "failed" : "ok", run.record.wall_seconds);
     const FrameSample& last = run.record.samples.back();
     const RunFrame frame{last.energies, run.record.samples.front().energies.total(), &last.figures,
                          nullptr};
     for (const RunColumn& column : run_headline) {
       const std::string name = header(column.name, column.row->text.unit);
-      text += printf_text(" %*.6g", std::max(12, static_cast<int>(name.size())),
+      text += format_text(" %*.6g", std::max(12, static_cast<int>(name.size())),
                           column.row->text.unit.scale * column.value(frame));
     }
     text += '\n';
@@ -355,17 +343,17 @@ std::string summary_table(const std::vector<SampledRun>& runs,
   for (const PairSeries& series : pairs) {
     width = std::max(width, static_cast<int>(series.a.size() + series.b.size() + 4));
   }
-  text += printf_text("%-*s", width, "pair (last frame)");
+  text += format_text("%-*s", width, "pair (last frame)");
   for (const PairFigure* figure : shown) {
-    text += printf_text(" %9s", header(std::string(figure->text.name), figure->text.unit).c_str());
+    text += format_text(" %9s", header(std::string(figure->text.name), figure->text.unit).c_str());
   }
   text += '\n';
   for (const PairSeries& series : pairs) {
     if (series.metrics.empty()) continue;
-    text += printf_text("%-*s", width, (series.a + " vs " + series.b).c_str());
+    text += format_text("%-*s", width, (series.a + " vs " + series.b).c_str());
     for (const PairFigure* figure : shown) {
       const std::string name = header(std::string(figure->text.name), figure->text.unit);
-      text += printf_text(" %*.2f", std::max(9, static_cast<int>(name.size())),
+      text += format_text(" %*.2f", std::max(9, static_cast<int>(name.size())),
                           figure->text.unit.scale * figure->value(series.metrics.back()));
     }
     text += '\n';

@@ -57,6 +57,10 @@ struct PairSeries {
 std::vector<PairSeries> compare_runs(const Model& model, const std::vector<SampledRun>& runs,
                                      int threads);
 
+// Frame index k of a pair as the metrics columns read it (with both runs' initial total
+// energy, for the relative differences).
+PairFrame pair_frame(const PairSeries& series, std::size_t k);
+
 // The metrics.csv columns of these pairs (compare/figures.h), laid out for the colliders
 // and spring kinds their states were measured with; empty when no pair has a frame.
 std::vector<MetricsColumn> metrics_columns(const std::vector<PairSeries>& pairs);

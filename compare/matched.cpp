@@ -14,13 +14,6 @@ using nlohmann::json;
 // The figures the decomposition shows: index-bound, surface and centre of mass.
 constexpr std::string_view kFigures[] = {"rms", "chamfer", "centre_offset"};
 
-template <class... Args>
-std::string text_of(const char* format, Args... args) {
-  char buffer[512];
-  std::snprintf(buffer, sizeof buffer, format, args...);
-  return buffer;
-}
-
 const MetricsColumn* column_named(const std::vector<MetricsColumn>& columns,
                                   std::string_view name) {
   for (const MetricsColumn& column : columns) {
@@ -32,15 +25,14 @@ const MetricsColumn* column_named(const std::vector<MetricsColumn>& columns,
 double value_at(const PairSeries& pair, const MetricsColumn& column, std::int64_t frame) {
   for (std::size_t k = 0; k < pair.frames.size(); ++k) {
     if (pair.frames[k] == frame) {
-      return column.value({pair.metrics[k], pair.metrics.front().a.energies.total(),
-                           pair.metrics.front().b.energies.total()});
+      return column.value(pair_frame(pair, k));
     }
   }
   return std::nan("");  // the run stopped before this frame
 }
 
 std::string shown(const FigureUnit& unit, double value) {
-  return std::isfinite(value) ? text_of("%.3g", unit.scale * value) : std::string("--");
+  return std::isfinite(value) ? format_text("%.3g", unit.scale * value) : std::string("--");
 }
 
 }  // namespace
@@ -152,7 +144,7 @@ MatchedReport matched_report(const std::vector<PairSeries>& pairs,
       matched.b + " against " + matched.a + " at the last frame: " + pair_conclusion(last) + ".";
   if (fall_end >= 0.0 && !report.figures.empty() && report.figures.front().name == "rms") {
     const MatchedFigure& rms = report.figures.front();
-    report.summary += text_of(
+    report.summary += format_text(
         " Before contact (the end of the fall, t = %.3f s) they are %s mm apart (RMS), %s mm at "
         "the last frame: the integrator, springs and drag match, and what our code does not "
         "match is the contact rule (CS184 projects a vertex to the surface and keeps (1 - "
@@ -202,30 +194,30 @@ std::string matched_table(const MatchedReport& report) {
   std::string text = "matched model: " + report.bullet +
                      " against mycloth-matched and one CS184 "
                      "term switched on at a time (gap; the term's contribution in brackets)\n";
-  text += text_of("  %-22s", "run");
+  text += format_text("  %-22s", "run");
   for (const MatchedFigure& figure : report.figures) {
     for (const double t : report.times) {
-      text += text_of(" %20s", text_of("%s %s @%.2gs", figure.name.c_str(),
-                                       std::string(figure.unit.shown).c_str(), t)
-                                   .c_str());
+      text += format_text(" %20s", format_text("%s %s @%.2gs", figure.name.c_str(),
+                                               std::string(figure.unit.shown).c_str(), t)
+                                       .c_str());
     }
   }
-  text += "\n" + text_of("  %-22s", "mycloth-matched");
+  text += "\n" + format_text("  %-22s", "mycloth-matched");
   for (const MatchedFigure& figure : report.figures) {
     for (const double gap : figure.matched_gap) {
-      text += text_of(" %20s", shown(figure.unit, gap).c_str());
+      text += format_text(" %20s", shown(figure.unit, gap).c_str());
     }
   }
   text += "\n";
   for (std::size_t t = 0; t < cs184_terms().size(); ++t) {
-    text += text_of("  %-22s", ("+" + std::string(cs184_terms()[t].name)).c_str());
+    text += format_text("  %-22s", ("+" + std::string(cs184_terms()[t].name)).c_str());
     for (const MatchedFigure& figure : report.figures) {
       if (t >= figure.term_gap.size()) continue;
       for (std::size_t i = 0; i < figure.term_gap[t].size(); ++i) {
         const double gap = figure.term_gap[t][i];
-        text += text_of(" %20s", (shown(figure.unit, gap) + " (" +
-                                  shown(figure.unit, gap - figure.matched_gap[i]) + ")")
-                                     .c_str());
+        text += format_text(" %20s", (shown(figure.unit, gap) + " (" +
+                                      shown(figure.unit, gap - figure.matched_gap[i]) + ")")
+                                         .c_str());
       }
     }
     text += "\n";
@@ -249,7 +241,7 @@ std::string matched_html(const MatchedReport& report) {
   for (const MatchedFigure& figure : report.figures) {
     for (const double t : report.times) {
       html += "<th>" + html_escape(figure.label) + " (" + html_escape(figure.unit.shown) + ") " +
-              text_of("at %.3g s", t) + "</th>";
+              format_text("at %.3g s", t) + "</th>";
     }
   }
   html += "</tr>\n<tr><td>mycloth-matched</td>";

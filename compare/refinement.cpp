@@ -23,11 +23,6 @@ constexpr const char* kRule =
     "the integrator's order the runs are not in the asymptotic range (contact, the cap, "
     "folds): no error bar, verdict inconclusive. With one refinement p is assumed.";
 
-PairFrame frame_of(const PairSeries& series, std::size_t k) {
-  return {series.metrics[k], series.metrics.front().a.energies.total(),
-          series.metrics.front().b.energies.total()};
-}
-
 const RunRefinement* find_run(const std::vector<RunRefinement>& refinement,
                               const std::string& label) {
   for (const RunRefinement& run : refinement) {
@@ -36,16 +31,9 @@ const RunRefinement* find_run(const std::vector<RunRefinement>& refinement,
   return nullptr;
 }
 
-template <class... Args>
-std::string text_of(const char* format, Args... args) {
-  char buffer[512];
-  std::snprintf(buffer, sizeof buffer, format, args...);
-  return buffer;
-}
-
 // A value shown in the figure's unit, e.g. "12.3".
 std::string shown(const MetricsColumn& column, double value) {
-  return text_of("%.3g", column.unit().scale * value);
+  return format_text("%.3g", column.unit().scale * value);
 }
 
 std::string bar_text(const MetricsColumn& column, const ErrorBar& bar) {
@@ -56,15 +44,9 @@ std::string bar_text(const MetricsColumn& column, const ErrorBar& bar) {
   if (!bar.asymptotic) {
     return std::isnan(bar.observed_order)
                ? "-- (no order)"
-               : text_of("-- (p %.2f, expected %d)", bar.observed_order, bar.expected_order);
+               : format_text("-- (p %.2f, expected %d)", bar.observed_order, bar.expected_order);
   }
-  return shown(column, bar.estimate) + text_of(" (p %.2f)", bar.observed_order);
-}
-
-std::string levels_text(const std::vector<std::string>& levels) {
-  std::string text;
-  for (const std::string& level : levels) text += (text.empty() ? "" : ", ") + level;
-  return text;
+  return shown(column, bar.estimate) + format_text(" (p %.2f)", bar.observed_order);
 }
 
 nlohmann::json number_or_null(double x) {
@@ -157,7 +139,7 @@ std::string_view verdict_name(Verdict verdict) {
 GapVerdict gap_verdict(double gap, const ErrorBar& a, const ErrorBar& b, std::string_view a_label,
                        std::string_view b_label, const FigureUnit& unit) {
   const auto in_unit = [&unit](double x) {
-    return text_of("%.3g ", unit.scale * x) + std::string(unit.shown);
+    return format_text("%.3g ", unit.scale * x) + std::string(unit.shown);
   };
   GapVerdict v;
   v.gap = std::abs(gap);
@@ -172,12 +154,12 @@ GapVerdict gap_verdict(double gap, const ErrorBar& a, const ErrorBar& b, std::st
   for (const ErrorBar* bar : {&a, &b}) {
     if (!bar->asymptotic) {
       v.verdict = Verdict::inconclusive;
-      v.why =
-          std::string(name(*bar)) + " is not in the asymptotic range: " +
-          (std::isnan(bar->observed_order) ? std::string("its differences d1, d2 give no order")
-                                           : text_of("observed order %.2f, expected %d",
-                                                     bar->observed_order, bar->expected_order)) +
-          "; halving its step moves it by " + in_unit(std::abs(bar->self_difference));
+      v.why = std::string(name(*bar)) + " is not in the asymptotic range: " +
+              (std::isnan(bar->observed_order)
+                   ? std::string("its differences d1, d2 give no order")
+                   : format_text("observed order %.2f, expected %d", bar->observed_order,
+                                 bar->expected_order)) +
+              "; halving its step moves it by " + in_unit(std::abs(bar->self_difference));
       return v;
     }
   }
@@ -207,7 +189,8 @@ std::vector<RunRefinement> measure_refinement(const RefinementPlan& plan,
       run.levels.push_back(refined.record.label);
       const Failure& f = refined.record.failure;
       if (f.failed && run.failure.empty()) {
-        run.failure = refined.record.label + text_of(" stopped at t = %.6f s: ", f.time) + f.reason;
+        run.failure =
+            refined.record.label + format_text(" stopped at t = %.6f s: ", f.time) + f.reason;
       }
     }
     for (std::size_t l = 0; l + 1 < ladder.size(); ++l) {
@@ -225,7 +208,7 @@ ErrorBar column_error_bar(const RunRefinement& run, const MetricsColumn& column,
   double d[2] = {kNaN, kNaN};
   for (std::size_t l = 0; l < 2 && l < run.steps.size(); ++l) {
     if (k >= run.steps[l].metrics.size()) break;
-    d[l] = column.value(frame_of(run.steps[l], k));
+    d[l] = column.value(pair_frame(run.steps[l], k));
     ++levels;
   }
   return error_bar(levels, d[0], d[1], run.expected_order);
@@ -242,7 +225,7 @@ std::vector<FigureVerdict> pair_verdicts(const PairSeries& pair, const RunRefine
                                          const std::vector<MetricsColumn>& columns, std::size_t k) {
   std::vector<FigureVerdict> verdicts;
   if (k >= pair.metrics.size()) return verdicts;
-  const PairFrame frame = frame_of(pair, k);
+  const PairFrame frame = pair_frame(pair, k);
   for (const MetricsColumn& column : columns) {
     if (!has_error_bar(column)) continue;
     FigureVerdict& v = verdicts.emplace_back();
@@ -391,17 +374,17 @@ std::string verdict_table(const std::vector<RunRefinement>& refinement,
   for (const PairSeries& pair : pairs) {
     if (pair.metrics.empty()) continue;
     const std::size_t k = pair.metrics.size() - 1;
-    text += text_of("verdict, %s vs %s at t = %.3f s (error bars e from step refinement):\n",
-                    pair.a.c_str(), pair.b.c_str(), pair.times[k]);
-    text += text_of("  %-26s %10s  %-24s %-24s %s\n", "figure", "gap", "e a", "e b", "verdict");
+    text += format_text("verdict, %s vs %s at t = %.3f s (error bars e from step refinement):\n",
+                        pair.a.c_str(), pair.b.c_str(), pair.times[k]);
+    text += format_text("  %-26s %10s  %-24s %-24s %s\n", "figure", "gap", "e a", "e b", "verdict");
     for (const FigureVerdict& v : pair_verdicts(pair, find_run(refinement, pair.a),
                                                 find_run(refinement, pair.b), columns, k)) {
       if (!headline_verdict_figure(*v.column)) continue;
       const std::string name = v.column->name + " " + std::string(v.column->unit().shown);
-      text += text_of("  %-26s %10s  %-24s %-24s %s\n", name.c_str(),
-                      shown(*v.column, v.verdict.gap).c_str(), bar_text(*v.column, v.a).c_str(),
-                      bar_text(*v.column, v.b).c_str(),
-                      std::string(verdict_name(v.verdict.verdict)).c_str());
+      text += format_text("  %-26s %10s  %-24s %-24s %s\n", name.c_str(),
+                          shown(*v.column, v.verdict.gap).c_str(), bar_text(*v.column, v.a).c_str(),
+                          bar_text(*v.column, v.b).c_str(),
+                          std::string(verdict_name(v.verdict.verdict)).c_str());
     }
     const RunRefinement* a = find_run(refinement, pair.a);
     const RunRefinement* b = find_run(refinement, pair.b);
@@ -410,10 +393,10 @@ std::string verdict_table(const std::vector<RunRefinement>& refinement,
     for (const PhaseVerdicts& phase : phase_verdicts(pair, a, b, columns)) {
       for (const FigureVerdict& v : phase.verdicts) {
         if (v.column->name != "rms") continue;
-        phases += text_of("%s%s %.2f-%.2f s: rms %s mm %s", phases.empty() ? "" : "; ",
-                          phase.phase.c_str(), phase.start_time, phase.end_time,
-                          shown(*v.column, v.verdict.gap).c_str(),
-                          std::string(verdict_name(v.verdict.verdict)).c_str());
+        phases += format_text("%s%s %.2f-%.2f s: rms %s mm %s", phases.empty() ? "" : "; ",
+                              phase.phase.c_str(), phase.start_time, phase.end_time,
+                              shown(*v.column, v.verdict.gap).c_str(),
+                              std::string(verdict_name(v.verdict.verdict)).c_str());
       }
     }
     if (!phases.empty()) text += "  phases of " + pair.a + ": " + phases + "\n";
@@ -436,15 +419,15 @@ std::string verdict_html(const std::vector<RunRefinement>& refinement,
                      "<th>refinements</th><th>failure</th></tr>\n";
   for (const RunRefinement& run : refinement) {
     html += "<tr><td>" + html_escape(run.label) + "</td><td>" + std::to_string(run.expected_order) +
-            "</td><td>" + html_escape(levels_text(run.levels)) + "</td><td>" +
-            html_escape(run.failure) + "</td></tr>\n";
+            "</td><td>" + html_escape(join(run.levels)) + "</td><td>" + html_escape(run.failure) +
+            "</td></tr>\n";
   }
   html += "</table>\n";
   for (const PairSeries& pair : pairs) {
     if (pair.metrics.empty()) continue;
     const std::size_t k = pair.metrics.size() - 1;
     html += "<h3>" + html_escape(pair.a) + " vs " + html_escape(pair.b) +
-            text_of(" at t = %.3f s", pair.times[k]) +
+            format_text(" at t = %.3f s", pair.times[k]) +
             "</h3>\n<table class=\"data\">\n<tr><th>figure</th><th>gap</th><th>e " +
             html_escape(pair.a) + "</th><th>e " + html_escape(pair.b) +
             "</th><th>verdict</th><th>why</th></tr>\n";
@@ -469,7 +452,7 @@ std::string verdict_html(const std::vector<RunRefinement>& refinement,
             "verdict.</p>\n<table class=\"data\">\n<tr><th>figure</th>";
     for (const PhaseVerdicts& phase : phases) {
       html += "<th>" + html_escape(phase.phase) +
-              text_of(" %.2f-%.2f s", phase.start_time, phase.end_time) + "</th>";
+              format_text(" %.2f-%.2f s", phase.start_time, phase.end_time) + "</th>";
     }
     html += "</tr>\n";
     for (std::size_t f = 0; f < phases.front().verdicts.size(); ++f) {

@@ -70,21 +70,10 @@ std::string base64_encode(std::string_view bytes) {
 
 namespace {
 
-// snprintf into a std::string; the C locale's formatting, so the bytes never vary.
-template <class... Args>
-std::string printf_string(const char* format, Args... args) {
-  const int n = std::snprintf(nullptr, 0, format, args...);
-  if (n <= 0) return {};
-  std::string out(static_cast<std::size_t>(n) + 1, '\0');
-  std::snprintf(out.data(), out.size(), format, args...);
-  out.resize(static_cast<std::size_t>(n));
-  return out;
-}
-
 // Six significant digits, and "0" rather than "-0".
 std::string number(double value) {
   if (value == 0.0) value = 0.0;
-  return printf_string("%.6g", value);
+  return format_text("%.6g", value);
 }
 
 std::string vec_text(const Vec3& v) {
@@ -155,9 +144,9 @@ struct Axis {
   // Tick labels with as many decimals as the step needs, or %g for extreme scales.
   std::string label(double v) const {
     const double magnitude = std::max(std::abs(lo), std::abs(hi));
-    if (step < 1e-4 || magnitude >= 1e6) return printf_string("%.3g", v);
+    if (step < 1e-4 || magnitude >= 1e6) return format_text("%.3g", v);
     const int decimals = std::max(0, -static_cast<int>(std::floor(std::log10(step) + 1e-9)));
-    return printf_string("%.*f", decimals, v);
+    return format_text("%.*f", decimals, v);
   }
 };
 
@@ -225,43 +214,42 @@ std::string svg_plot(const Plot& plot) {
     return top + (y_axis.hi - y) / (y_axis.hi - y_axis.lo) * kPlotHeight;
   };
 
-  std::string svg = printf_string(
+  std::string svg = format_text(
       "<svg class=\"plot\" viewBox=\"0 0 %.0f %.0f\" width=\"%.0f\" height=\"%.0f\" role=\"img\" "
       "aria-label=\"%s\">\n",
       kWidth, height, kWidth, height, html_escape(plot.title).c_str());
-  svg += printf_string("<text class=\"title\" x=\"%.1f\" y=\"20\">%s</text>\n", kLeft,
-                       html_escape(plot.title).c_str());
+  svg += format_text("<text class=\"title\" x=\"%.1f\" y=\"20\">%s</text>\n", kLeft,
+                     html_escape(plot.title).c_str());
 
   // Grid and tick labels.
   for (const double t : y_axis.ticks()) {
     const double y = py(t);
-    svg += printf_string("<line class=\"grid\" x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\"/>",
-                         kLeft, y, kLeft + plot_width, y);
-    svg +=
-        printf_string("<text class=\"tick\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\">%s</text>\n",
-                      kLeft - 6.0, y + 4.0, y_axis.label(t).c_str());
+    svg += format_text("<line class=\"grid\" x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\"/>",
+                       kLeft, y, kLeft + plot_width, y);
+    svg += format_text("<text class=\"tick\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\">%s</text>\n",
+                       kLeft - 6.0, y + 4.0, y_axis.label(t).c_str());
   }
   for (const double t : x_axis.ticks()) {
     if (t > x_axis.hi + 1e-9 * x_axis.step) break;
     const double x = px(t);
-    svg += printf_string("<line class=\"grid\" x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\"/>",
-                         x, top, x, top + kPlotHeight);
-    svg += printf_string(
-        "<text class=\"tick\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%s</text>\n", x,
-        top + kPlotHeight + 16.0, x_axis.label(t).c_str());
+    svg += format_text("<line class=\"grid\" x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\"/>", x,
+                       top, x, top + kPlotHeight);
+    svg +=
+        format_text("<text class=\"tick\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%s</text>\n",
+                    x, top + kPlotHeight + 16.0, x_axis.label(t).c_str());
   }
-  svg += printf_string(
-      "<rect class=\"frame\" x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\"/>\n", kLeft, top,
-      plot_width, kPlotHeight);
-  svg += printf_string(
+  svg +=
+      format_text("<rect class=\"frame\" x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\"/>\n",
+                  kLeft, top, plot_width, kPlotHeight);
+  svg += format_text(
       "<text class=\"label\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">time (s)</text>\n",
       kLeft + plot_width / 2.0, top + kPlotHeight + 36.0);
-  svg += printf_string(
+  svg += format_text(
       "<text class=\"label\" x=\"16\" y=\"%.1f\" text-anchor=\"middle\" "
       "transform=\"rotate(-90 16 %.1f)\">%s</text>\n",
       top + kPlotHeight / 2.0, top + kPlotHeight / 2.0, html_escape(plot.y_label).c_str());
   if (!has_data) {
-    svg += printf_string(
+    svg += format_text(
         "<text class=\"label\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">no data</text>\n",
         kLeft + plot_width / 2.0, top + kPlotHeight / 2.0);
   }
@@ -274,11 +262,11 @@ std::string svg_plot(const Plot& plot) {
     double last_x = NAN, last_y = NAN;
     const auto flush = [&] {
       if (count == 1) {
-        svg += printf_string(
+        svg += format_text(
             "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"2.5\" fill=\"%s\"><title>%s</title></circle>\n",
             last_x, last_y, line.colour.c_str(), name.c_str());
       } else if (count > 1) {
-        svg += printf_string(
+        svg += format_text(
             "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.8\" stroke-opacity=\"0.9\" "
             "points=\"%s\"><title>%s</title></polyline>\n",
             line.colour.c_str(), points.c_str(), name.c_str());
@@ -294,12 +282,12 @@ std::string svg_plot(const Plot& plot) {
       last_x = px(line.x[i]);
       last_y = py(line.y[i]);
       if (count > 0) points += ' ';
-      points += printf_string("%.1f,%.1f", last_x, last_y);
+      points += format_text("%.1f,%.1f", last_x, last_y);
       ++count;
     }
     flush();
     if (line.failed && std::isfinite(last_x)) {
-      svg += printf_string(
+      svg += format_text(
           "<path d=\"M%.1f %.1fl8 8m0 -8l-8 8\" stroke=\"%s\" stroke-width=\"2\"><title>%s stopped "
           "here</title></path>\n",
           last_x - 4.0, last_y - 4.0, line.colour.c_str(), name.c_str());
@@ -308,7 +296,7 @@ std::string svg_plot(const Plot& plot) {
 
   for (const Entry& e : entries) {
     const std::string name = e.line->failed ? e.line->name + " (failed)" : e.line->name;
-    svg += printf_string(
+    svg += format_text(
         "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" stroke-width=\"3\"/>"
         "<text class=\"legend\" x=\"%.1f\" y=\"%.1f\">%s</text>\n",
         e.x, e.y - 4.0, e.x + 22.0, e.y - 4.0, e.line->colour.c_str(), e.x + 28.0, e.y,
@@ -518,9 +506,9 @@ std::string runs_section(const std::vector<SampledRun>& runs, const std::vector<
       if (record.failure.vertex >= 0) status += ", vertex " + std::to_string(record.failure.vertex);
       if (!record.failure.reason.empty()) status += ": " + record.failure.reason;
     }
-    const std::string swatch = printf_string(
-        "<span class=\"swatch\" style=\"background:%s\"></span>", kPalette[r % kPalette.size()]);
-    html += printf_string(
+    const std::string swatch = format_text("<span class=\"swatch\" style=\"background:%s\"></span>",
+                                           kPalette[r % kPalette.size()]);
+    html += format_text(
         "<tr><td>%s%s</td><td>%s</td><td><code>%s</code></td><td class=\"%s\">%s</td><td "
         "class=\"num\">%.3f</td><td class=\"num\">%lld</td>"
         "<td class=\"num\">%zu</td></tr>\n",
@@ -576,7 +564,7 @@ std::string plots_section(const std::vector<SampledRun>& runs, const std::vector
         plots += svg_plot(run_plot(column, series, labels, runs));
       }
     }
-    html += printf_string("<section id=\"%s\"><h2>%s</h2>\n", section.id, section.title);
+    html += format_text("<section id=\"%s\"><h2>%s</h2>\n", section.id, section.title);
     html += plots.empty() ? "<p>" + std::string(section.none) + "</p>\n"
                           : "<div class=\"plots\">\n" + plots + "</div>\n";
     html += "</section>\n";
@@ -658,7 +646,7 @@ std::string pair_table(const PairSeries& pair, const std::vector<MetricsColumn>&
   }
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t x, std::size_t y) { return key(x) < key(y); });
-  html += printf_string(
+  html += format_text(
       "<table class=\"data\">\n<tr><th>figure</th><th>of</th><th>unit</th><th>last frame "
       "(%lld)</th><th>max over time</th><th>at frame</th><th>at time (s)</th></tr>\n",
       static_cast<long long>(pair.frames.back()));
@@ -752,7 +740,7 @@ std::string report_html(const SceneDef& scene, const Model& model,
       "<nav><a href=\"#scene\">scene</a> | <a href=\"#runs\">solvers</a> | <a "
       "href=\"#pictures\">pictures</a>";
   for (const PlotSection& section : kPlotSections) {
-    html += printf_string(" | <a href=\"#%s\">%s</a>", section.id, section.id);
+    html += format_text(" | <a href=\"#%s\">%s</a>", section.id, section.id);
   }
   html += " | <a href=\"#summary\">summary</a>";
   if (extra_sections.find("id=\"verdict\"") != std::string_view::npos) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <type_traits>
 
 #include "compare/report.h"
 #include "core/shape_figures.h"
@@ -9,27 +10,20 @@
 namespace clothcmp {
 namespace {
 
-template <class... Args>
-std::string text_of(const char* format, Args... args) {
-  char buffer[512];
-  std::snprintf(buffer, sizeof buffer, format, args...);
-  return buffer;
-}
-
 // A field of a run's settings or counters, which may have been read back from an untrusted
 // summary.json: the fallback unless it is there with the expected type.
-std::int64_t integer_or(const nlohmann::json& j, const char* key, std::int64_t fallback) {
-  const auto it = j.is_object() ? j.find(key) : j.end();
-  return j.is_object() && it != j.end() && it->is_number_integer() ? it->get<std::int64_t>()
-                                                                   : fallback;
-}
-double number_or(const nlohmann::json& j, const char* key, double fallback) {
-  const auto it = j.is_object() ? j.find(key) : j.end();
-  return j.is_object() && it != j.end() && it->is_number() ? it->get<double>() : fallback;
-}
-bool boolean_or(const nlohmann::json& j, const char* key, bool fallback) {
-  const auto it = j.is_object() ? j.find(key) : j.end();
-  return j.is_object() && it != j.end() && it->is_boolean() ? it->get<bool>() : fallback;
+template <class T>
+T field_or(const nlohmann::json& j, const char* key, T fallback) {
+  if (!j.is_object()) return fallback;
+  const auto it = j.find(key);
+  if (it == j.end()) return fallback;
+  if constexpr (std::is_same_v<T, bool>) {
+    return it->is_boolean() ? it->get<bool>() : fallback;
+  } else if constexpr (std::is_integral_v<T>) {
+    return it->is_number_integer() ? it->get<T>() : fallback;
+  } else {
+    return it->is_number() ? it->get<T>() : fallback;
+  }
 }
 
 bool runs_solver(const std::vector<SampledRun>& runs, const std::string& solver) {
@@ -47,28 +41,28 @@ void not_at_rest(const SampledRun& run, std::vector<std::string>& out) {
   }
   const RunPhases phases = run_phases(times, kinetic);
   if (!phases.rest.empty() || phases.peak_kinetic <= 0.0) return;
-  out.push_back(
-      text_of("%s is not at rest at the end: kinetic energy %.3g J at t = %.3f s, "
-              "%.2g %% of its peak (at rest: below %.2g %%); its last frame is not a "
-              "final shape",
-              r.label.c_str(), kinetic.back(), times.back(),
-              100.0 * kinetic.back() / phases.peak_kinetic, 100.0 * PhaseOptions{}.rest_fraction));
+  out.push_back(format_text(
+      "%s is not at rest at the end: kinetic energy %.3g J at t = %.3f s, "
+      "%.2g %% of its peak (at rest: below %.2g %%); its last frame is not a "
+      "final shape",
+      r.label.c_str(), kinetic.back(), times.back(), 100.0 * kinetic.back() / phases.peak_kinetic,
+      100.0 * PhaseOptions{}.rest_fraction));
 }
 
 void deformation_cap(const SampledRun& run, std::vector<std::string>& out) {
   const RunRecord& r = run.record;
-  if (!boolean_or(r.settings, "deformation_cap", false)) return;
-  const double ratio = number_or(r.settings, "deformation_cap_ratio", 1.1);
-  const std::int64_t corrections = integer_or(r.counters, "cap_corrections", 0);
-  const std::int64_t cap_steps = integer_or(r.counters, "cap_steps", 0);
+  if (!field_or(r.settings, "deformation_cap", false)) return;
+  const double ratio = field_or(r.settings, "deformation_cap_ratio", 1.1);
+  const std::int64_t corrections = field_or<std::int64_t>(r.counters, "cap_corrections", 0);
+  const std::int64_t cap_steps = field_or<std::int64_t>(r.counters, "cap_steps", 0);
   if (corrections > 0 && r.steps > 0 && cap_steps == 0) {  // a run saved before cap_steps
-    out.push_back(text_of(
+    out.push_back(format_text(
         "%s: CS184's deformation cap shortened %lld springs over %lld steps; "
         "Bullet has no cap, so this term is part of the gap (compare "
         "--matched measures it)",
         r.label.c_str(), static_cast<long long>(corrections), static_cast<long long>(r.steps)));
   } else if (corrections > 0 && r.steps > 0) {
-    out.push_back(text_of(
+    out.push_back(format_text(
         "%s: CS184's deformation cap acted in %lld of %lld steps (%.1f %%), shortening %.0f "
         "springs per step where it acted; Bullet has no cap, so this term is part of the gap "
         "(compare --matched measures it)",
@@ -86,9 +80,9 @@ void deformation_cap(const SampledRun& run, std::vector<std::string>& out) {
   }
   if (max_strain > ratio - 1.0 + 1e-6) {
     out.push_back(
-        text_of("%s: strain reached %.2f %% at t = %.3f s with the %.3g %% cap: the cap "
-                "runs once per step, so springs stretch past it between corrections",
-                r.label.c_str(), 100.0 * max_strain, at, 100.0 * (ratio - 1.0)));
+        format_text("%s: strain reached %.2f %% at t = %.3f s with the %.3g %% cap: the cap "
+                    "runs once per step, so springs stretch past it between corrections",
+                    r.label.c_str(), 100.0 * max_strain, at, 100.0 * (ratio - 1.0)));
   }
 }
 
@@ -106,16 +100,16 @@ std::vector<std::string> comparison_warnings(const SceneDef& scene,
   if (runs_solver(runs, "bullet-deformable")) {
     if (b.contact_hardness != defaults.contact_hardness) {
       out.push_back(
-          text_of("%s: bullet.contact_hardness = %g has no effect on bullet-deformable "
-                  "(its contact solver does not read kKHR or kCHR; bit for bit the "
-                  "same run); it sets bullet-classic's contacts only",
-                  scene.source.c_str(), b.contact_hardness));
+          format_text("%s: bullet.contact_hardness = %g has no effect on bullet-deformable "
+                      "(its contact solver does not read kKHR or kCHR; bit for bit the "
+                      "same run); it sets bullet-classic's contacts only",
+                      scene.source.c_str(), b.contact_hardness));
     }
     if (b.position_iterations != defaults.position_iterations) {
       out.push_back(
-          text_of("%s: bullet.position_iterations = %d has no effect on "
-                  "bullet-deformable (classic's piterations); it sets bullet-classic only",
-                  scene.source.c_str(), b.position_iterations));
+          format_text("%s: bullet.position_iterations = %d has no effect on "
+                      "bullet-deformable (classic's piterations); it sets bullet-classic only",
+                      scene.source.c_str(), b.position_iterations));
     }
   }
   if (runs_solver(runs, "bullet-classic") && b.deformable_mode != defaults.deformable_mode) {

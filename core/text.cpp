@@ -57,4 +57,9 @@ std::string join(std::span<const std::string_view> names, std::string_view separ
   return out;
 }
 
+std::string join(const std::vector<std::string>& names, std::string_view separator) {
+  std::vector<std::string_view> views(names.begin(), names.end());
+  return join(std::span<const std::string_view>(views), separator);
+}
+
 }  // namespace clothcmp

@@ -1,10 +1,12 @@
 #pragma once
-// Small text helpers shared by the scene loader and the run specifications.
+// Small text helpers shared by the scene loader, the run specifications and the outputs.
 #include <cstddef>
+#include <cstdio>
 #include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace clothcmp {
 
@@ -24,5 +26,18 @@ std::string closest_name(std::string_view name, std::span<const std::string_view
 
 // "a, b, c".
 std::string join(std::span<const std::string_view> names, std::string_view separator = ", ");
+std::string join(const std::vector<std::string>& names, std::string_view separator = ", ");
+
+// snprintf into a std::string of whatever length it needs (never truncated); the C
+// locale's formatting, so the bytes never vary.
+template <class... Args>
+std::string format_text(const char* format, Args... args) {
+  const int n = std::snprintf(nullptr, 0, format, args...);
+  if (n <= 0) return {};
+  std::string out(static_cast<std::size_t>(n) + 1, '\0');
+  std::snprintf(out.data(), out.size(), format, args...);
+  out.resize(static_cast<std::size_t>(n));
+  return out;
+}
 
 }  // namespace clothcmp
