@@ -9,7 +9,8 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
 endif()
 
 # Regenerates klst_fit.h, the classic kLST calibration (docs/bullet-mapping.md):
-#   clothcmp_calibrate_klst --out bullet_ref/klst_fit.h  (about 5 minutes on 2 cores)
+#   clothcmp_calibrate_klst --grid 50 --out bullet_ref/klst_fit.h
+# (one run took 17 minutes on 2 shared cores; --grid 20, about 3 minutes, does not transfer)
 add_executable(clothcmp_calibrate_klst calibrate_klst.cpp)
 target_link_libraries(clothcmp_calibrate_klst PRIVATE bullet_ref mycloth Threads::Threads)
 target_compile_definitions(clothcmp_calibrate_klst PRIVATE
