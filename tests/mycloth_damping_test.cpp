@@ -13,6 +13,7 @@
 #include "core/run_files.h"
 #include "core/scene.h"
 #include "mycloth/mycloth.h"
+#include "oscillating_cloth.h"
 
 namespace {
 
@@ -22,27 +23,15 @@ using clothcmp::Vec3;
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
-// Free points (every spring kind off) falling with CS184's 0.2 % damping.
+// Free points (every spring kind off) falling with CS184's 0.2 % damping: the integrator
+// tests' free fall, at 2 x 2 points.
 clothcmp::SceneDef falling_scene(StepLaw law) {
-  clothcmp::SceneDef scene;
+  clothcmp::SceneDef scene = oscillating_cloth::free_fall_scene();
   scene.cloth.num_width_points = 2;
   scene.cloth.num_height_points = 2;
-  scene.cloth.enable_structural = false;
-  scene.cloth.enable_shearing = false;
-  scene.cloth.enable_bending = false;
   scene.cloth.damping = 0.2;
   scene.mycloth.damping_model = law;
-  scene.mycloth.self_collision = false;
   return scene;
-}
-
-mycloth::Options options_at(const clothcmp::SceneDef& scene, Integrator integrator,
-                            int steps_per_frame) {
-  mycloth::Options options = mycloth::options_from(scene);
-  options.integrator = integrator;
-  options.steps_per_frame = steps_per_frame;
-  options.dt = scene.frame_interval() / steps_per_frame;
-  return options;
 }
 
 // Falling speed after 3 s: 16 time constants of the 5.4 /s decay, so within 1e-7 of the
@@ -50,7 +39,7 @@ mycloth::Options options_at(const clothcmp::SceneDef& scene, Integrator integrat
 double speed_after_three_seconds(StepLaw law, Integrator integrator, int steps_per_frame) {
   const clothcmp::SceneDef scene = falling_scene(law);
   const clothcmp::Model model = clothcmp::build_model(scene);
-  const mycloth::Options options = options_at(scene, integrator, steps_per_frame);
+  const mycloth::Options options = oscillating_cloth::options(scene, integrator, steps_per_frame);
   const mycloth::Setup setup = mycloth::make_setup(model, options);
   mycloth::State state = mycloth::make_state(model, options);
   const long steps = std::lround(3.0 / setup.dt);

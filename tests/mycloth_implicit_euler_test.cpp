@@ -16,6 +16,7 @@
 #include "core/run_files.h"
 #include "core/scene.h"
 #include "mycloth/mycloth.h"
+#include "oscillating_cloth.h"
 #include "tests/oscillating_cloth.h"
 
 namespace {
@@ -227,21 +228,15 @@ TEST(ImplicitEulerDrape, NoVertexMoreThanAMillimetreInsideTheSphere) {
   const clothcmp::SceneDef scene = scene_file("drape_sphere.json");
   mycloth::Options options = implicit_options(scene, 10);
   options.damping_model = StepLaw::per_second;
-  Simulation run(scene, options);
-  ASSERT_EQ(run.model.spheres.size(), 1u);
+  ASSERT_EQ(scene.spheres.size(), 1u);
+  const oscillating_cloth::SphereDrape drape =
+      oscillating_cloth::sphere_drape(scene, options, 1.5, options.steps_per_frame);
+  ASSERT_FALSE(drape.failed) << drape.reason;
+  const oscillating_cloth::Run& run = drape.run;
   const clothcmp::SphereDef& sphere = run.model.spheres[0];
-  double deepest = 0.0;
-  for (long frame = std::lround(1.5 / scene.frame_interval()); frame > 0; --frame) {
-    for (int s = 0; s < options.steps_per_frame; ++s)
-      mycloth::step(run.model, run.setup, run.state);
-    ASSERT_FALSE(run.state.failure.failed) << run.state.failure.reason;
-    for (const Vec3& x : run.state.position) {
-      deepest = std::max(deepest, clothcmp::sphere_penetration(sphere, x));
-    }
-  }
-  RecordProperty("deepest_mm", clothcmp::format_double(1e3 * deepest));
-  EXPECT_GT(deepest, 0.0);  // the cloth did reach the sphere
-  EXPECT_LT(deepest, 1e-3);
+  RecordProperty("deepest_mm", clothcmp::format_double(1e3 * drape.deepest));
+  EXPECT_GT(drape.deepest, 0.0);  // the cloth did reach the sphere
+  EXPECT_LT(drape.deepest, 1e-3);
   // The vertex nearest the cloth's centre rests on the sphere's top, within 1 cm.
   int centre = 0;
   const auto centre_distance = [&](int i) {

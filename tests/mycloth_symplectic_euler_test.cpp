@@ -136,23 +136,14 @@ TEST(SymplecticEulerDrape, NoVertexMoreThanAMillimetreInsideTheSphere) {
   const clothcmp::Model model = clothcmp::build_model(scene);
   ASSERT_EQ(model.spheres.size(), 1u);
   const clothcmp::SphereDef& sphere = model.spheres[0];
-  const mycloth::Options options = mycloth::options_from(scene);
-  const mycloth::Setup setup = mycloth::make_setup(model, options);
-  mycloth::State state = mycloth::make_state(model, options);
-  double deepest = 0.0;
-  const long steps = std::lround(1.5 / setup.dt);
-  for (long s = 0; s < steps; ++s) {
-    mycloth::step(model, setup, state);
-    for (const Vec3& x : state.position) {
-      deepest = std::max(deepest, clothcmp::sphere_penetration(sphere, x));
-    }
-  }
-  ASSERT_FALSE(state.failure.failed) << state.failure.reason;
-  RecordProperty("deepest_m", clothcmp::format_double(deepest));
-  EXPECT_GT(deepest, 0.0);
-  EXPECT_LT(deepest, 1e-3);
+  const oscillating_cloth::SphereDrape drape =
+      oscillating_cloth::sphere_drape(scene, mycloth::options_from(scene), 1.5);
+  ASSERT_FALSE(drape.failed) << drape.reason;
+  RecordProperty("deepest_m", clothcmp::format_double(drape.deepest));
+  EXPECT_GT(drape.deepest, 0.0);
+  EXPECT_LT(drape.deepest, 1e-3);
   const int centre = model.index(model.nw / 2, model.nh / 2);
-  EXPECT_NEAR(state.position[centre].y(), sphere.origin.y() + sphere.radius, 0.01);
+  EXPECT_NEAR(drape.run.state.position[centre].y(), sphere.origin.y() + sphere.radius, 0.01);
 }
 
 // Pinned vertices stay at their initial positions with zero velocity, bit for bit, under

@@ -173,20 +173,11 @@ TEST(VerletDrape, NoVertexMoreThanAMillimetreInsideTheSphere) {
   const mycloth::Options options = mycloth::options_from(scene);
   ASSERT_EQ(options.integrator, clothcmp::Integrator::verlet);
   ASSERT_EQ(model.spheres.size(), 1u);
-  const mycloth::Setup setup = mycloth::make_setup(model, options);
-  mycloth::State state = mycloth::make_state(model, options);
-  double deepest = 0.0;
-  const long steps = std::lround(1.5 / setup.dt);
-  for (long s = 0; s < steps; ++s) {
-    mycloth::step(model, setup, state);
-    for (const Vec3& x : state.position) {
-      deepest = std::max(deepest, clothcmp::sphere_penetration(model.spheres[0], x));
-    }
-  }
-  ASSERT_FALSE(state.failure.failed) << state.failure.reason;
-  RecordProperty("deepest_m", clothcmp::format_double(deepest));
-  EXPECT_GT(deepest, 0.0);  // it did touch the sphere
-  EXPECT_LT(deepest, 1e-3);
+  const oscillating_cloth::SphereDrape drape = oscillating_cloth::sphere_drape(scene, options, 1.5);
+  ASSERT_FALSE(drape.failed) << drape.reason;
+  RecordProperty("deepest_m", clothcmp::format_double(drape.deepest));
+  EXPECT_GT(drape.deepest, 0.0);  // it did touch the sphere
+  EXPECT_LT(drape.deepest, 1e-3);
 }
 
 }  // namespace

@@ -17,6 +17,7 @@
 #include "core/run_files.h"
 #include "core/scene.h"
 #include "mycloth/mycloth.h"
+#include "oscillating_cloth.h"
 #include "tests/oscillating_cloth.h"
 
 namespace {
@@ -290,19 +291,14 @@ clothcmp::SceneDef scene_file(const std::string& path) {
 TEST(XpbdDrape, NoVertexMoreThanOneMillimetreInsideTheSphere) {
   const clothcmp::SceneDef scene = scene_file("drape_sphere.json");
   ASSERT_EQ(scene.spheres.size(), 1u);
-  Sim run(clothcmp::build_model(scene), xpbd_options(scene, scene.steps_per_frame()));
-  double deepest = 0.0;
-  for (int frame = 1; frame <= 90; ++frame) {
-    ASSERT_TRUE(run.steps(scene.steps_per_frame()));
-    for (const Vec3& x : run.state.position) {
-      deepest = std::max(deepest, clothcmp::sphere_penetration(scene.spheres[0], x));
-    }
-  }
-  RecordProperty("deepest_m", clothcmp::format_double(deepest));
-  EXPECT_LT(deepest, 1e-3);
+  const oscillating_cloth::SphereDrape drape = oscillating_cloth::sphere_drape(
+      scene, xpbd_options(scene, scene.steps_per_frame()), 1.0, scene.steps_per_frame());
+  ASSERT_FALSE(drape.failed) << drape.reason;
+  RecordProperty("deepest_m", clothcmp::format_double(drape.deepest));
+  EXPECT_LT(drape.deepest, 1e-3);
   // It did reach the sphere: the lowest point is below the sphere's top (0.4 m).
   double lowest = 1.0;
-  for (const Vec3& x : run.state.position) lowest = std::min(lowest, x.y());
+  for (const Vec3& x : drape.run.state.position) lowest = std::min(lowest, x.y());
   EXPECT_LT(lowest, scene.spheres[0].origin.y() + scene.spheres[0].radius);
 }
 

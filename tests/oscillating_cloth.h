@@ -9,6 +9,7 @@
 // scene's step of 1/2700 s, so every step used here is well inside it.
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "core/energy.h"
@@ -186,6 +187,35 @@ inline double forward_euler_deviation(double seconds) {
     largest = std::max(largest, deviation);
   }
   return largest;
+}
+
+// The sphere drape of the integrator tests: `scene` (one sphere) with `options` for
+// `seconds`, the deepest vertex inside the sphere measured every `check_every` steps, and
+// the state at the end. Stops at the first failure.
+struct SphereDrape {
+  Run run;
+  double deepest = 0.0;  // m
+  bool failed = false;
+  std::string reason;
+};
+inline SphereDrape sphere_drape(const clothcmp::SceneDef& scene, const mycloth::Options& options,
+                                double seconds, int check_every = 1) {
+  SphereDrape drape{Run(scene, options, Start::cs184), 0.0, false, {}};
+  const clothcmp::SphereDef& sphere = drape.run.model.spheres.at(0);
+  const long steps = std::lround(seconds / drape.run.setup.dt);
+  for (long s = 1; s <= steps; ++s) {
+    mycloth::step(drape.run.model, drape.run.setup, drape.run.state);
+    if (drape.run.state.failure.failed) {
+      drape.failed = true;
+      drape.reason = drape.run.state.failure.reason;
+      break;
+    }
+    if (s % check_every != 0) continue;
+    for (const Vec3& x : drape.run.state.position) {
+      drape.deepest = std::max(drape.deepest, clothcmp::sphere_penetration(sphere, x));
+    }
+  }
+  return drape;
 }
 
 }  // namespace oscillating_cloth
