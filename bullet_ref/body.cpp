@@ -87,6 +87,9 @@ std::unique_ptr<btSoftBody> build_body(btSoftBodyWorldInfo& info, const Model& m
   body->m_cfg.kKHR = btScalar(p.kKHR);
   body->m_cfg.kCHR = btScalar(p.kCHR);
   body->setActivationState(DISABLE_DEACTIVATION);
+  if (model.initial_velocities.size() == static_cast<std::size_t>(n)) {  // else at rest
+    for (int i = 0; i < n; ++i) body->m_nodes[i].m_v = to_bt(model.initial_velocities[i]);
+  }
   return body;
 }
 
@@ -140,7 +143,8 @@ void BodySolver::refresh() {
     const btSoftBody::Node& node = b.m_nodes[i];
     positions_[i] = from_bt(node.m_x);
     if (!failure_.failed && !(positions_[i].allFinite() && from_bt(node.m_v).allFinite())) {
-      failure_ = {true, time(), i, "non-finite node position or velocity in Bullet"};
+      failure_ = clothcmp::Failure::at(time(), i, "non-finite node position or velocity in Bullet",
+                                       "non_finite");
     }
   }
 }

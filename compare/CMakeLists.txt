@@ -12,8 +12,13 @@ add_library(clothcmp_compare STATIC
   font.cpp
   report.cpp
   pictures.cpp
+  forensics_picture.cpp
   sweep.cpp
+  parallel.cpp
+  stability_suite.cpp
   work_precision_plot.cpp
+  max_step.cpp
+  max_step_plot.cpp
 )
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)
@@ -31,6 +36,7 @@ add_executable(clothcmp
   cli/render_command.cpp
   cli/solvers_command.cpp
   cli/sweep_command.cpp
+  cli/stability_command.cpp
 )
 target_link_libraries(clothcmp PRIVATE clothcmp_compare CLI11::CLI11)
 # build/clothcmp, where the README says it is.

@@ -262,18 +262,16 @@ nlohmann::json compare_summary(const SceneDef& scene, const Model& model,
   summary["frames_per_second"] = 1.0 / model.frame_interval;
   for (const SampledRun& run : runs) {
     const Failure& f = run.record.failure;
-    summary["runs"].push_back(
-        {{"label", run.record.label},
-         {"solver", run.record.solver},
-         {"spec", run.record.spec},
-         {"settings", run.record.settings},
-         {"counters", run.record.counters},
-         {"steps", run.record.steps},
-         {"wall_seconds", run.record.wall_seconds},
-         {"status", f.failed ? "failed" : "ok"},
-         {"failure",
-          f.failed ? nlohmann::json{{"time", f.time}, {"vertex", f.vertex}, {"reason", f.reason}}
-                   : nlohmann::json(nullptr)}});
+    summary["runs"].push_back({{"label", run.record.label},
+                               {"solver", run.record.solver},
+                               {"spec", run.record.spec},
+                               {"settings", run.record.settings},
+                               {"counters", run.record.counters},
+                               {"steps", run.record.steps},
+                               {"wall_seconds", run.record.wall_seconds},
+                               {"status", f.failed ? "failed" : "ok"},
+                               {"failure", failure_json(f)},
+                               {"stability", stability_json(run.record)}});
   }
   const std::vector<MetricsColumn> columns = metrics_columns(pairs);
   for (const PairSeries& series : pairs) {

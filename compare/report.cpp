@@ -711,6 +711,8 @@ svg.plot .tick{fill:#444}
 
 }  // namespace
 
+std::string report_style() { return kStyle; }
+
 std::string report_html(const SceneDef& scene, const Model& model,
                         const std::vector<SampledRun>& runs, const std::vector<PairSeries>& pairs,
                         const std::vector<ReportImage>& images, std::string_view extra_sections) {

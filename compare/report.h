@@ -28,6 +28,9 @@ std::string report_html(const SceneDef& scene, const Model& model,
 // Text made safe inside HTML elements and quoted attribute values.
 std::string html_escape(std::string_view text);
 
+// The report's <style> element, for the other pages clothcmp writes in the same style.
+std::string report_style();
+
 // RFC 4648 base64 with padding.
 std::string base64_encode(std::string_view bytes);
 

@@ -26,11 +26,14 @@ int steps_per_output_frame(const SceneDef& scene, const Model& model, const Solv
 
 namespace {
 
-int first_non_finite(std::span<const Vec3> positions) {
-  for (std::size_t i = 0; i < positions.size(); ++i) {
-    if (!positions[i].allFinite()) return static_cast<int>(i);
+// A solver's own failure, named by rule like the monitor's.
+Failure solver_failure(const Solver& solver, std::int64_t steps) {
+  Failure failure = solver.failure();
+  if (failure.rule.empty()) {
+    failure.rule = failure.reason.find("non-finite") != std::string::npos ? "non_finite" : "solver";
   }
-  return -1;
+  if (failure.step < 0) failure.step = steps;
+  return failure;
 }
 
 }  // namespace
@@ -42,41 +45,76 @@ RunRecord simulate(const SceneDef& scene, const Model& model, Solver& solver,
   run.label = options.label.empty() ? solver.name() : options.label;
   run.solver = solver.name();
   run.settings = solver.settings();
+  run.warnings = solver.warnings();
   run.samples.reserve(model.frame_count + 1);
   std::vector<Vec3> velocities(model.vertex_count());
+  StabilityMonitor monitor(model, scene.stability);
+  StateRing ring(scene.stability.forensic_states);
+  const int check_every = scene.stability.check_every_steps;
 
-  const auto record = [&](std::int64_t frame) {
+  const auto stop = [&](const Failure& failure) {
+    run.failure = failure;
     const std::span<const Vec3> positions = solver.positions();
     solver.velocities(velocities);
-    run.samples.push_back({frame, solver.time(), energies(model, positions, velocities),
-                           state_figures(model, positions)});
+    const bool again = !ring.states().empty() && ring.states().back().frame == run.steps;
+    if (!again) ring.push(run.steps, solver.time(), positions, velocities);
+  };
+  // Checks the current state; false when it broke a rule (the run stops there).
+  const auto check = [&](const Energies* frame_energies) {
+    const std::span<const Vec3> positions = solver.positions();
+    if (frame_energies == nullptr) solver.velocities(velocities);
+    ring.push(run.steps, solver.time(), positions, velocities);
+    const Failure failure =
+        monitor.check(solver.time(), run.steps, positions, velocities, frame_energies);
+    if (failure.failed) run.failure = failure;
+    return !failure.failed;
+  };
+  // Records the current state as an output frame; velocities are already the state's.
+  const auto record = [&](std::int64_t frame, const Energies& frame_energies) {
+    const std::span<const Vec3> positions = solver.positions();
+    run.samples.push_back({frame, solver.time(), frame_energies, state_figures(model, positions)});
     if (options.observer) options.observer(frame, solver.time(), positions, velocities);
   };
 
   ProgressBar bar(run.label, model.frame_count, options.progress);
-  record(0);
+  solver.velocities(velocities);
+  record(0, energies(model, solver.positions(), velocities));
+  monitor.start(solver.positions(), velocities);
+  ring.push(0, solver.time(), solver.positions(), velocities);
   double stepping = 0.0;
-  for (std::int64_t frame = 1; frame <= model.frame_count; ++frame) {
-    const auto start = std::chrono::steady_clock::now();
-    for (int s = 0; s < steps_per_frame && !solver.failure().failed; ++s) {
+  for (std::int64_t frame = 1; frame <= model.frame_count && !run.failure.failed; ++frame) {
+    auto start = std::chrono::steady_clock::now();
+    for (int s = 0; s < steps_per_frame; ++s) {
       solver.step();
       ++run.steps;
+      if (solver.failure().failed) {
+        stop(solver_failure(solver, run.steps));
+        break;
+      }
+      // Checks between frames are not timed as stepping either.
+      if (check_every > 0 && run.steps % check_every == 0 && s + 1 < steps_per_frame) {
+        stepping += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        if (!check(nullptr)) break;
+        start = std::chrono::steady_clock::now();
+      }
     }
     stepping += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (solver.failure().failed) {
-      run.failure = solver.failure();
-      break;
-    }
-    if (const int bad = first_non_finite(solver.positions()); bad >= 0) {
-      run.failure = {true, solver.time(), bad, "non-finite position"};
-      break;
-    }
-    record(frame);
+    if (run.failure.failed) break;
+    const std::span<const Vec3> positions = solver.positions();
+    solver.velocities(velocities);
+    const Energies frame_energies = energies(model, positions, velocities);
+    if (!check(&frame_energies)) break;
+    record(frame, frame_energies);
     bar.update(frame);
   }
   bar.finish();
   run.wall_seconds = stepping;
   run.counters = solver.counters();
+  run.bounds = monitor.bounds();
+  run.tunnelling = monitor.tunnelling();
+  run.peak_strain = monitor.peak_strain();
+  run.peak_strain_time = monitor.peak_strain_time();
+  if (run.failure.failed) run.forensics.assign(ring.states().begin(), ring.states().end());
   return run;
 }
 
@@ -134,14 +172,74 @@ std::string frames_csv(const RunRecord& run) {
   return text;
 }
 
-namespace {
+namespace {}  // namespace
 
 nlohmann::json failure_json(const Failure& failure) {
   if (!failure.failed) return nullptr;
-  return {{"time", failure.time}, {"vertex", failure.vertex}, {"reason", failure.reason}};
+  return {{"time", failure.time},  {"step", failure.step},     {"vertex", failure.vertex},
+          {"rule", failure.rule},  {"reason", failure.reason}, {"value", failure.value},
+          {"bound", failure.bound}};
 }
 
-}  // namespace
+nlohmann::json tunnelling_json(const TunnellingSummary& tunnelling) {
+  nlohmann::json first = nlohmann::json::array();
+  for (const TunnelEvent& e : tunnelling.first) {
+    first.push_back({{"collider", e.collider},
+                     {"time", e.time},
+                     {"step", e.step},
+                     {"triangle", e.triangle},
+                     {"vertex", e.vertex},
+                     {"how", e.how}});
+  }
+  return {{"tunnelled", tunnelling.events > 0}, {"events", tunnelling.events}, {"first", first}};
+}
+
+void write_forensics(const std::filesystem::path& dir, const Model& model, const RunRecord& run) {
+  if (!run.failure.failed || run.forensics.empty()) {
+    std::filesystem::remove(dir / "forensics.bin");  // an older run's, not this one's
+    return;
+  }
+  StatesWriter lead_up(dir / "forensics.bin", model.vertex_count(), true);
+  for (const StoredFrame& s : run.forensics)
+    lead_up.append(s.frame, s.time, s.positions, s.velocities);
+  lead_up.commit();
+}
+
+std::string failure_line(const RunRecord& run) {
+  const Failure& f = run.failure;
+  std::string where = f.vertex >= 0 ? ", vertex " + std::to_string(f.vertex) : "";
+  return format_text("%s stopped at t = %.6f s (step %lld), rule %s%s: %s", run.label.c_str(),
+                     f.time, static_cast<long long>(f.step), f.rule.c_str(), where.c_str(),
+                     f.reason.c_str());
+}
+
+std::vector<std::string> notice_lines(const RunRecord& run) {
+  std::vector<std::string> lines;
+  for (const std::string& warning : run.warnings) lines.push_back(run.label + ": " + warning);
+  for (const TunnelEvent& e : run.tunnelling.first) {
+    lines.push_back(format_text("%s: tunnelled through %s first at t = %.6f s (step %lld): %s",
+                                run.label.c_str(), e.collider.c_str(), e.time,
+                                static_cast<long long>(e.step), e.how.c_str()));
+  }
+  return lines;
+}
+
+nlohmann::json stability_json(const RunRecord& run) {
+  const StabilityBounds& b = run.bounds;
+  return {{"bounds",
+           {{"energy_tolerance_J", b.energy_tolerance},
+            {"energy_scale_J", b.energy_scale},
+            {"max_strain", b.max_strain},
+            {"overstretch_strain", b.overstretch_strain},
+            {"max_penetration_m", b.max_penetration},
+            {"escape_margin_m", b.escape_margin},
+            {"scene_size_m", b.scene_size}}},
+          {"peak_strain", run.peak_strain},
+          {"peak_strain_time", run.peak_strain_time},
+          {"over_stretched", run.peak_strain > b.overstretch_strain},
+          {"tunnelling", tunnelling_json(run.tunnelling)},
+          {"solver_warnings", run.warnings}};
+}
 
 RunRecord run_command(const PreparedRun& prepared, Solver& solver,
                       const RunCommandOptions& options) {
@@ -182,6 +280,8 @@ RunRecord run_command(const PreparedRun& prepared, Solver& solver,
     ++stored;
   }
 
+  const bool forensics = run.failure.failed && !run.forensics.empty();
+  write_forensics(dir, model, run);
   write_file_atomically(dir / "frames.csv", frames_csv(run));
   write_file_atomically(dir / "final.obj", mesh_obj(model, last_positions));
   states.commit();
@@ -206,6 +306,11 @@ RunRecord run_command(const PreparedRun& prepared, Solver& solver,
       {"simulated_seconds", final_sample.time},
       {"status", run.failure.failed ? "failed" : "ok"},
       {"failure", failure_json(run.failure)},
+      {"forensics", forensics ? nlohmann::json{{"file", "forensics.bin"},
+                                               {"states", run.forensics.size()},
+                                               {"index", "step"}}
+                              : nlohmann::json(nullptr)},
+      {"stability", stability_json(run)},
       {"final",
        {{"kinetic", final_sample.energies.kinetic},
         {"gravitational", final_sample.energies.gravitational},

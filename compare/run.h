@@ -13,6 +13,7 @@
 #include "core/model.h"
 #include "core/scene.h"
 #include "core/solver.h"
+#include "core/stability.h"
 
 namespace clothcmp {
 
@@ -29,10 +30,16 @@ struct RunRecord {
   std::string solver;  // registry name
   std::string spec;    // the RunSpec in command-line form
   nlohmann::json settings;
-  nlohmann::json counters;           // the solver's work counters at the end
-  std::vector<FrameSample> samples;  // frame 0 (initial state) first
-  Failure failure;                   // failed = the run stopped early
-  double wall_seconds = 0.0;         // stepping only, not measuring or writing
+  nlohmann::json counters;             // the solver's work counters at the end
+  std::vector<FrameSample> samples;    // frame 0 (initial state) first
+  Failure failure;                     // failed = the run stopped early (by which rule)
+  StabilityBounds bounds;              // what the stability rules held the run to
+  TunnellingSummary tunnelling;        // the cloth went through a collider (run goes on)
+  double peak_strain = 0.0;            // over every stability check
+  double peak_strain_time = 0.0;       // s
+  std::vector<StoredFrame> forensics;  // on failure: the last checked states, frame = step
+  std::vector<std::string> warnings;   // the solver's own, said once
+  double wall_seconds = 0.0;           // stepping only, not measuring or writing
   std::int64_t steps = 0;
 };
 
@@ -53,8 +60,9 @@ struct SimulateOptions {
   FrameObserver observer;
 };
 
-// Runs `solver` to the scene's last frame, or until it reports a failure or a
-// non-finite state.
+// Runs `solver` to the scene's last frame, or until it reports a failure or breaks a
+// stability rule of core/stability.h, checked every scene.stability.check_every_steps
+// steps and at every output frame.
 RunRecord simulate(const SceneDef& scene, const Model& model, Solver& solver,
                    const SimulateOptions& options);
 
@@ -79,6 +87,20 @@ struct RunCommandOptions {
 // `clothcmp run`: simulates and writes states.bin, frames.csv, final.obj (and
 // obj/frame_NNNN.obj), summary.json into output_dir, each file atomically.
 RunRecord run_command(const PreparedRun& run, Solver& solver, const RunCommandOptions& options);
+
+// summary.json's "failure" (null when the run did not fail) and "stability" objects.
+nlohmann::json failure_json(const Failure& failure);
+nlohmann::json tunnelling_json(const TunnellingSummary& tunnelling);
+nlohmann::json stability_json(const RunRecord& run);
+
+// forensics.bin in `dir` (states.bin format, frame = step) of a failed run's lead-up; an
+// older one is removed when the run did not fail.
+void write_forensics(const std::filesystem::path& dir, const Model& model, const RunRecord& run);
+
+// "LABEL stopped at t = T s (step N), rule RULE: REASON", the line a failed run reports.
+std::string failure_line(const RunRecord& run);
+// One line per collider the run went through, and one per solver warning; empty if none.
+std::vector<std::string> notice_lines(const RunRecord& run);
 
 // The frames.csv text of a run: frame, time, then the run figures of a run's record
 // (run_columns(RunView::record) of compare/figures.h).

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "compare/figures.h"
+#include "compare/parallel.h"
 #include "compare/progress.h"
 #include "compare/refinement.h"
 #include "compare/report.h"
@@ -27,8 +28,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kConvergedFraction = 0.2;  // reference change <= this x smallest error shown
-constexpr double kAbsurdWidths = 10.0;      // stand-in stability rule: cloth widths from start
-constexpr double kAbsurdStrain = 1.0;       // and strain
 
 template <typename... Args>
 std::string format(const char* pattern, Args... args) {
@@ -439,21 +438,6 @@ void set_phase_errors(ErrorFigures& figures, std::span<const double> rms_series,
   }
 }
 
-void apply_absurd_rule(const SceneDef& scene, RunOutcome& outcome) {
-  if (outcome.failed) return;
-  const double width = std::max(scene.cloth.width, scene.cloth.height);
-  if (!(outcome.max_displacement <= kAbsurdWidths * width)) {
-    outcome.failed = true;
-    outcome.failure =
-        format("absurd state: a vertex %.3g m from its start (more than %g cloth widths)",
-               outcome.max_displacement, kAbsurdWidths);
-  } else if (!(outcome.max_strain <= kAbsurdStrain)) {
-    outcome.failed = true;
-    outcome.failure =
-        format("absurd state: max strain %.3g (more than %g)", outcome.max_strain, kAbsurdStrain);
-  }
-}
-
 // ---- Pareto front and verdict ----
 
 std::vector<bool> pareto_front(std::span<const double> cost, std::span<const double> error) {
@@ -801,7 +785,6 @@ SweepResult assemble_sweep(const SweepScene& scene, const SweepGrid& grid,
   result.collected = collected;
   result.vertices = model.vertex_count();
   result.frames_per_second = scene.scene.simulation.frames_per_second;
-  for (RunOutcome& outcome : outcomes) apply_absurd_rule(scene.scene, outcome);
   // The phases of each family's reference, where the rms_<phase> figures are read.
   std::vector<RunPhases> phases(grid.families.size());
   for (std::size_t f = 0; f < grid.families.size(); ++f) {
@@ -935,8 +918,9 @@ RunOutcome simulate_outcome(const PreparedRun& run, bool keep,
   const RunRecord record = simulate(run.scene, *run.model, *solver, options);
   outcome.failed = record.failure.failed;
   if (outcome.failed) {
-    outcome.failure = format("stopped at t = %.6f s: vertex %d: %s", record.failure.time,
-                             record.failure.vertex, record.failure.reason.c_str());
+    outcome.failure =
+        format("stopped by rule %s at t = %.6f s: vertex %d: %s", record.failure.rule.c_str(),
+               record.failure.time, record.failure.vertex, record.failure.reason.c_str());
   }
   outcome.wall_seconds.push_back(record.wall_seconds);
   outcome.steps = record.steps;
@@ -950,29 +934,6 @@ RunOutcome simulate_outcome(const PreparedRun& run, bool keep,
   outcome.errors = reference ? acc.finish() : nan_figures();
   if (reference) outcome.rms_series = acc.rms_series();
   return outcome;
-}
-
-// Runs `tasks` on up to `threads` threads, each task one thread's work from start to end.
-void parallel_tasks(std::size_t count, int threads, const std::function<void(std::size_t)>& task) {
-  std::vector<std::exception_ptr> errors(count);
-  std::atomic<std::size_t> next{0};
-  const auto worker = [&] {
-    for (std::size_t k = next++; k < count; k = next++) {
-      try {
-        task(k);
-      } catch (...) {
-        errors[k] = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  const int workers =
-      std::clamp<int>(threads, 1, static_cast<int>(std::max<std::size_t>(count, 1)));
-  for (int w = 0; w < workers; ++w) pool.emplace_back(worker);
-  for (std::thread& t : pool) t.join();
-  for (const std::exception_ptr& error : errors) {
-    if (error) std::rethrow_exception(error);
-  }
 }
 
 }  // namespace
@@ -1103,7 +1064,8 @@ std::vector<RunOutcome> collect_sweep(const SceneDef& scene, const SweepGrid& gr
       o.failed = status == "failed";
       if (o.failed) {
         const nlohmann::json& f = summary.at("failure");
-        o.failure = format("stopped at t = %.6f s: vertex %d: %s", f.value("time", 0.0),
+        o.failure = format("stopped by rule %s at t = %.6f s: vertex %d: %s",
+                           f.value("rule", std::string("?")).c_str(), f.value("time", 0.0),
                            f.value("vertex", -1), f.value("reason", std::string("?")).c_str());
       }
       o.steps = summary.at("steps").get<std::int64_t>();
@@ -1414,9 +1376,8 @@ nlohmann::json sweep_json(const SweepResult& result) {
       {"order_method", kOrderMethod},
       {"verdict_rule", order_rule_text()},
       {"stability_rule",
-       format("stand-in until issue 9: failed when the solver stops, a vertex goes more than "
-              "%g cloth widths from its start, or a strain exceeds %g",
-              kAbsurdWidths, kAbsurdStrain)},
+       "failed when a run breaks a stability rule of docs/stability.md (non-finite, energy, "
+       "strain, escape, penetration; the scene's stability section) or its solver stops"},
       {"families", families},
       {"points", points},
       {"references", references},
@@ -1518,10 +1479,8 @@ std::string sweep_html(const SweepResult& result) {
       (result.collected ? std::string("from each run's summary (one run each)")
                         : "median of " + std::to_string(result.settings.repeats) + " runs") +
       ". The Pareto front is ringed; failed runs are red crosses along the top edge. " +
-      html_escape(format("Stability (a stand-in until issue 9): failed when the solver stops, a "
-                         "vertex goes more than %g cloth widths from its start, or a strain "
-                         "exceeds %g.",
-                         kAbsurdWidths, kAbsurdStrain)) +
+      "Stability: a run is failed when it breaks a stability rule of docs/stability.md "
+      "(non-finite, energy, strain, escape, penetration) or its solver stops." +
       "</p>\n";
   html += work_precision_svg(plot_of(result));
   html += "<h2>Configurations</h2>\n<table><tr><th>configuration</th><th>steps/frame</th>";

@@ -122,7 +122,7 @@ struct SweepGrid {
 SweepGrid make_grid(const SceneDef& scene, const SweepSettings& settings);
 
 // Distances of one run's frames to a reference's, accumulated frame by frame so a run
-// need not be kept. Also the stand-in stability rule's displacement (until issue 9's rules).
+// need not be kept, and the largest displacement from frame 0.
 // Every figure is NaN when unknown (a failed run, a missing phase).
 struct ErrorFigures {
   static constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
@@ -179,7 +179,7 @@ void set_phase_errors(ErrorFigures& figures, std::span<const double> rms_series,
 
 // What a run gave the sweep: in process or read back from its run directory.
 struct RunOutcome {
-  bool failed = false;               // stopped on numerical trouble, or judged absurd
+  bool failed = false;               // stopped by a stability rule or its solver
   std::string failure;               // why
   std::vector<double> wall_seconds;  // one per timed repeat (stepping only)
   std::int64_t steps = 0;
@@ -191,11 +191,6 @@ struct RunOutcome {
   std::vector<double> times, kinetic;     // s and J per frame (the reference's phases)
   std::vector<std::vector<Vec3>> frames;  // positions, kept for references and checks
 };
-
-// The stand-in stability rule (until issue 9's rules exist): a finite run is failed when a
-// vertex goes farther than 10 cloth widths from its start or a spring's strain exceeds 1.
-// Marks `outcome` failed with the reason.
-void apply_absurd_rule(const SceneDef& scene, RunOutcome& outcome);
 
 // One configuration of a ladder, as the tables show it.
 struct SweepPoint {

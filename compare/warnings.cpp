@@ -94,6 +94,14 @@ std::vector<std::string> comparison_warnings(const SceneDef& scene,
   for (const SampledRun& run : runs) {
     not_at_rest(run, out);
     deformation_cap(run, out);
+    const RunRecord& r = run.record;
+    for (const std::string& line : notice_lines(r)) out.push_back(line);
+    if (r.peak_strain > r.bounds.overstretch_strain && r.bounds.overstretch_strain > 0.0) {
+      out.push_back(format_text(
+          "%s is over-stretched: strain %.3g at t = %.3f s, above the scene's "
+          "stability.overstretch_strain %.3g",
+          r.label.c_str(), r.peak_strain, r.peak_strain_time, r.bounds.overstretch_strain));
+    }
   }
   const BulletDef defaults;
   const BulletDef& b = scene.bullet;

@@ -180,6 +180,7 @@ std::vector<Shape> layout(const WorkPrecisionPlot& plot) {
     add_text(lx + 30, ly + 4, plot.curves[c].name, 12, 0);
     ly += 20;
   }
+  if (!plot.marker_legend) return shapes;
   ly += 6;
   Shape ring;
   ring.kind = Shape::ring;

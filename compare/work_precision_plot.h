@@ -31,6 +31,7 @@ struct WorkPrecisionPlot {
   std::string y_label;   // "error (mm)"
   double y_scale = 1e3;  // shown value = y_scale x error (m -> mm)
   std::vector<WorkPrecisionCurve> curves;
+  bool marker_legend = true;  // the legend's "Pareto front" and "failed" entries
 };
 
 // An inline <svg> element (no script, no external resource).

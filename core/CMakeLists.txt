@@ -6,10 +6,12 @@ add_library(clothcmp_core STATIC
   energy.cpp
   metrics.cpp
   shape_figures.cpp
+  stability.cpp
   run_files.cpp
   timing.cpp
   run_spec.cpp
   text.cpp
+  step_bound.cpp
 )
 target_include_directories(clothcmp_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(clothcmp_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -63,8 +63,11 @@ void add_vertices(const SceneDef& scene, Model& model) {
     model.pinned[i] = 1;
     model.inverse_mass[i] = 0.0;
   }
+  model.initial_velocities.assign(n, cloth.initial_velocity);
   for (int i = 0; i < n; ++i) {
-    if (model.pinned[i]) model.pinned_indices.push_back(i);
+    if (!model.pinned[i]) continue;
+    model.pinned_indices.push_back(i);
+    model.initial_velocities[i] = Vec3::Zero();
   }
 }
 

@@ -27,10 +27,11 @@ struct Model {
   int nh = 0;  // grid points along height (y)
 
   // Per vertex, size nw*nh.
-  std::vector<Vec3> initial_positions;  // m
-  std::vector<double> mass;             // kg (pinned vertices keep their mass for energies)
-  std::vector<double> inverse_mass;     // 1/kg, 0 for pinned vertices
-  std::vector<std::uint8_t> pinned;     // 1 = never moves
+  std::vector<Vec3> initial_positions;   // m
+  std::vector<Vec3> initial_velocities;  // m/s, the scene's throw; 0 for pinned vertices
+  std::vector<double> mass;              // kg (pinned vertices keep their mass for energies)
+  std::vector<double> inverse_mass;      // 1/kg, 0 for pinned vertices
+  std::vector<std::uint8_t> pinned;      // 1 = never moves
   std::vector<std::int32_t> pinned_indices;
 
   // Every spring CS184 creates, in its creation order (vertex by vertex: structural

@@ -462,8 +462,9 @@ class Section {
   std::string path_;
 };
 
-constexpr std::string_view kTopKeys[] = {"cloth",      "sphere",  "plane",  "spheres", "planes",
-                                         "simulation", "mycloth", "bullet", "compare", "sweep"};
+constexpr std::string_view kTopKeys[] = {"cloth",   "sphere",     "plane",     "spheres",
+                                         "planes",  "simulation", "mycloth",   "bullet",
+                                         "compare", "sweep",      "stability", "comment"};
 constexpr std::string_view kClothKeys[] = {"width",
                                            "height",
                                            "num_width_points",
@@ -476,7 +477,8 @@ constexpr std::string_view kClothKeys[] = {"width",
                                            "enable_structural",
                                            "enable_shearing",
                                            "enable_bending",
-                                           "pinned"};
+                                           "pinned",
+                                           "initial_velocity"};
 constexpr std::string_view kSphereKeys[] = {"origin", "radius", "friction"};
 constexpr std::string_view kPlaneKeys[] = {"point", "normal", "friction"};
 constexpr std::string_view kSimulationKeys[] = {"frames_per_second", "steps_per_frame", "dt",
@@ -493,6 +495,9 @@ constexpr std::string_view kBulletKeys[] = {
 constexpr std::string_view kDeformableModes[] = {"explicit", "implicit"};
 constexpr std::string_view kKlstCalibrations[] = {"fit", "formula"};
 constexpr std::string_view kCompareKeys[] = {"frames", "runs", "refine"};
+constexpr std::string_view kStabilityKeys[] = {
+    "energy_growth", "max_strain",         "overstretch_strain", "max_penetration",
+    "escape_margin", "stop_on_tunnelling", "forensic_states",    "check_every_steps"};
 
 const Range kFriction = Range::closed(0.0, 1.0);
 
@@ -543,6 +548,7 @@ ClothDef read_cloth(const Section& cloth) {
   cloth.read("enable_shearing", out.enable_shearing);
   cloth.read("enable_bending", out.enable_bending);
   read_pins(cloth, out);
+  cloth.read("initial_velocity", out.initial_velocity);
 
   // Each range may be fine and the product still overflow or underflow.
   const double point_mass = out.width * out.height * out.density / static_cast<double>(points);
@@ -744,6 +750,23 @@ CompareDef read_compare(const Section& compare) {
   return out;
 }
 
+StabilityDef read_stability(const Section& stability) {
+  StabilityDef out;
+  stability.read("energy_growth", out.energy_growth, Range::above(0.0));
+  stability.read("max_strain", out.max_strain, Range::above(0.0));
+  stability.read("overstretch_strain", out.overstretch_strain, Range::above(0.0));
+  if (stability.find("max_penetration") != nullptr) {
+    double depth = 0.0;
+    stability.read("max_penetration", depth, Range::above(0.0));
+    out.max_penetration = depth;
+  }
+  stability.read("escape_margin", out.escape_margin, Range::above(0.0));
+  stability.read("stop_on_tunnelling", out.stop_on_tunnelling);
+  stability.read("forensic_states", out.forensic_states, 1, 10000);
+  stability.read("check_every_steps", out.check_every_steps, 0, INT_MAX);
+  return out;
+}
+
 SceneDef read_scene(const Reader& reader, const json& document) {
   const Section top(reader, document, "", kTopKeys);
   SceneDef scene;
@@ -777,6 +800,13 @@ SceneDef read_scene(const Reader& reader, const json& document) {
   }
   if (const json* compare = top.find("compare")) {
     scene.compare = read_compare(Section(reader, *compare, "/compare", kCompareKeys));
+  }
+  if (const json* stability = top.find("stability")) {
+    scene.stability = read_stability(Section(reader, *stability, "/stability", kStabilityKeys));
+  }
+  if (const json* comment = top.find("comment")) {
+    if (!comment->is_string()) reader.fail("/comment", "a string", describe(*comment));
+    scene.comment = comment->get<std::string>();
   }
   return scene;
 }

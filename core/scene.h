@@ -32,6 +32,7 @@ struct ClothDef {
   bool enable_shearing = true;
   bool enable_bending = true;
   std::vector<std::array<int, 2>> pinned;  // grid coordinates [x, y]
+  Vec3 initial_velocity = Vec3::Zero();    // m/s of every free vertex at t = 0 (a throw)
 };
 
 struct SphereDef {
@@ -100,6 +101,25 @@ struct CompareDef {
   int refine = 0;             // step refinement levels of runs that do not set their own (0 = none)
 };
 
+// When a run counts as blown up, and what is reported without stopping it (issue 9,
+// docs/stability.md). Every rule is checked for every solver during the run.
+struct StabilityDef {
+  // Energy rule: total energy above E(0) by more than energy_growth * E_scale, with
+  // E_scale = KE(0) + elastic(0) + M |g| L (M the cloth's mass, L the scene size).
+  double energy_growth = 0.5;
+  double max_strain = 1.0;          // strain rule: a spring longer than (1 + this) * rest
+  double overstretch_strain = 0.3;  // reported as "over-stretched" (3x CS184's cap); goes on
+  // Penetration rule, m: a vertex deeper than this in a collider. Absent: the smallest
+  // structural rest length (one grid spacing: the surface visibly goes through).
+  std::optional<double> max_penetration;
+  // Escape rule: a vertex farther from the scene's box than escape_margin * L plus the
+  // distance a ballistic vertex can cover, |v0| t + |g| t^2 / 2.
+  double escape_margin = 1.0;
+  bool stop_on_tunnelling = false;  // tunnelling is a verdict; the run goes on unless true
+  int forensic_states = 30;         // states kept for the lead-up of a failure
+  int check_every_steps = 0;        // steps between checks; 0 = at every output frame
+};
+
 struct SceneDef {
   std::string source;  // file the scene came from ("" when built in code)
   std::string text;    // the JSON text it was read from (scene overrides re-read it)
@@ -110,6 +130,8 @@ struct SceneDef {
   MyClothDef mycloth;
   BulletDef bullet;
   CompareDef compare;
+  StabilityDef stability;
+  std::string comment;  // what the scene is for (scenes/hard say what each case stresses)
 
   double frame_interval() const { return 1.0 / simulation.frames_per_second; }
   // The scene's own step, the default of every solver's: frame interval / steps per frame

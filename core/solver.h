@@ -3,10 +3,13 @@
 // so that running, comparing and sweeping treat them alike. A solver owns its mutable
 // state; the Model it was built from is read-only and outlives it. Solvers share no
 // global state, so many can run at once in one process.
+#include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <span>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/model.h"
 #include "core/vec.h"
@@ -16,9 +19,24 @@ namespace clothcmp {
 // Why a run stopped early. A solver reports numeric trouble here instead of crashing.
 struct Failure {
   bool failed = false;
-  double time = 0.0;  // s, simulated time of the step that failed
-  int vertex = -1;    // first offending vertex, or -1
-  std::string reason;
+  double time = 0.0;       // s, simulated time of the step that failed
+  int vertex = -1;         // first offending vertex, or -1
+  std::string reason;      // one line: what was seen, against which bound
+  std::string rule;        // non_finite, energy, strain, escape, penetration, tunnelling
+  std::int64_t step = -1;  // steps taken when it was seen (-1: not known)
+  double value = 0.0;      // the figure the rule measured
+  double bound = 0.0;      // the bound it exceeded
+
+  // What a solver reports from inside a step (simulate() fills the step).
+  static Failure at(double time, int vertex, std::string reason, std::string rule) {
+    Failure f;
+    f.failed = true;
+    f.time = time;
+    f.vertex = vertex;
+    f.reason = std::move(reason);
+    f.rule = std::move(rule);
+    return f;
+  }
 };
 
 class Solver {
@@ -43,6 +61,9 @@ class Solver {
   virtual const Failure& failure() const = 0;
   // Work counters so far (iterations, corrections...), for summaries; {} when none.
   virtual nlohmann::json counters() const { return nlohmann::json::object(); }
+  // Things the solver knows about its own settings that a user should hear once, such as
+  // a step above the stability bound it can estimate; empty when none.
+  virtual std::vector<std::string> warnings() const { return {}; }
 };
 
 }  // namespace clothcmp

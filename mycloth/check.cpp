@@ -24,7 +24,8 @@ bool check_finite(const Model& model, State& state) {
   if (smallest != 0) return true;
   for (std::size_t i = 0; i < state.position.size(); ++i) {
     if (!state.position[i].allFinite()) {
-      state.failure = {true, state.time, static_cast<int>(i), "non-finite position"};
+      state.failure = clothcmp::Failure::at(state.time, static_cast<int>(i), "non-finite position",
+                                            "non_finite");
       break;
     }
   }

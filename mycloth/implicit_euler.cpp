@@ -640,7 +640,8 @@ void integrate_implicit_euler(const Model& model, const Setup& setup, State& sta
           }
         }
       }
-      state.failure = {true, state.time, vertex, "implicit_euler: non-finite residual"};
+      state.failure = clothcmp::Failure::at(state.time, vertex,
+                                            "implicit_euler: non-finite residual", "non_finite");
       return;
     }
     if (now.residual_norm2 <= target2 || iteration == options.newton_iterations) break;
@@ -651,7 +652,8 @@ void integrate_implicit_euler(const Model& model, const Setup& setup, State& sta
         for (int c = 0; c < 3; ++c) w.rhs[3 * i + c] = -w.residual[planar(ie, i, c)];
       }
       if (!cholesky_solve(ie, w)) {
-        state.failure = {true, state.time, -1, "implicit_euler: Cholesky factorisation failed"};
+        state.failure = clothcmp::Failure::at(
+            state.time, -1, "implicit_euler: Cholesky factorisation failed", "solver");
         return;
       }
       linear = 1;  // one direct solve
@@ -668,7 +670,8 @@ void integrate_implicit_euler(const Model& model, const Setup& setup, State& sta
       linear = conjugate_gradient(ie, w, stop, options.cg_iterations, w.delta);
     }
     if (linear < 0) {
-      state.failure = {true, state.time, -1, "implicit_euler: conjugate gradient breakdown"};
+      state.failure = clothcmp::Failure::at(
+          state.time, -1, "implicit_euler: conjugate gradient breakdown", "solver");
       return;
     }
     state.counters.linear_iterations += linear;

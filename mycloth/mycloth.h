@@ -160,10 +160,6 @@ struct State {
 // A state at rest in the model's initial positions; hash buffers only when used.
 State make_state(const Model& model, const Options& options);
 
-// Largest explicit step the springs allow, 2 / omega_max, with omega_max^2 bounded by
-// Gershgorin's estimate max_i 2 sum_springs(k) / m_i (s; +inf without springs).
-double explicit_step_bound(const Model& model);
-
 // Stages of one step, in order. Each reads the model and updates the state.
 void accumulate_forces(const Model& model, const Setup& setup, State& state);  // forces.cpp
 // One integrator each: move every free vertex from x to its new position, x_prev = x.

@@ -188,7 +188,8 @@ void self_collide(const Model& model, const Options& options, State& state) {
   if (!box_keys(state.position.data()->data(), n, box_size, hash.keys.data())) {
     for (int i = 0; i < n; ++i) {
       if (!box_key(state.position[i], box_size, hash.keys[i])) {
-        state.failure = {true, state.time, i, "position outside the self-collision hash range"};
+        state.failure = clothcmp::Failure::at(
+            state.time, i, "position outside the self-collision hash range", "solver");
         return;
       }
     }

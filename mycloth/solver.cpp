@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include "core/step_bound.h"
+#include "core/text.h"
 #include "mycloth/mycloth.h"
 
 namespace mycloth {
@@ -92,12 +94,20 @@ State make_state(const Model& model, const Options& options) {
   State state;
   const std::size_t n = model.vertex_count();
   state.position = model.initial_positions;
-  state.previous_position = model.initial_positions;  // at rest
+  state.previous_position = model.initial_positions;  // at rest, or thrown:
   state.force.assign(n, Vec3::Zero());
   state.row_force.assign(model.nw, Vec3::Zero());
+  // A model built by hand may leave initial_velocities empty: at rest.
+  const bool thrown = model.initial_velocities.size() == n;
   if (has_velocity_state(options.integrator)) {
     state.velocity.assign(n, Vec3::Zero());
+    if (thrown) state.velocity = model.initial_velocities;
     state.predicted_position = model.initial_positions;
+  } else if (thrown) {
+    // Verlet's velocity is (x - x_prev) / dt.
+    for (std::size_t i = 0; i < n; ++i) {
+      state.previous_position[i] -= model.initial_velocities[i] * options.dt;
+    }
   }
   if (!options.self_collision) return state;
   state.hash.keys.assign(n, 0);
@@ -107,25 +117,15 @@ State make_state(const Model& model, const Options& options) {
 
 bool has_velocity_state(Integrator integrator) { return integrator != Integrator::verlet; }
 
-double explicit_step_bound(const Model& model) {
-  std::vector<double> stiffness_sum(model.vertex_count(), 0.0);
-  for (const clothcmp::Spring& s : model.springs) {
-    stiffness_sum[s.a] += model.stiffness(s);
-    stiffness_sum[s.b] += model.stiffness(s);
-  }
-  double omega2 = 0.0;
-  for (int i = 0; i < model.vertex_count(); ++i) {
-    if (!model.pinned[i]) omega2 = std::max(omega2, 2.0 * stiffness_sum[i] / model.mass[i]);
-  }
-  return omega2 > 0.0 ? 2.0 / std::sqrt(omega2) : std::numeric_limits<double>::infinity();
-}
-
 namespace {
 
 class MyClothSolver final : public clothcmp::Solver {
  public:
   MyClothSolver(const Model& model, const Options& options)
-      : model_(model), setup_(make_setup(model, options)), state_(make_state(model, options)) {}
+      : model_(model),
+        setup_(make_setup(model, options)),
+        state_(make_state(model, options)),
+        warnings_(step_warnings(model, setup_)) {}
 
   std::string name() const override { return "mycloth"; }
   nlohmann::json settings() const override {
@@ -160,6 +160,7 @@ class MyClothSolver final : public clothcmp::Solver {
   std::span<const Vec3> positions() const override { return state_.position; }
   void velocities(std::span<Vec3> out) const override { mycloth::velocities(setup_, state_, out); }
   const clothcmp::Failure& failure() const override { return state_.failure; }
+  std::vector<std::string> warnings() const override { return warnings_; }
   nlohmann::json counters() const override {
     return {{"newton_iterations", state_.counters.newton_iterations},
             {"linear_iterations", state_.counters.linear_iterations},
@@ -168,9 +169,24 @@ class MyClothSolver final : public clothcmp::Solver {
   }
 
  private:
+  // Said once, at construction: the explicit integrators know the step their springs
+  // allow (implicit_euler and xpbd have no such bound).
+  static std::vector<std::string> step_warnings(const Model& model, const Setup& setup) {
+    const Integrator integrator = setup.options.integrator;
+    if (integrator != Integrator::verlet && integrator != Integrator::symplectic_euler) return {};
+    const double bound = clothcmp::explicit_step_bound(model);
+    if (!(setup.dt > bound)) return {};
+    return {clothcmp::format_text(
+        "%s: the step %.4g s exceeds the explicit stability bound %.4g s (2 / omega_max, "
+        "omega_max from Gershgorin's estimate of the springs); expect it to blow up, or use "
+        "a smaller step or implicit_euler",
+        clothcmp::integrator_name(integrator), setup.dt, bound)};
+  }
+
   const Model& model_;
   Setup setup_;
   State state_;
+  std::vector<std::string> warnings_;
 };
 
 }  // namespace

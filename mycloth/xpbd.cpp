@@ -180,11 +180,13 @@ int vertex_a(const XpbdSetup& xpbd, int j) {
 
 void integrate_xpbd(const Model& model, const Setup& setup, State& state) {
   if (!setup.xpbd) {
-    state.failure = {true, state.time, -1, "xpbd: the setup was not made for xpbd"};
+    state.failure =
+        clothcmp::Failure::at(state.time, -1, "xpbd: the setup was not made for xpbd", "solver");
     return;
   }
   if (state.velocity.size() != state.position.size()) {
-    state.failure = {true, state.time, -1, "xpbd: the state was not made for xpbd"};
+    state.failure =
+        clothcmp::Failure::at(state.time, -1, "xpbd: the state was not made for xpbd", "solver");
     return;
   }
   const XpbdSetup& xpbd = *setup.xpbd;
@@ -199,9 +201,10 @@ void integrate_xpbd(const Model& model, const Setup& setup, State& state) {
   if (bad >= 0) {
     const int a = vertex_a(xpbd, bad);
     const Vec3 d = state.position[a] - state.position[xpbd.constraints[bad].b];
-    state.failure = {
-        true, state.time, a,
-        d.squaredNorm() == 0.0 ? "xpbd: spring of zero length" : "xpbd: non-finite position"};
+    const bool zero = d.squaredNorm() == 0.0;
+    state.failure = clothcmp::Failure::at(
+        state.time, a, zero ? "xpbd: spring of zero length" : "xpbd: non-finite position",
+        zero ? "solver" : "non_finite");
     return;
   }
   // Corrections of a pinned end are zero (w = 0); putting it back keeps it exact even so.

@@ -19,6 +19,9 @@ set(test_links
   "run_test:clothcmp_compare,clothcmp"
   "report_test:clothcmp_compare,clothcmp"
   "render_test:clothcmp_compare,clothcmp"
+  "max_step_:clothcmp_compare"
+  "forensics_picture_test:clothcmp_compare,clothcmp"
+  "stability_test:clothcmp_compare,clothcmp"
 )
 
 # One test program per stage or component: tests/<name>_test.cpp.

@@ -241,28 +241,6 @@ TEST(SweepShell, QuoteRoundTrips) {
   EXPECT_THROW(shell_split("a $(evil)"), BadInput);
 }
 
-TEST(SweepStability, AbsurdStatesAreFailed) {
-  SceneDef scene;
-  RunOutcome far;
-  far.max_displacement = 10.5;  // m, more than 10 widths of a 1 m cloth
-  apply_absurd_rule(scene, far);
-  EXPECT_TRUE(far.failed);
-  EXPECT_NE(far.failure.find("cloth widths"), std::string::npos);
-  RunOutcome stretched;
-  stretched.max_strain = 1.5;
-  apply_absurd_rule(scene, stretched);
-  EXPECT_TRUE(stretched.failed);
-  RunOutcome fine;
-  fine.max_displacement = 0.9;
-  fine.max_strain = 0.1;
-  apply_absurd_rule(scene, fine);
-  EXPECT_FALSE(fine.failed);
-  RunOutcome nan;
-  nan.max_displacement = kNaN;
-  apply_absurd_rule(scene, nan);
-  EXPECT_TRUE(nan.failed);
-}
-
 // Two families, mycloth and Bullet, with converged references.
 SweepResult constructed_result() {
   SweepResult r;

@@ -15,6 +15,7 @@
 #include "core/model.h"
 #include "core/run_files.h"
 #include "core/scene.h"
+#include "core/step_bound.h"
 #include "mycloth/mycloth.h"
 #include "oscillating_cloth.h"
 #include "tests/oscillating_cloth.h"
@@ -262,7 +263,7 @@ TEST(ImplicitEulerStability, StiffSpringsAtOneStepPerFrame) {
   mycloth::Options options = implicit_options(scene, 1);
   options.damping_model = StepLaw::per_second;
   Simulation run(scene, options);
-  EXPECT_GT(run.setup.dt, 50.0 * mycloth::explicit_step_bound(run.model));
+  EXPECT_GT(run.setup.dt, 50.0 * clothcmp::explicit_step_bound(run.model));
   double largest_strain = 0.0, lowest = 1.0;
   for (long s = run.steps_in(1.0); s > 0; --s) {
     mycloth::step(run.model, run.setup, run.state);

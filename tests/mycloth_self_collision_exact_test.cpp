@@ -49,7 +49,8 @@ void self_collide(const Model& model, const mycloth::Options& options, mycloth::
   std::vector<std::int32_t> order(n), bucket_begin(n), bucket_end(n);
   for (int i = 0; i < n; ++i) {
     if (!box_key(state.position[i], box_size, keys[i])) {
-      state.failure = {true, state.time, i, "position outside the self-collision hash range"};
+      state.failure = clothcmp::Failure::at(
+          state.time, i, "position outside the self-collision hash range", "solver");
       return;
     }
     order[i] = i;

@@ -107,7 +107,7 @@ struct Fixture {
     runs.push_back(falling_run(model, "mycloth", 1.0, frames));
     runs.push_back(falling_run(model, "bullet-classic", 1.2, frames));
     SampledRun failed = falling_run(model, "evil<&>\"solver", 1.5, frames / 2);
-    failed.record.failure = {true, 0.05, 7, "non-finite <position>"};
+    failed.record.failure = Failure::at(0.05, 7, "non-finite <position>", "non_finite");
     runs.push_back(std::move(failed));
     pairs = compare_runs(model, runs, 1);
     images.push_back({"frame 0 <first>", png_image(6, 4)});

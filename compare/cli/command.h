@@ -57,5 +57,6 @@ Command add_compare(CLI::App& app, GlobalFlags& flags);
 Command add_render(CLI::App& app, GlobalFlags& flags);
 Command add_solvers(CLI::App& app, GlobalFlags& flags);
 Command add_sweep(CLI::App& app, GlobalFlags& flags);
+Command add_stability(CLI::App& app, GlobalFlags& flags);
 
 }  // namespace clothcmp::cli

@@ -130,9 +130,7 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
   }
   for (const RunRecord& record : failed_elsewhere) failed.push_back(&record);
   for (const RunRecord* record : failed) {
-    const Failure& f = record->failure;
-    std::fprintf(stderr, "clothcmp: %s stopped at t = %.6f s: vertex %d: %s\n",
-                 record->label.c_str(), f.time, f.vertex, f.reason.c_str());
+    std::fprintf(stderr, "clothcmp: %s\n", failure_line(*record).c_str());
   }
   return failed.empty() ? kDone : kRunFailed;
 }

@@ -11,9 +11,9 @@ int main(int argc, char** argv) {
   GlobalFlags flags;
   app.add_flag("-q,--quiet", flags.quiet, "No progress bars or summaries");
 
-  const std::vector<Command> commands = {add_run(app, flags), add_compare(app, flags),
+  const std::vector<Command> commands = {add_run(app, flags),    add_compare(app, flags),
                                          add_render(app, flags), add_solvers(app, flags),
-                                         add_sweep(app, flags)};
+                                         add_sweep(app, flags),  add_stability(app, flags)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& help) {

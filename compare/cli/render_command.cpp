@@ -1,4 +1,5 @@
-// `clothcmp render RUN_DIR...`: draws saved runs side by side again, without simulating.
+// `clothcmp render RUN_DIR...`: draws saved runs side by side again, without simulating;
+// with --forensics, a failed run's lead-up to its failure (compare/forensics_picture.h).
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -6,6 +7,7 @@
 #include "compare/cli/command.h"
 #include "compare/cli/picture_flags.h"
 #include "compare/compare.h"
+#include "compare/forensics_picture.h"
 
 namespace clothcmp::cli {
 namespace {
@@ -15,6 +17,8 @@ struct RenderArguments {
   std::string scene;
   std::string output_dir;
   PictureFlags pictures;
+  bool forensics = false;
+  int count = 6;  // states drawn with --forensics
 };
 
 // A saved run's summary.json, checked to name its scene.
@@ -46,10 +50,39 @@ SceneDef scene_of(const RenderArguments& args) {
   return scene_with_overrides(scene, spec, label);
 }
 
+// --forensics: forensics.png, the run's last states before its failure side by side.
+int render_forensics(const RenderArguments& args, const std::filesystem::path& output_dir,
+                     const GlobalFlags& flags) {
+  if (args.runs.size() != 1) {
+    throw BadInput("--forensics draws one run directory, got " + std::to_string(args.runs.size()));
+  }
+  if (!args.pictures.frames.empty() || args.pictures.heatmap || args.pictures.animation) {
+    throw BadInput(
+        "--forensics draws the states of forensics.bin: --frames, --heatmap and "
+        "--animation do not apply");
+  }
+  ForensicsPictureOptions options;
+  options.render = args.pictures.options(false).render;
+  options.count = args.count;
+  const Model model = build_model(scene_of(args));
+  const Forensics forensics = read_forensics(args.runs.front(), model);
+  check_output_dir(output_dir);
+  std::filesystem::create_directories(output_dir);
+  const std::filesystem::path png = draw_forensics(model, forensics, options, output_dir);
+  if (!flags.quiet) {
+    std::printf("drew %zu of the %zu states up to the failure (%s, step %lld) into %s\n",
+                forensics_picks(forensics.states.size(), options.count).size(),
+                forensics.states.size(), forensics.failure.rule.c_str(),
+                static_cast<long long>(forensics.failure.step), png.string().c_str());
+  }
+  return kDone;
+}
+
 int render(const RenderArguments& args, const GlobalFlags& flags) {
   const std::filesystem::path output_dir = args.output_dir.empty()
                                                ? std::filesystem::path(args.runs.front()) / "render"
                                                : std::filesystem::path(args.output_dir);
+  if (args.forensics) return render_forensics(args, output_dir, flags);
   PictureOptions picture_options = args.pictures.options(flags.progress());
   const SceneDef scene = scene_of(args);
   const Model model = build_model(scene);
@@ -74,6 +107,13 @@ Command add_render(CLI::App& app, GlobalFlags& flags) {
   cmd->add_option("--scene", args->scene, "Scene file (default: the one the first run names)");
   cmd->add_option("-o,--output", args->output_dir, "Output directory (default RUN_DIR/render)");
   args->pictures.add_to(cmd);
+  CLI::Option* forensics = cmd->add_flag(
+      "--forensics", args->forensics,
+      "Draw a failed run's last states before its failure side by side (forensics.png)");
+  cmd->add_option("--count", args->count, "With --forensics: how many states to draw")
+      ->check(CLI::Range(1, 64))
+      ->needs(forensics)
+      ->capture_default_str();
   cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar");
   return {cmd, [args, &flags] { return render(*args, flags); }};
 }

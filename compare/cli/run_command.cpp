@@ -39,10 +39,11 @@ int run(const RunArguments& args, const GlobalFlags& flags) {
         record.steps ? 1e6 * record.wall_seconds / record.steps : 0.0, last.energies.kinetic,
         last.figures.max_penetration, last.figures.max_strain, options.output_dir.string().c_str());
   }
+  for (const std::string& line : notice_lines(record)) {
+    std::fprintf(stderr, "clothcmp: %s\n", line.c_str());
+  }
   if (record.failure.failed) {
-    std::fprintf(stderr, "clothcmp: %s stopped at t = %.6f s (step %lld): vertex %d: %s\n",
-                 record.label.c_str(), record.failure.time, static_cast<long long>(record.steps),
-                 record.failure.vertex, record.failure.reason.c_str());
+    std::fprintf(stderr, "clothcmp: %s\n", failure_line(record).c_str());
     return kRunFailed;
   }
   return kDone;
