@@ -61,6 +61,9 @@ class BodySolver : public clothcmp::Solver {
   std::span<const Vec3> positions() const override { return positions_; }
   void velocities(std::span<Vec3> out) const override;
   const clothcmp::Failure& failure() const override { return failure_; }
+  // The deformable path in explicit mode is symplectic Euler on the same springs: it warns
+  // when its step is above their explicit bound, as mycloth's explicit integrators do.
+  std::vector<std::string> warnings() const override;
 
   virtual const btSoftBody& body() const = 0;
 

@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "compare/parallel.h"
 #include "compare/progress.h"
 #include "compare/solvers.h"
 #include "core/run_files.h"
@@ -48,28 +49,6 @@ std::vector<SampledRun> run_solvers(const std::vector<PreparedRun>& prepared, in
   for (const PreparedRun& run : prepared) total_frames += run.model->frame_count + 1;
 
   std::vector<SampledRun> runs(count);
-  std::atomic<std::int64_t> frames_done{0};
-  std::vector<std::exception_ptr> errors(count);
-  const auto run_one = [&](std::size_t k) {
-    try {
-      SampledRun& run = runs[k];
-      SimulateOptions options;
-      options.label = prepared[k].label();
-      options.observer = [&](std::int64_t, double, std::span<const Vec3> x,
-                             std::span<const Vec3> v) {
-        run.positions.emplace_back(x.begin(), x.end());
-        run.velocities.emplace_back(v.begin(), v.end());
-        frames_done.fetch_add(1, std::memory_order_relaxed);
-      };
-      run.model = prepared[k].model;
-      run.record = simulate(prepared[k].scene, *prepared[k].model, *built[k], options);
-      run.record.spec = to_text(prepared[k].spec);
-      built[k].reset();  // free Bullet's world as soon as it is done
-    } catch (...) {
-      errors[k] = std::current_exception();
-    }
-  };
-
   // Each run is one thread's work from start to end. The dearest runs are handed out
   // first, so that a long run does not start last (longest processing time first); the
   // order changes only when each run finishes, not what it computes.
@@ -83,29 +62,23 @@ std::vector<SampledRun> run_solvers(const std::vector<PreparedRun>& prepared, in
   }
   std::stable_sort(order.begin(), order.end(),
                    [&cost](std::size_t i, std::size_t j) { return cost[i] > cost[j]; });
-  std::atomic<std::size_t> next{0};
-  const auto worker = [&] {
-    for (std::size_t n = next++; n < count; n = next++) run_one(order[n]);
-  };
-  const int workers = std::clamp<int>(threads, 1, static_cast<int>(count));
-  std::vector<std::thread> pool;
-  for (int w = 0; w < workers; ++w) pool.emplace_back(worker);
 
-  ProgressBar bar("simulating", total_frames, progress);
-  std::atomic<bool> finished{false};
-  std::thread drawer([&] {
-    while (!finished.load()) {
-      bar.update(frames_done.load());
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
+  ProgressThread bar("simulating", total_frames, progress);
+  parallel_tasks(count, threads, [&](std::size_t n) {
+    const std::size_t k = order[n];
+    SampledRun& run = runs[k];
+    SimulateOptions options;
+    options.label = prepared[k].label();
+    options.observer = [&](std::int64_t, double, std::span<const Vec3> x, std::span<const Vec3> v) {
+      run.positions.emplace_back(x.begin(), x.end());
+      run.velocities.emplace_back(v.begin(), v.end());
+      bar.done().fetch_add(1, std::memory_order_relaxed);
+    };
+    run.model = prepared[k].model;
+    run.record = simulate(prepared[k].scene, *prepared[k].model, *built[k], options);
+    run.record.spec = to_text(prepared[k].spec);
+    built[k].reset();  // free Bullet's world as soon as it is done
   });
-  for (std::thread& t : pool) t.join();
-  finished = true;
-  drawer.join();
-  bar.finish();
-  for (const std::exception_ptr& error : errors) {
-    if (error) std::rethrow_exception(error);
-  }
   return runs;
 }
 

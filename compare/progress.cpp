@@ -47,4 +47,21 @@ void ProgressBar::finish() {
   finished_ = true;
 }
 
+ProgressThread::ProgressThread(std::string label, std::int64_t total, bool enabled)
+    : bar_(std::move(label), total, enabled) {
+  if (!enabled) return;  // nothing to draw: no thread
+  drawer_ = std::thread([this] {
+    while (!stop_.load()) {
+      bar_.update(done_.load());
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  });
+}
+
+ProgressThread::~ProgressThread() {
+  stop_ = true;
+  if (drawer_.joinable()) drawer_.join();
+  bar_.finish();
+}
+
 }  // namespace clothcmp

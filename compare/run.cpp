@@ -94,8 +94,9 @@ RunRecord simulate(const SceneDef& scene, const Model& model, Solver& solver,
       // Checks between frames are not timed as stepping either.
       if (check_every > 0 && run.steps % check_every == 0 && s + 1 < steps_per_frame) {
         stepping += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        if (!check(nullptr)) break;
+        const bool ok = check(nullptr);
         start = std::chrono::steady_clock::now();
+        if (!ok) break;
       }
     }
     stepping += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -59,6 +59,17 @@ void write_lead_up(const std::filesystem::path& dir, const SuiteCase& suite_case
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
 }
 
+// Each case's name and the wall time of its runs together, in the rows' order.
+std::vector<std::pair<std::string, double>> case_walls(const SuiteResult& result) {
+  std::vector<std::pair<std::string, double>> walls;
+  for (const SuiteRow& row : result.rows) {
+    if (walls.empty() || walls.back().first != row.case_name)
+      walls.emplace_back(row.case_name, 0.0);
+    walls.back().second += row.wall_seconds;
+  }
+  return walls;
+}
+
 }  // namespace
 
 std::vector<SuiteCase> load_suite_cases(const std::vector<std::string>& paths) {
@@ -122,11 +133,7 @@ SuiteRow suite_row(const SuiteCase& suite_case, const PreparedRun& run, const Ru
   std::vector<std::string> verdicts, details;
   const Failure& f = record.failure;
   if (f.failed) {
-    // A spring past twice its length is a model stretched beyond cloth, not always a
-    // numerical explosion (a soft cloth gets there slowly): named for what it is.
-    verdicts.push_back(f.rule == "solver"   ? "solver failed"
-                       : f.rule == "strain" ? "over-stretched"
-                                            : "blew up");
+    verdicts.push_back(f.rule == "solver" ? "solver failed" : "blew up");
     details.push_back("stopped by rule " + f.rule + " (" + where(f) + "): " + f.reason);
   }
   if (record.tunnelling.events > 0) {
@@ -135,7 +142,7 @@ SuiteRow suite_row(const SuiteCase& suite_case, const PreparedRun& run, const Ru
     details.push_back(
         format_text("%s at t = %.4g s: %s", e.collider.c_str(), e.time, e.how.c_str()));
   }
-  if (record.peak_strain > row.overstretch_strain && !(f.failed && f.rule == "strain")) {
+  if (record.peak_strain > row.overstretch_strain && !f.failed) {
     verdicts.push_back("over-stretched");
     details.push_back(format_text("strain %.3g at t = %.4g s (over-stretched above %.3g)",
                                   record.peak_strain, record.peak_strain_time,
@@ -169,6 +176,7 @@ SuiteResult run_suite(const std::vector<SuiteCase>& cases, const std::vector<Run
       tasks.push_back({c, std::move(run), cost});
     }
   }
+  if (!options.output_dir.empty()) std::filesystem::create_directories(options.output_dir);
   // Dearest first (longest processing time), so a long case does not start last.
   std::vector<std::size_t> order(tasks.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
@@ -178,16 +186,8 @@ SuiteResult run_suite(const std::vector<SuiteCase>& cases, const std::vector<Run
   SuiteResult result;
   result.threads = std::max(1, options.threads);
   result.rows.resize(tasks.size());
-  std::atomic<std::int64_t> done{0};
-  ProgressBar bar("stability", static_cast<std::int64_t>(tasks.size()), options.progress);
-  std::atomic<bool> finished{false};
-  std::thread drawer([&] {
-    while (!finished.load()) {
-      bar.update(done.load());
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-  });
-  try {
+  {
+    ProgressThread progress("stability", static_cast<std::int64_t>(tasks.size()), options.progress);
     parallel_tasks(order.size(), result.threads, [&](std::size_t n) {
       const Task& task = tasks[order[n]];
       const SuiteCase& suite_case = cases[task.case_index];
@@ -207,16 +207,9 @@ SuiteResult run_suite(const std::vector<SuiteCase>& cases, const std::vector<Run
         row.forensics = dir.string();
       }
       result.rows[order[n]] = std::move(row);
-      ++done;
+      ++progress.done();
     });
-  } catch (...) {
-    finished = true;
-    drawer.join();
-    throw;
   }
-  finished = true;
-  drawer.join();
-  bar.finish();
   result.wall_seconds = seconds_since(suite_start);
   return result;
 }
@@ -319,7 +312,14 @@ nlohmann::json suite_json(const SuiteResult& result) {
                     {"forensics", row.forensics.empty() ? nlohmann::json(nullptr)
                                                         : nlohmann::json(row.forensics)}});
   }
-  return {{"rows", rows}, {"wall_seconds", result.wall_seconds}, {"threads", result.threads}};
+  nlohmann::json cases = nlohmann::json::array();
+  for (const auto& [name, wall] : case_walls(result)) {
+    cases.push_back({{"case", name}, {"wall_seconds", wall}});
+  }
+  return {{"rows", rows},
+          {"cases", cases},
+          {"wall_seconds", result.wall_seconds},
+          {"threads", result.threads}};
 }
 
 std::string suite_html(const SuiteResult& result) {
@@ -335,11 +335,15 @@ std::string suite_html(const SuiteResult& result) {
       html_escape(format_text("%zu runs in %.1f s wall on %d threads.", result.rows.size(),
                               result.wall_seconds, result.threads)) +
       "</p>\n";
+  const std::vector<std::pair<std::string, double>> walls = case_walls(result);
+  std::size_t case_index = 0;
   std::string previous;
   for (const SuiteRow& row : result.rows) {
     if (row.case_name != previous) {
       if (!previous.empty()) html += "</table>\n";
+      const double wall = walls[case_index++].second;
       html += "<h2>" + html_escape(row.case_name) + "</h2>\n<p>" + html_escape(row.comment) +
+              html_escape(format_text(" Its runs took %.1f s of wall time together.", wall)) +
               "</p>\n<table class=\"data\"><tr><th>run</th><th>verdict</th><th>also</th>"
               "<th>rule / what was seen</th><th>peak strain</th><th>reached</th><th>wall s</th>"
               "</tr>\n";

@@ -34,8 +34,8 @@ struct SuiteRow {
   std::string label;
   std::string solver;
   std::string spec;
-  // stable, blew up, solver failed, tunnelled, over-stretched (by the report bound, or
-  // stopped by the strain rule), not at rest: the first that applies, in that order.
+  // blew up (a rule stopped it), solver failed, tunnelled, over-stretched (above the
+  // report bound), not at rest, stable: the first that applies, in that order.
   std::string verdict;
   std::vector<std::string> flags;  // every one that applies after the first
   std::string detail;              // one line: the rule and where, or what was seen
@@ -53,7 +53,7 @@ struct SuiteRow {
 
 struct SuiteResult {
   std::vector<SuiteRow> rows;  // by case, then by run, in the order given
-  double wall_seconds = 0.0;   // the whole suite
+  double wall_seconds = 0.0;   // the whole suite (each case's: the sum of its rows')
   int threads = 1;
 };
 

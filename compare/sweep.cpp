@@ -953,16 +953,9 @@ std::vector<RunOutcome> run_sweep(const SceneDef&, const SweepGrid& grid, int re
         grid.runs[r].steps == grid.families[grid.runs[r].family].reference_steps;
     total += (grid.prepared[r].model->frame_count + 1) * (is_reference ? 1 : repeats);
   }
-  std::atomic<std::int64_t> frames_done{0};
-  ProgressBar bar("sweep", total, progress);
-  std::atomic<bool> finished{false};
-  std::thread drawer([&] {
-    while (!finished.load()) {
-      bar.update(frames_done.load());
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-  });
-  try {
+  {
+    ProgressThread bar("sweep", total, progress);
+    std::atomic<std::int64_t>& frames_done = bar.done();
     // References first (every frame kept), then every other run against its reference.
     parallel_tasks(first.size(), threads, [&](std::size_t k) {
       const std::size_t r = first[k];
@@ -988,14 +981,7 @@ std::vector<RunOutcome> run_sweep(const SceneDef&, const SweepGrid& grid, int re
         outcomes[r].wall_seconds.push_back(timed[k].wall_seconds.front());
       }
     }
-  } catch (...) {
-    finished = true;
-    drawer.join();
-    throw;
   }
-  finished = true;
-  drawer.join();
-  bar.finish();
   return outcomes;
 }
 

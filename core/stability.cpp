@@ -107,6 +107,17 @@ void StabilityMonitor::start(std::span<const Vec3> positions, std::span<const Ve
   tunnelling_ = {};  // the initial state is where the scene put the cloth, not an event
 }
 
+void StabilityMonitor::note_tunnelling(TunnelEvent event, double time, std::int64_t step,
+                                       std::string collider) {
+  event.time = time;
+  event.step = step;
+  event.collider = std::move(collider);
+  ++tunnelling_.events;
+  const bool seen = std::any_of(tunnelling_.first.begin(), tunnelling_.first.end(),
+                                [&](const TunnelEvent& e) { return e.collider == event.collider; });
+  if (!seen) tunnelling_.first.push_back(std::move(event));
+}
+
 void StabilityMonitor::check_tunnelling(double time, std::int64_t step, std::span<const Vec3> x) {
   const bool first_check = step == 0;
   for (std::size_t s = 0; s < model_.spheres.size(); ++s) {
@@ -155,16 +166,7 @@ void StabilityMonitor::check_tunnelling(double time, std::int64_t step, std::spa
       }
       before = now;
     }
-    if (event.triangle >= 0) {
-      event.time = time;
-      event.step = step;
-      event.collider = "sphere " + std::to_string(s);
-      ++tunnelling_.events;
-      const bool seen =
-          std::any_of(tunnelling_.first.begin(), tunnelling_.first.end(),
-                      [&](const TunnelEvent& e) { return e.collider == event.collider; });
-      if (!seen) tunnelling_.first.push_back(event);
-    }
+    if (event.triangle >= 0) note_tunnelling(event, time, step, "sphere " + std::to_string(s));
   }
   for (std::size_t p = 0; p < model_.planes.size(); ++p) {
     const PlaneDef& plane = model_.planes[p];
@@ -185,16 +187,7 @@ void StabilityMonitor::check_tunnelling(double time, std::int64_t step, std::spa
       }
       before = distance;
     }
-    if (event.vertex >= 0) {
-      event.time = time;
-      event.step = step;
-      event.collider = "plane " + std::to_string(p);
-      ++tunnelling_.events;
-      const bool seen =
-          std::any_of(tunnelling_.first.begin(), tunnelling_.first.end(),
-                      [&](const TunnelEvent& e) { return e.collider == event.collider; });
-      if (!seen) tunnelling_.first.push_back(event);
-    }
+    if (event.vertex >= 0) note_tunnelling(event, time, step, "plane " + std::to_string(p));
   }
 }
 

@@ -99,6 +99,8 @@ class StabilityMonitor {
     bool over = false;  // the centre projects into the triangle
   };
   void check_tunnelling(double time, std::int64_t step, std::span<const Vec3> positions);
+  // Counts an event and keeps it when it is its collider's first.
+  void note_tunnelling(TunnelEvent event, double time, std::int64_t step, std::string collider);
 
   const Model& model_;
   StabilityDef def_;

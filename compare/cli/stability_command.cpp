@@ -26,6 +26,7 @@ struct StabilityArguments {
   bool max_step = false;
   std::vector<double> ks;
   double tolerance = 0.02;
+  bool tolerance_given = false;
 };
 
 constexpr const char* kDefaultScenes = "scenes/hard";
@@ -108,12 +109,14 @@ int stability(const StabilityArguments& args, const GlobalFlags& flags) {
                                                : std::filesystem::path(args.output_dir);
   check_output_dir(output_dir);
   if (args.max_step) return max_step(args, cases, output_dir, flags);
+  if (!args.ks.empty()) throw BadInput("--ks: only with --max-step (the ladder it bisects at)");
+  if (args.tolerance_given) throw BadInput("--tolerance: only with --max-step");
 
   SuiteOptions options;
   options.threads = thread_count(args.threads);
   options.progress = flags.progress();
-  options.output_dir = output_dir;
-  std::filesystem::create_directories(output_dir);
+  options.output_dir = std::filesystem::absolute(output_dir);  // printed in render hints
+  // run_suite checks every run before it creates the directory.
   const SuiteResult result = run_suite(cases, suite_runs(args), options);
   write_file_atomically(output_dir / "stability.csv", suite_csv(result));
   write_file_atomically(output_dir / "stability.json", suite_json(result).dump(2) + "\n");
@@ -147,11 +150,15 @@ Command add_stability(CLI::App& app, GlobalFlags& flags) {
                   "With --max-step: a ladder of ks (N/m), each case searched at each, for "
                   "the plot of max stable step against ks")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1e-6, 1e12));
   cmd->add_option("--tolerance", args->tolerance,
                   "With --max-step: stop bisecting when unstable/stable <= 1 + this")
       ->check(CLI::Range(1e-4, 1.0));
-  return {cmd, [args, &flags] { return stability(*args, flags); }};
+  cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar or table");
+  return {cmd, [args, cmd, &flags] {
+            args->tolerance_given = cmd->count("--tolerance") > 0;
+            return stability(*args, flags);
+          }};
 }
 
 }  // namespace clothcmp::cli
