@@ -82,6 +82,70 @@ std::vector<SampledRun> run_solvers(const std::vector<PreparedRun>& prepared, in
   return runs;
 }
 
+namespace {
+
+// summary.json's "status" and "failure" (failure_json in compare/run.cpp) of a saved run.
+// The file is untrusted: a missing or mis-typed field is bad input naming the field.
+Failure saved_failure(const nlohmann::json& summary, const std::string& file, int vertices) {
+  const auto refuse = [&](const std::string& field, const std::string& expected,
+                          const nlohmann::json* got) {
+    return BadInput(file + ": /" + field + ": expected " + expected + ", got " +
+                    (got ? got->dump() : std::string("nothing")));
+  };
+  const auto status = summary.find("status");
+  if (status == summary.end() || !status->is_string() || (*status != "ok" && *status != "failed")) {
+    throw refuse("status", "\"ok\" or \"failed\"", status == summary.end() ? nullptr : &*status);
+  }
+  const auto found = summary.find("failure");
+  const nlohmann::json* failure = found == summary.end() ? nullptr : &*found;
+  Failure f;
+  if (*status == "ok") {
+    if (failure && !failure->is_null())
+      throw refuse("failure", "null for a run that is ok", failure);
+    return f;
+  }
+  if (!failure || !failure->is_object()) {
+    throw refuse("failure", "an object for a run that failed", failure);
+  }
+  const auto field = [&](const char* key, bool (nlohmann::json::*is)() const, bool nullable,
+                         const char* expected) -> const nlohmann::json& {
+    const auto it = failure->find(key);
+    if (it == failure->end() || !(((*it).*is)() || (nullable && it->is_null()))) {
+      throw refuse(std::string("failure/") + key, expected, it == failure->end() ? nullptr : &*it);
+    }
+    return *it;
+  };
+  f.failed = true;
+  f.time = field("time", &nlohmann::json::is_number, false, "a number (s)").get<double>();
+  f.step =
+      field("step", &nlohmann::json::is_number_integer, false, "an integer").get<std::int64_t>();
+  const nlohmann::json& vertex =
+      field("vertex", &nlohmann::json::is_number_integer, false, "a vertex index or -1");
+  if (vertex.get<std::int64_t>() < -1 || vertex.get<std::int64_t>() >= vertices) {
+    throw refuse("failure/vertex", "a vertex index below " + std::to_string(vertices) + ", or -1",
+                 &vertex);
+  }
+  f.vertex = vertex.get<int>();
+  f.rule = field("rule", &nlohmann::json::is_string, false, "a string").get<std::string>();
+  f.reason = field("reason", &nlohmann::json::is_string, false, "a string").get<std::string>();
+  // NaN and infinities are written as null.
+  const nlohmann::json& value = field("value", &nlohmann::json::is_number, true, "a number");
+  const nlohmann::json& bound = field("bound", &nlohmann::json::is_number, true, "a number");
+  f.value = value.is_null() ? NAN : value.get<double>();
+  f.bound = bound.is_null() ? NAN : bound.get<double>();
+  return f;
+}
+
+// The first vertex of `x` with a non-finite coordinate, or -1.
+int first_non_finite(const std::vector<Vec3>& x) {
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (!x[i].allFinite()) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+}  // namespace
+
 SampledRun load_run(const std::filesystem::path& run_dir, const Model& model) {
   const std::filesystem::path summary_path = run_dir / "summary.json";
   std::ifstream summary_file(summary_path);
@@ -91,7 +155,8 @@ SampledRun load_run(const std::filesystem::path& run_dir, const Model& model) {
     throw BadInput(summary_path.string() + ": expected a clothcmp run summary");
   }
   SampledRun run;
-  try {  // a mis-typed field of this untrusted file is bad input, named with the file
+  double dt = 0.0;  // the run's step, s, when its settings say it; 0 if not
+  try {             // a mis-typed field of this untrusted file is bad input, named with the file
     run.record.solver = summary.value("solver", std::string());
     run.record.label = summary.value("label", run.record.solver);
     run.record.spec = summary.value("spec", run.record.solver);
@@ -99,17 +164,49 @@ SampledRun load_run(const std::filesystem::path& run_dir, const Model& model) {
     run.record.counters = summary.value("counters", nlohmann::json::object());
     run.record.wall_seconds = summary.value("wall_seconds", 0.0);
     run.record.steps = summary.value("steps", std::int64_t{0});
+    if (run.record.settings.is_object()) {
+      const auto step = run.record.settings.find("dt");
+      if (step != run.record.settings.end() && step->is_number()) dt = step->get<double>();
+    }
   } catch (const nlohmann::json::exception& error) {
     throw BadInput(summary_path.string() + ": expected a clothcmp run summary: " + error.what());
   }
-  const std::vector<StoredFrame> frames = read_states(run_dir / "states.bin");
+  run.record.failure = saved_failure(summary, summary_path.string(), model.vertex_count());
+
+  const std::filesystem::path states_path = run_dir / "states.bin";
+  const std::vector<StoredFrame> frames = read_states(states_path);
+  if (frames.empty()) {
+    throw BadInput(states_path.string() +
+                   ": no frames (its header says 0); expected at least the initial state");
+  }
   for (std::size_t k = 0; k < frames.size(); ++k) {
     const StoredFrame& frame = frames[k];
     if (frame.frame != static_cast<std::int64_t>(k) || frame.velocities.empty() ||
         frame.positions.size() != static_cast<std::size_t>(model.vertex_count())) {
-      throw BadInput((run_dir / "states.bin").string() +
-                     ": expected every frame from 0 with velocities, for " +
+      throw BadInput(states_path.string() + ": expected every frame from 0 with velocities, for " +
                      std::to_string(model.vertex_count()) + " vertices (run it with --frames all)");
+    }
+    // A non-finite state is where the run failed, whatever its summary says: it stops
+    // there, as simulate() stops a run at the frame that broke a rule.
+    const int position = first_non_finite(frame.positions);
+    const int vertex = position >= 0 ? position : first_non_finite(frame.velocities);
+    if (vertex >= 0) {
+      const std::string what = position >= 0 ? "position" : "velocity";
+      if (k == 0) {
+        throw BadInput(states_path.string() + ": frame 0 (the initial state) has a non-finite " +
+                       what + " at vertex " + std::to_string(vertex));
+      }
+      Failure& f = run.record.failure;
+      if (!f.failed || !(f.time <= frame.time)) {
+        f = Failure::at(frame.time, vertex,
+                        "non-finite " + what + " at vertex " + std::to_string(vertex) +
+                            " in frame " + std::to_string(k) + " of " + states_path.string(),
+                        "non_finite");
+        f.step = dt > 0.0 && std::isfinite(dt) && std::isfinite(frame.time)
+                     ? std::llround(frame.time / dt)
+                     : -1;
+      }
+      break;
     }
     run.record.samples.push_back({frame.frame, frame.time,
                                   energies(model, frame.positions, frame.velocities),
@@ -140,32 +237,26 @@ std::vector<PairSeries> compare_runs(const Model& model, const std::vector<Sampl
   const auto finite = [](const std::vector<Vec3>& x) {
     return std::all_of(x.begin(), x.end(), [](const Vec3& p) { return p.allFinite(); });
   };
-  std::atomic<std::size_t> next{0};
-  const auto worker = [&] {
-    for (std::size_t k = next++; k < runs[0].positions.size(); k = next++) {
-      const StateView a{runs[0].positions[k], runs[0].velocities[k]};
-      const bool a_finite = finite(runs[0].positions[k]);
-      const std::unique_ptr<SurfaceIndex> surface_a =
-          a_finite ? std::make_unique<SurfaceIndex>(model, a.positions) : nullptr;
-      for (std::size_t r = 1; r < runs.size(); ++r) {
-        if (k >= pairs[r - 1].metrics.size()) continue;
-        const StateView b{runs[r].positions[k], runs[r].velocities[k]};
-        // A run with its own springs or masses (a scene override) is measured with them.
-        const Model* model_b =
-            runs[r].model && runs[r].model.get() != &model ? runs[r].model.get() : nullptr;
-        if (surface_a && finite(runs[r].positions[k])) {
-          const SurfaceIndex surface_b(model, b.positions);
-          pairs[r - 1].metrics[k] = pair_metrics(model, a, *surface_a, b, surface_b, model_b);
-        } else {
-          pairs[r - 1].metrics[k] = pair_metrics(model, a, b, model_b);  // NaN surface figures
-        }
+  // Each frame is one task; frames are independent, so the figures do not depend on threads.
+  parallel_tasks(runs[0].positions.size(), threads, [&](std::size_t k) {
+    const StateView a{runs[0].positions[k], runs[0].velocities[k]};
+    const bool a_finite = finite(runs[0].positions[k]);
+    const std::unique_ptr<SurfaceIndex> surface_a =
+        a_finite ? std::make_unique<SurfaceIndex>(model, a.positions) : nullptr;
+    for (std::size_t r = 1; r < runs.size(); ++r) {
+      if (k >= pairs[r - 1].metrics.size()) continue;
+      const StateView b{runs[r].positions[k], runs[r].velocities[k]};
+      // A run with its own springs or masses (a scene override) is measured with them.
+      const Model* model_b =
+          runs[r].model && runs[r].model.get() != &model ? runs[r].model.get() : nullptr;
+      if (surface_a && finite(runs[r].positions[k])) {
+        const SurfaceIndex surface_b(model, b.positions);
+        pairs[r - 1].metrics[k] = pair_metrics(model, a, *surface_a, b, surface_b, model_b);
+      } else {
+        pairs[r - 1].metrics[k] = pair_metrics(model, a, b, model_b);  // NaN surface figures
       }
     }
-  };
-  std::vector<std::thread> pool;
-  for (int w = 1; w < std::max(threads, 1); ++w) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
+  });
   return pairs;
 }
 
@@ -294,6 +385,10 @@ std::string summary_table(const std::vector<SampledRun>& runs,
   for (const SampledRun& run : runs) {
     text += format_text("%-*s %8s %10.2f", width, run.record.label.c_str(),
                         run.record.failure.failed ? "failed" : "ok", run.record.wall_seconds);
+    if (run.record.samples.empty()) {  // no frame to show (every run has frame 0 today)
+      text += '\n';
+      continue;
+    }
     const FrameSample& last = run.record.samples.back();
     const RunFrame frame{last.energies, run.record.samples.front().energies.total(), &last.figures,
                          nullptr};

@@ -1,14 +1,26 @@
 #include "compare/pictures.h"
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <fstream>
 #include <iostream>
 #include <stdexcept>
 
 #include "compare/progress.h"
 #include "core/metrics.h"
 #include "core/run_files.h"
+#include "core/text.h"
+
+extern char** environ;
 
 namespace clothcmp {
 
@@ -23,8 +35,27 @@ std::size_t common_frames(const std::vector<SampledRun>& runs) {
 
 }  // namespace
 
+void check_picture_frames(std::int64_t last, const std::vector<std::int64_t>& chosen,
+                          const std::string& source) {
+  for (std::int64_t f : chosen) {
+    if (f < 0 || f > last) {
+      throw BadInput(source + ": frame " + std::to_string(f) + " is not a frame of the runs" +
+                     (last < 0 ? std::string(", which have no frames")
+                               : "; expected a frame in [0, " + std::to_string(last) + "]"));
+    }
+  }
+}
+
+void check_picture_frames(const std::vector<SampledRun>& runs,
+                          const std::vector<std::int64_t>& chosen, const std::string& source) {
+  std::size_t longest = 0;
+  for (const SampledRun& run : runs) longest = std::max(longest, run.positions.size());
+  check_picture_frames(static_cast<std::int64_t>(longest) - 1, chosen, source);
+}
+
 std::vector<std::int64_t> picture_frames(const std::vector<SampledRun>& runs,
                                          const std::vector<std::int64_t>& chosen) {
+  check_picture_frames(runs, chosen, "--frames");
   const std::size_t reached = common_frames(runs);
   if (reached == 0) return {};
   const auto last = static_cast<std::int64_t>(reached - 1);
@@ -79,14 +110,80 @@ render::Camera common_camera(const Model& model, const std::vector<SampledRun>& 
   return render::camera_for(box, static_cast<double>(options.panel_width) / options.panel_height);
 }
 
-bool ffmpeg_available() { return std::system("command -v ffmpeg >/dev/null 2>&1") == 0; }
+// The program `name` on PATH, or empty when there is none.
+std::filesystem::path find_program(const std::string& name) {
+  const char* path = std::getenv("PATH");
+  const std::string dirs = path != nullptr ? path : "/usr/local/bin:/usr/bin:/bin";
+  std::size_t begin = 0;
+  while (begin <= dirs.size()) {
+    const std::size_t end = std::min(dirs.find(':', begin), dirs.size());
+    const std::string dir = dirs.substr(begin, end - begin);
+    const std::filesystem::path candidate = std::filesystem::path(dir.empty() ? "." : dir) / name;
+    struct stat info {};
+    if (stat(candidate.c_str(), &info) == 0 && S_ISREG(info.st_mode) &&
+        access(candidate.c_str(), X_OK) == 0) {
+      return candidate;
+    }
+    begin = end + 1;
+  }
+  return {};
+}
+
+// Runs `program` with `arguments` (no shell), standard input from /dev/null and its
+// standard output and error into `log`; waits for it. Returns "" when it exited with
+// status 0, else what went wrong.
+std::string run_program(const std::filesystem::path& program,
+                        const std::vector<std::string>& arguments,
+                        const std::filesystem::path& log) {
+  std::vector<std::string> args = {program.string()};
+  args.insert(args.end(), arguments.begin(), arguments.end());
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  pid_t pid = 0;
+  const int spawned = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) return "could not start " + program.string() + ": " + std::strerror(spawned);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR)
+      return "could not wait for " + program.string() + ": " + std::strerror(errno);
+  }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return "";
+  std::string why = WIFEXITED(status)     ? "exit status " + std::to_string(WEXITSTATUS(status))
+                    : WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
+                                          : "stopped abnormally";
+  // The program's last line of output says why.
+  std::ifstream in(log);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (!line.empty()) last = line;
+  }
+  return why + (last.empty() ? "" : ": " + last);
+}
+
+// `path` for an ffmpeg image-sequence pattern: a literal '%' is written "%%".
+std::string escape_percent(const std::string& path) {
+  std::string out;
+  for (char c : path) {
+    if (c == '%') out += '%';
+    out += c;
+  }
+  return out;
+}
 
 void write_animation(render::Renderer& renderer, const Model& model,
                      const std::vector<SampledRun>& runs, const PictureOptions& options,
                      const render::Camera& camera, const std::filesystem::path& dir) {
   namespace fs = std::filesystem;
   const std::size_t reached = common_frames(runs);
-  const bool encode = ffmpeg_available();
+  const fs::path ffmpeg = find_program("ffmpeg");
+  const bool encode = !ffmpeg.empty();
   const fs::path frames_dir = encode ? dir / ".animation-frames.tmp" : dir / "animation";
   fs::create_directories(frames_dir);
   ProgressBar bar("animation", static_cast<std::int64_t>(reached), options.progress);
@@ -107,19 +204,29 @@ void write_animation(render::Renderer& renderer, const Model& model,
       1.0 / (runs.front().record.samples.size() > 1
                  ? runs.front().record.samples[1].time - runs.front().record.samples[0].time
                  : 1.0 / 30.0);
-  const fs::path temporary = dir / "animation.tmp.mp4";
+  // Absolute paths, so that no path is read as an option ("-x") or a protocol ("a:b").
+  const fs::path temporary = fs::absolute(dir / "animation.tmp.mp4");
+  const fs::path log = dir / ".ffmpeg.log.tmp";
   // yuv420p needs even sizes; the pad keeps any panel size playable everywhere.
-  const std::string command =
-      "ffmpeg -loglevel error -y -framerate " + std::to_string(static_cast<int>(fps + 0.5)) +
-      " -i '" + (frames_dir / "frame_%04d.png").string() +
-      "' -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -c:v libx264 -pix_fmt yuv420p -bitexact '" +
-      temporary.string() + "'";
-  const int status = std::system(command.c_str());
-  fs::remove_all(frames_dir);
-  if (status != 0) {
+  const std::string failure =
+      run_program(ffmpeg,
+                  {"-nostdin", "-loglevel", "error", "-y", "-framerate",
+                   std::to_string(static_cast<int>(fps + 0.5)), "-i",
+                   escape_percent(fs::absolute(frames_dir).string()) + "/frame_%04d.png", "-vf",
+                   "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-pix_fmt", "yuv420p",
+                   "-bitexact", temporary.string()},
+                  log);
+  fs::remove(log);
+  if (!failure.empty()) {
+    // The frames stay, where they go without ffmpeg.
     fs::remove(temporary);
-    throw std::runtime_error("ffmpeg failed to encode the animation (" + command + ")");
+    const fs::path kept = dir / "animation";
+    fs::remove_all(kept);
+    fs::rename(frames_dir, kept);
+    throw std::runtime_error("ffmpeg failed to encode the animation (" + failure +
+                             "); its frames are in " + kept.string());
   }
+  fs::remove_all(frames_dir);
   fs::rename(temporary, dir / "animation.mp4");
 }
 

@@ -21,7 +21,18 @@ struct PictureOptions {
   bool progress = false;
 };
 
-// The frames drawn: the chosen ones that every run reached, or first, middle and last.
+// Throws BadInput naming `source` (the flag or field that chose the frames) and the
+// allowed range [0, last] unless every chosen frame is in it. The second form takes `last`
+// from the runs: the last frame of the longest; the first is for runs not yet simulated
+// (last: the model's frame_count).
+void check_picture_frames(std::int64_t last, const std::vector<std::int64_t>& chosen,
+                          const std::string& source);
+void check_picture_frames(const std::vector<SampledRun>& runs,
+                          const std::vector<std::int64_t>& chosen, const std::string& source);
+
+// The frames drawn: the chosen ones, or first, middle and last. A chosen frame past the
+// end of a run that stopped early is drawn at the last frame every run reached; one that
+// no run has throws BadInput (check_picture_frames).
 std::vector<std::int64_t> picture_frames(const std::vector<SampledRun>& runs,
                                          const std::vector<std::int64_t>& chosen);
 

@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cstring>
 #include <stdexcept>
+#include <system_error>
 
 #include "core/text.h"
 
@@ -111,9 +112,26 @@ std::vector<StoredFrame> read_states(const std::filesystem::path& path) {
     throw BadInput(name + ": truncated header");
   }
   const bool with_velocities = (flags & 1u) != 0;
-  const std::uintmax_t record = 16 + std::uintmax_t{n} * 24 * (with_velocities ? 2 : 1);
-  if (std::filesystem::file_size(path) != 24 + record * m) {
-    throw BadInput(name + ": size does not match its header");
+  // The header is untrusted: its sizes are checked against the file's, without overflow,
+  // before anything is allocated.
+  std::error_code error;
+  const std::uintmax_t actual = std::filesystem::file_size(path, error);
+  if (error) throw BadInput(name + ": cannot read its size: " + error.message());
+  const std::uint64_t record = 16 + std::uint64_t{n} * 24 * (with_velocities ? 2 : 1);
+  std::uint64_t records = 0, expected = 0;
+  if (__builtin_mul_overflow(record, std::uint64_t{m}, &records) ||
+      __builtin_add_overflow(records, std::uint64_t{24}, &expected)) {
+    throw BadInput(
+        name + ": header declares " + std::to_string(m) + " frames of " + std::to_string(n) +
+        " vertices, more bytes than any file holds (file: " + std::to_string(actual) + " bytes)");
+  }
+  if (actual != expected) {
+    const std::string declared = "its header declares " + std::to_string(m) + " frames of " +
+                                 std::to_string(n) + " vertices" +
+                                 (with_velocities ? " with velocities" : "") + ", " +
+                                 std::to_string(expected) + " bytes";
+    throw BadInput(name + (actual < expected ? ": truncated: " : ": extra bytes: ") +
+                   std::to_string(actual) + " bytes, but " + declared);
   }
   std::vector<StoredFrame> frames(m);
   for (StoredFrame& frame : frames) {

@@ -70,7 +70,9 @@ class StatesWriter {
   std::uint32_t frames_ = 0;
 };
 
-// Reads a whole states.bin; throws std::runtime_error naming the file on any defect.
+// Reads a whole states.bin; throws BadInput (a std::runtime_error) naming the file and
+// what was wrong on any defect: bad magic or version, a header whose sizes do not match
+// the file's (checked before anything is allocated), a truncated file or extra bytes.
 std::vector<StoredFrame> read_states(const std::filesystem::path& path);
 
 // Wavefront OBJ of the mesh in the given positions (vertices then triangles).

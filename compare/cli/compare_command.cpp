@@ -2,12 +2,12 @@
 // scene side by side, the first the one the others are compared with.
 #include <cstdio>
 #include <memory>
-#include <thread>
 
 #include "compare/cli/command.h"
 #include "compare/cli/picture_flags.h"
 #include "compare/compare.h"
 #include "compare/matched.h"
+#include "compare/parallel.h"
 #include "compare/refinement.h"
 #include "compare/report.h"
 #include "compare/warnings.h"
@@ -35,11 +35,13 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
   const std::filesystem::path output_dir = args.output_dir.empty()
                                                ? default_output_dir(args.scene, "compare")
                                                : std::filesystem::path(args.output_dir);
-  const int threads =
-      args.threads > 0 ? args.threads : static_cast<int>(std::thread::hardware_concurrency());
+  const int threads = worker_threads(args.threads);
   PictureOptions picture_options = args.pictures.options(progress);
   const SceneDef scene = load_scene(args.scene);
   if (picture_options.frames.empty()) picture_options.frames = scene.compare.picture_frames;
+  // Who chose the frames drawn, for the message when one is not a frame of the runs.
+  const std::string frames_source =
+      args.pictures.frames.empty() ? "the scene's compare.frames" : "--frames";
   check_output_dir(output_dir);
 
   std::vector<SampledRun> runs;
@@ -71,6 +73,9 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
     }
     check_comparable(prepared);
     model = prepared.front().model;
+    if (!args.pictures.no_pictures) {
+      check_picture_frames(model->frame_count, picture_options.frames, frames_source);
+    }
     const RefinementPlan plan = plan_refinement(std::move(prepared), levels);
     std::vector<SampledRun> all = run_solvers(plan.runs, threads, progress);
     refinement = measure_refinement(plan, all, threads);
@@ -89,6 +94,9 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
     if (args.runs.size() < 2) throw BadInput("--runs: expected at least two run directories");
     model = std::make_shared<const Model>(build_model(scene));
     for (const std::string& dir : args.runs) runs.push_back(load_run(dir, *model));
+    if (!args.pictures.no_pictures) {
+      check_picture_frames(runs, picture_options.frames, frames_source);
+    }
   }
 
   const std::vector<PairSeries> pairs = compare_runs(*model, runs, threads);
@@ -151,7 +159,7 @@ Command add_compare(CLI::App& app, GlobalFlags& flags) {
   cmd->add_option("--runs", args->runs,
                   "Compare run directories written by `clothcmp run` instead of simulating")
       ->delimiter(',');
-  cmd->add_option("--threads", args->threads, "Runs at once (default: one per core)")
+  cmd->add_option("--threads", args->threads, "Runs at once (default and at most: one per core)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--refine", args->refine,
                   "Error bars: rerun each run with its step halved, quartered... N times "

@@ -89,6 +89,8 @@ int render(const RenderArguments& args, const GlobalFlags& flags) {
   if (picture_options.frames.empty()) picture_options.frames = scene.compare.picture_frames;
   std::vector<SampledRun> runs;
   for (const std::string& dir : args.runs) runs.push_back(load_run(dir, model));
+  check_picture_frames(runs, picture_options.frames,
+                       args.pictures.frames.empty() ? "the scene's compare.frames" : "--frames");
   check_output_dir(output_dir);
   std::filesystem::create_directories(output_dir);
   const std::vector<ReportImage> images = draw_pictures(model, runs, picture_options, output_dir);

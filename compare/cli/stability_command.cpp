@@ -5,11 +5,11 @@
 #include <algorithm>
 #include <cstdio>
 #include <memory>
-#include <thread>
 
 #include "compare/cli/command.h"
 #include "compare/max_step.h"
 #include "compare/max_step_plot.h"
+#include "compare/parallel.h"
 #include "compare/report.h"
 #include "compare/stability_suite.h"
 #include "compare/work_precision_plot.h"
@@ -42,11 +42,6 @@ std::vector<RunSpec> suite_runs(const StabilityArguments& args) {
   return runs;
 }
 
-int thread_count(int requested) {
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  return requested > 0 ? std::min(requested, 4 * cores) : cores;
-}
-
 std::string max_step_html(const std::vector<MaxStepStudy>& studies) {
   std::string html =
       "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
@@ -75,7 +70,7 @@ int max_step(const StabilityArguments& args, const std::vector<SuiteCase>& cases
   }
   settings.ks = args.ks;
   settings.search.relative_tolerance = args.tolerance;
-  settings.threads = thread_count(args.threads);
+  settings.threads = worker_threads(args.threads);
   std::vector<MaxStepStudy> studies;
   std::string csv;
   nlohmann::json json = nlohmann::json::array();
@@ -113,7 +108,7 @@ int stability(const StabilityArguments& args, const GlobalFlags& flags) {
   if (args.tolerance_given) throw BadInput("--tolerance: only with --max-step");
 
   SuiteOptions options;
-  options.threads = thread_count(args.threads);
+  options.threads = worker_threads(args.threads);
   options.progress = flags.progress();
   options.output_dir = std::filesystem::absolute(output_dir);  // printed in render hints
   // run_suite checks every run before it creates the directory.
@@ -141,7 +136,7 @@ Command add_stability(CLI::App& app, GlobalFlags& flags) {
                   "Runs, comma-separated: SOLVER[:KEY=VALUE]... (default: mycloth's four "
                   "integrators, implicit_euler at one step per frame, both Bullet paths)");
   cmd->add_option("-o,--output", args->output_dir, "Output directory (default out/stability)");
-  cmd->add_option("--threads", args->threads, "Runs at once (default: the cores)")
+  cmd->add_option("--threads", args->threads, "Runs at once (default and at most: one per core)")
       ->check(CLI::Range(1, 1024));
   cmd->add_flag("--max-step", args->max_step,
                 "Instead: the largest stable step of each run on each case, by bisection, "

@@ -3,9 +3,9 @@
 // sweep.csv, sweep.json, sweep.html and sweep.png and prints a verdict.
 #include <cstdio>
 #include <memory>
-#include <thread>
 
 #include "compare/cli/command.h"
+#include "compare/parallel.h"
 #include "compare/render.h"
 #include "compare/sweep.h"
 #include "core/run_files.h"
@@ -85,8 +85,7 @@ int sweep(const SweepArguments& args, const GlobalFlags& flags) {
     return kDone;
   }
 
-  const int threads =
-      args.threads > 0 ? args.threads : static_cast<int>(std::thread::hardware_concurrency());
+  const int threads = worker_threads(args.threads);
   std::vector<RunOutcome> outcomes;
   if (args.collect.empty()) {
     outcomes = run_sweep(scene.scene, grid, settings.repeats, threads, flags.progress());
@@ -133,7 +132,7 @@ Command add_sweep(CLI::App& app, GlobalFlags& flags) {
       ->check(CLI::Range(2, 1000));
   cmd->add_option("--repeats", args->repeats, "Timed runs per configuration, median (default 3)")
       ->check(CLI::Range(1, 1000));
-  cmd->add_option("--threads", args->threads, "Runs at once (default: one per core)")
+  cmd->add_option("--threads", args->threads, "Runs at once (default and at most: one per core)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--error", args->error_mm,
                   "The verdict's error threshold in mm (default: the smallest round value both "
