@@ -13,7 +13,9 @@
 #include <vector>
 
 #include "cli_process.h"
+#include "compare/report.h"
 #include "core/run_files.h"
+#include "tests/csv_reader.h"
 
 namespace {
 
@@ -28,47 +30,7 @@ const std::string kStiff = "scenes/hard/ks_500000.json";  // both runs blow up (
 const std::string kCoarse = "scenes/hard/grid_5x5.json";  // neither does
 const std::string kRuns = "mycloth,bullet-deformable";
 
-// RFC 4180 as compare/figures.cpp writes it: a field holding a comma, a quote or a line
-// break is quoted, its quotes doubled.
-std::vector<std::vector<std::string>> parse_csv(const std::string& text) {
-  std::vector<std::vector<std::string>> rows;
-  std::vector<std::string> row;
-  std::string field;
-  bool quoted = false, any = false;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') {
-        field += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        field += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      row.push_back(field);
-      field.clear();
-    } else if (c == '\n') {
-      row.push_back(field);
-      rows.push_back(row);
-      row.clear();
-      field.clear();
-      any = false;
-      continue;
-    } else {
-      field += c;
-    }
-    any = true;
-  }
-  if (any) {
-    row.push_back(field);
-    rows.push_back(row);
-  }
-  return rows;
-}
+using test_csv::parse_csv;
 
 // The index of `name` in a CSV header; fails the test when it is missing.
 std::size_t column(const std::vector<std::string>& header, const std::string& name) {
@@ -77,33 +39,6 @@ std::size_t column(const std::vector<std::string>& header, const std::string& na
   }
   ADD_FAILURE() << "no column " << name;
   return header.size();
-}
-
-// The oracle for the report's escaping: the five characters HTML gives meaning to.
-std::string escaped(const std::string& text) {
-  std::string out;
-  for (const char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&#39;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
 }
 
 std::size_t count(const std::string& text, const std::string& part) {
@@ -247,9 +182,10 @@ TEST_F(CliStability, TwoCasesGiveOneRowPerCaseAndRunAndTheLeadUpOfEachBlowUp) {
 
   // The page: each case's comment, escaped, and the two blow-ups.
   const std::string html = read_text(out / "stability.html");
-  EXPECT_NE(stiff_comment, escaped(stiff_comment));  // "CS184's": the escaping is tested
-  EXPECT_NE(html.find(escaped(stiff_comment)), std::string::npos);
-  EXPECT_NE(html.find(escaped(coarse_comment)), std::string::npos);
+  EXPECT_NE(stiff_comment,
+            clothcmp::html_escape(stiff_comment));  // "CS184's": the escaping is tested
+  EXPECT_NE(html.find(clothcmp::html_escape(stiff_comment)), std::string::npos);
+  EXPECT_NE(html.find(clothcmp::html_escape(coarse_comment)), std::string::npos);
   EXPECT_EQ(count(html, ">blew up<"), 2u);
 
   // The lead-up draws.
