@@ -278,6 +278,15 @@ Image read_png(const std::filesystem::path& path) {
   if (!png_image_begin_read_from_file(&png, path.c_str())) {
     throw clothcmp::BadInput(path.string() + ": cannot read PNG: " + png.message);
   }
+  // The header is untrusted: bound the image before decoding allocates for it.
+  constexpr std::uint32_t kMaxSide = 8192;
+  if (png.width == 0 || png.height == 0 || png.width > kMaxSide || png.height > kMaxSide) {
+    const std::string size = std::to_string(png.width) + " x " + std::to_string(png.height);
+    png_image_free(&png);
+    throw clothcmp::BadInput(path.string() + ": expected a texture of at most " +
+                             std::to_string(kMaxSide) + " x " + std::to_string(kMaxSide) +
+                             " pixels, got " + size);
+  }
   png.format = PNG_FORMAT_RGB;
   Image image(static_cast<int>(png.width), static_cast<int>(png.height));
   if (!png_image_finish_read(&png, nullptr, image.rgb.data(), 0, nullptr)) {

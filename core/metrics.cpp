@@ -207,7 +207,7 @@ void one_side(std::span<const Vec3> from, const SurfaceIndex& to, double& mean, 
                              : kInfinity;
     const double d = to.distance(from[i], bound);
     sum += d;
-    max = std::max(max, d);
+    if (std::isnan(d) || d > max) max = d;  // std::max would drop a NaN; once NaN, it stays
   }
   mean = sum / static_cast<double>(from.size());
 }
@@ -223,7 +223,10 @@ SurfaceDistance surface_distance(const SurfaceIndex& a, const SurfaceIndex& b) {
   one_side(a.positions(), b, result.mean_a_to_b, result.max_a_to_b);
   one_side(b.positions(), a, result.mean_b_to_a, result.max_b_to_a);
   result.chamfer = 0.5 * (result.mean_a_to_b + result.mean_b_to_a);
-  result.hausdorff = std::max(result.max_a_to_b, result.max_b_to_a);
+  // Not std::max: a NaN side (no surface to measure against) makes the whole figure NaN.
+  result.hausdorff = std::isnan(result.max_a_to_b) || std::isnan(result.max_b_to_a)
+                         ? kNaN
+                         : std::max(result.max_a_to_b, result.max_b_to_a);
   return result;
 }
 

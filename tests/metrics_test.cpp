@@ -196,6 +196,18 @@ TEST(Metrics, NonFiniteStateGivesNaN) {
   EXPECT_EQ(v.max_vertex, 3);
 }
 
+// One column of points has no quad, so no triangle: there is no surface to measure
+// against, and Hausdorff must say so as Chamfer does (std::max used to turn NaN into 0).
+TEST(Metrics, AClothWithoutTrianglesGivesNaNHausdorffLikeChamfer) {
+  const Model model = grid_model(1, 5);
+  ASSERT_TRUE(model.triangles.empty());
+  std::vector<Vec3> b = model.initial_positions;
+  for (Vec3& x : b) x.y() += 0.1;
+  const SurfaceDistance s = surface_distance(model, model.initial_positions, b);
+  EXPECT_TRUE(std::isnan(s.chamfer));
+  EXPECT_TRUE(std::isnan(s.hausdorff));
+}
+
 TEST(Metrics, PenetrationPerCollider) {
   SceneDef scene;
   scene.cloth.num_width_points = 6;

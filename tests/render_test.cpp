@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <string>
 #include <vector>
@@ -218,6 +220,48 @@ TEST(Render, UserTextureColoursTheCloth) {
         Renderer broken(bad);
       },
       std::runtime_error);
+  fs::remove_all(dir);
+}
+
+// CRC-32 of PNG chunks (ISO 3309), for crafting a header.
+std::uint32_t png_crc(const std::string& bytes) {
+  std::uint32_t crc = 0xffffffffu;
+  for (const unsigned char c : bytes) {
+    crc ^= c;
+    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+  }
+  return crc ^ 0xffffffffu;
+}
+
+std::string big_endian(std::uint32_t v) {
+  return {static_cast<char>(v >> 24), static_cast<char>(v >> 16), static_cast<char>(v >> 8),
+          static_cast<char>(v)};
+}
+
+// A texture whose header declares 40000 x 40000 pixels (4.8 GB decoded) is refused from
+// its header, as bad input, before anything is allocated for it.
+TEST(Render, AHugeTextureIsRefusedFromItsHeader) {
+  const fs::path dir = temporary_dir();
+  const std::string ihdr = "IHDR" + big_endian(40000) + big_endian(40000) +
+                           std::string{8, 2, 0, 0, 0};  // 8-bit RGB, no interlace
+  const std::string png = std::string("\x89PNG\r\n\x1a\n", 8) + big_endian(13) + ihdr +
+                          big_endian(png_crc(ihdr)) + big_endian(2) + "IDAT\x78\x9c" +
+                          big_endian(png_crc("IDAT\x78\x9c")) + big_endian(0) + "IEND" +
+                          big_endian(png_crc("IEND"));
+  {
+    std::ofstream out(dir / "huge.png", std::ios::binary);
+    out << png;
+  }
+  RenderOptions options = small_options(Shading::texture);
+  options.texture = dir / "huge.png";
+  try {
+    Renderer renderer(options);
+    ADD_FAILURE() << "the texture was accepted";
+  } catch (const clothcmp::BadInput& error) {
+    EXPECT_NE(std::string(error.what()).find("at most 8192 x 8192"), std::string::npos)
+        << error.what();
+    EXPECT_NE(std::string(error.what()).find("40000 x 40000"), std::string::npos) << error.what();
+  }
   fs::remove_all(dir);
 }
 
