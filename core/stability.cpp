@@ -85,8 +85,13 @@ double escape_distance(const StabilityBounds& bounds, double time) {
 void StateRing::push(std::int64_t step, double time, std::span<const Vec3> positions,
                      std::span<const Vec3> velocities) {
   if (capacity_ == 0) return;
-  if (states_.size() == capacity_) states_.pop_front();
-  StoredFrame& s = states_.emplace_back();
+  // Once full, the oldest state's buffers are reused: no allocation per check in the run.
+  StoredFrame recycled;
+  if (states_.size() == capacity_) {
+    recycled = std::move(states_.front());
+    states_.pop_front();
+  }
+  StoredFrame& s = states_.emplace_back(std::move(recycled));
   s.frame = step;
   s.time = time;
   s.positions.assign(positions.begin(), positions.end());

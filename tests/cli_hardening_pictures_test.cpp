@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
-#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -18,7 +17,6 @@ namespace {
 namespace fs = std::filesystem;
 using cli_process::read_text;
 using cli_process::Result;
-using nlohmann::json;
 
 // The directory on PATH holding `name`, or empty.
 fs::path on_path(const std::string& name) {
@@ -56,12 +54,8 @@ class CliHardeningPictures : public ::testing::Test {
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    json scene = json::parse(read_text(fs::path(CLOTHCMP_SOURCE_DIR) / "scenes/drape_sphere.json"));
-    scene["cloth"]["num_width_points"] = 10;
-    scene["cloth"]["num_height_points"] = 10;
-    scene["simulation"]["duration"] = 0.1;
     scene_ = dir_ / "short.json";
-    cli_process::write_text(scene_, scene.dump(2));
+    cli_process::write_short_drape(scene_);
     a_ = dir_ / "A";
     b_ = dir_ / "B";
     const Result ra = clothcmp({"run", scene_.string(), "-o", a_.string(), "-q"});

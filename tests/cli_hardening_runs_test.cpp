@@ -57,13 +57,8 @@ class CliHardeningRuns : public ::testing::Test {
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    // The canonical sphere drape at 10x10 for 0.1 s: 10 frames, well before the sphere.
-    json scene = json::parse(read_text(fs::path(CLOTHCMP_SOURCE_DIR) / "scenes/drape_sphere.json"));
-    scene["cloth"]["num_width_points"] = 10;
-    scene["cloth"]["num_height_points"] = 10;
-    scene["simulation"]["duration"] = 0.1;
     scene_ = dir_ / "short.json";
-    cli_process::write_text(scene_, scene.dump(2));
+    cli_process::write_short_drape(scene_);
   }
   void TearDown() override { fs::remove_all(dir_); }
 
@@ -241,28 +236,13 @@ TEST(ParallelTasks, ThreadsThatCannotStartLeaveTheWorkToTheOthers) {
 #ifdef CLOTHCMP_SANITIZED
   GTEST_SKIP() << "the sanitizers need more address space than the limit leaves";
 #endif
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::size_t pages = 0;
-    if (std::FILE* statm = std::fopen("/proc/self/statm", "r")) {
-      if (std::fscanf(statm, "%zu", &pages) != 1) pages = 0;
-      std::fclose(statm);
-    }
-    const rlim_t limit = pages * static_cast<std::size_t>(sysconf(_SC_PAGESIZE)) + (2u << 20);
-    const rlimit address_space{limit, limit};
-    setrlimit(RLIMIT_AS, &address_space);
+  // 2: std::system_error, a thread that could not start was not handled.
+  const int code = cli_process::in_limited_child(2u << 20, [] {
     std::atomic<int> done{0};
-    try {
-      clothcmp::parallel_tasks(8, 8, [&](std::size_t) { ++done; });
-    } catch (...) {
-      _exit(2);  // std::system_error: a thread that could not start was not handled
-    }
-    _exit(done == 8 ? 0 : 1);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
-  EXPECT_EQ(WEXITSTATUS(status), 0);
+    clothcmp::parallel_tasks(8, 8, [&](std::size_t) { ++done; });
+    return done == 8 ? 0 : 1;
+  });
+  EXPECT_EQ(code, 0);
 }
 
 }  // namespace

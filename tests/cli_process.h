@@ -3,11 +3,15 @@
 // its standard output and error, captured through files in a directory of the test's own.
 #include <fcntl.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -58,6 +62,45 @@ inline Result run(const std::string& program, const std::vector<std::string>& ar
   result.out = read_text(out);
   result.err = read_text(err);
   return result;
+}
+
+// The canonical sphere drape at 10x10 for 0.1 s (10 frames, before the sphere), written to
+// `path`: the quick scene of the CLI tests that need runs but not physics.
+inline void write_short_drape(const std::filesystem::path& path) {
+  nlohmann::json scene = nlohmann::json::parse(
+      read_text(std::filesystem::path(CLOTHCMP_SOURCE_DIR) / "scenes/drape_sphere.json"));
+  scene["cloth"]["num_width_points"] = 10;
+  scene["cloth"]["num_height_points"] = 10;
+  scene["simulation"]["duration"] = 0.1;
+  write_text(path, scene.dump(2));
+}
+
+// Runs `body` in a child process whose address space is limited to what it uses now
+// plus `headroom` bytes, so that a huge allocation fails there instead of taking the
+// machine's memory; the child's exit code (2 when `body` threw, 128 + signal if killed).
+inline int in_limited_child(std::size_t headroom, const std::function<int()>& body) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::size_t pages = 0;
+    if (std::FILE* statm = std::fopen("/proc/self/statm", "r")) {
+      if (std::fscanf(statm, "%zu", &pages) != 1) pages = 0;
+      std::fclose(statm);
+    }
+    const rlim_t limit = pages * static_cast<std::size_t>(sysconf(_SC_PAGESIZE)) + headroom;
+    const rlimit address_space{limit, limit};
+    setrlimit(RLIMIT_AS, &address_space);
+    int code = 1;
+    try {
+      code = body();
+    } catch (...) {
+      code = 2;
+    }
+    std::fflush(nullptr);
+    _exit(code);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
 }  // namespace cli_process

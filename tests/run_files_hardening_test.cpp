@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_process.h"
 #include "core/run_files.h"
 #include "core/text.h"
 
@@ -66,33 +67,7 @@ void write_valid(const fs::path& path) {
   writer.commit();
 }
 
-// Runs `body` in a child process whose address space is limited to what it uses now
-// plus `headroom` bytes, so that a huge allocation fails there instead of taking the
-// machine's memory; the child's exit code (128 + signal if it was killed).
-int in_limited_child(std::size_t headroom, const std::function<int()>& body) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::size_t pages = 0;
-    if (std::FILE* statm = std::fopen("/proc/self/statm", "r")) {
-      if (std::fscanf(statm, "%zu", &pages) != 1) pages = 0;
-      std::fclose(statm);
-    }
-    const rlim_t limit = pages * static_cast<std::size_t>(sysconf(_SC_PAGESIZE)) + headroom;
-    const rlimit address_space{limit, limit};
-    setrlimit(RLIMIT_AS, &address_space);
-    int code = 1;
-    try {
-      code = body();
-    } catch (...) {
-      code = 2;  // std::bad_alloc: the allocation was attempted
-    }
-    std::fflush(nullptr);
-    _exit(code);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
+using cli_process::in_limited_child;
 
 // n = (2^33 - 2) / 3 vertices make a record of 16 + 24 n = 2^36 bytes; 2^28 of them are
 // 2^64 bytes, which wraps to 0, so the header-only file of 24 bytes matched "24 + record m"

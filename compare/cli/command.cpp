@@ -30,19 +30,22 @@ int guarded(const std::function<int()>& body) {
   return kFailed;
 }
 
+std::vector<RunSpec> solvers_flag_runs(const std::vector<std::string>& solvers_flag) {
+  std::vector<RunSpec> specs;
+  for (const std::string& value : solvers_flag) {
+    for (const std::string& text : split_outside_json(value, ',')) {
+      specs.push_back(parse_run_spec(text, "--solvers"));
+    }
+  }
+  return specs;
+}
+
 std::vector<RunSpec> requested_runs(const std::vector<std::string>& solvers_flag,
                                     const SceneDef& scene,
                                     const std::vector<std::string>& fallback) {
-  std::vector<RunSpec> specs;
-  if (!solvers_flag.empty()) {
-    for (const std::string& value : solvers_flag) {
-      for (const std::string& text : split_outside_json(value, ',')) {
-        specs.push_back(parse_run_spec(text, "--solvers"));
-      }
-    }
-    return specs;
-  }
+  if (!solvers_flag.empty()) return solvers_flag_runs(solvers_flag);
   if (!scene.compare.runs.empty()) return scene.compare.runs;
+  std::vector<RunSpec> specs;
   for (const std::string& text : fallback) specs.push_back(parse_run_spec(text, "default runs"));
   return specs;
 }

@@ -40,6 +40,9 @@ int guarded(const std::function<int()>& body);
 // Prints "clothcmp: error: MESSAGE" (one line) and returns kBadInput.
 int bad_input(const std::string& message);
 
+// The runs of --solvers values, each a comma-separated list of RunSpecs. Throws BadInput.
+std::vector<RunSpec> solvers_flag_runs(const std::vector<std::string>& solvers_flag);
+
 // The runs a command was asked for: the --solvers texts when given, else the scene's
 // compare.runs, else `fallback`. Throws BadInput.
 std::vector<RunSpec> requested_runs(const std::vector<std::string>& solvers_flag,

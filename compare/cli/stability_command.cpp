@@ -32,14 +32,7 @@ struct StabilityArguments {
 constexpr const char* kDefaultScenes = "scenes/hard";
 
 std::vector<RunSpec> suite_runs(const StabilityArguments& args) {
-  if (args.solvers.empty()) return default_suite_runs();
-  std::vector<RunSpec> runs;
-  for (const std::string& value : args.solvers) {
-    for (const std::string& text : split_outside_json(value, ',')) {
-      runs.push_back(parse_run_spec(text, "--solvers"));
-    }
-  }
-  return runs;
+  return args.solvers.empty() ? default_suite_runs() : solvers_flag_runs(args.solvers);
 }
 
 std::string max_step_html(const std::vector<MaxStepStudy>& studies) {

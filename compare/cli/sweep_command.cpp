@@ -39,14 +39,7 @@ int sweep(const SweepArguments& args, const GlobalFlags& flags) {
   }
   const SweepScene scene = load_sweep_scene(args.scene);
   SweepSettings settings = settings_from_section(scene);
-  if (!args.solvers.empty()) {
-    settings.families.clear();
-    for (const std::string& value : args.solvers) {
-      for (const std::string& text : split_outside_json(value, ',')) {
-        settings.families.push_back(parse_run_spec(text, "--solvers"));
-      }
-    }
-  }
+  if (!args.solvers.empty()) settings.families = solvers_flag_runs(args.solvers);
   if (!args.steps.empty()) settings.steps = args.steps;
   if (args.reference_factor > 0) settings.reference_factor = args.reference_factor;
   if (args.repeats > 0) settings.repeats = args.repeats;
