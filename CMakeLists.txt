@@ -10,6 +10,9 @@ option(CLOTHCMP_BULLET_DOUBLE "Use Debian's double-precision Bullet build (bulle
 option(CLOTHCMP_NATIVE "Compile mycloth's kernels for this machine's CPU (-march=native)" ON)
 option(CLOTHCMP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CLOTHCMP_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# build/clothcmp-float: the same tool against Debian's single-precision Bullet, so that a
+# regression baseline's "measured" bands can be measured across builds (docs/regress.md).
+option(CLOTHCMP_FLOAT_TWIN "Also build clothcmp-float, against single-precision Bullet" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -34,6 +37,9 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 if(CLOTHCMP_BULLET_DOUBLE)
   pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
+  if(CLOTHCMP_FLOAT_TWIN)
+    pkg_check_modules(BULLET_FLOAT REQUIRED IMPORTED_TARGET bullet)
+  endif()
 else()
   pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet)
 endif()

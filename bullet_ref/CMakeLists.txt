@@ -1,7 +1,12 @@
-#The only target that sees Bullet's headers (PRIVATE: bullet_ref.h is Bullet-free).
-add_library(bullet_ref STATIC mapping.cpp klst_fit.cpp body.cpp classic.cpp deformable.cpp
-                              solver.cpp)
-    target_link_libraries(bullet_ref PUBLIC clothcmp_core PRIVATE PkgConfig::BULLET)
+# The only targets that see Bullet's headers (PRIVATE: bullet_ref.h is Bullet-free).
+set(bullet_ref_sources mapping.cpp klst_fit.cpp body.cpp classic.cpp deformable.cpp solver.cpp)
+add_library(bullet_ref STATIC ${bullet_ref_sources})
+target_link_libraries(bullet_ref PUBLIC clothcmp_core PRIVATE PkgConfig::BULLET)
+# The same sources against single-precision Bullet, for build/clothcmp-float.
+if(TARGET PkgConfig::BULLET_FLOAT)
+  add_library(bullet_ref_float STATIC ${bullet_ref_sources})
+  target_link_libraries(bullet_ref_float PUBLIC clothcmp_core PRIVATE PkgConfig::BULLET_FLOAT)
+endif()
 # GCC 12 reports a false -Wmaybe-uninitialized inside Bullet's own btAlignedObjectArray
 # copy (btModifiedGramSchmidt in the deformable headers), depending on what it inlines.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

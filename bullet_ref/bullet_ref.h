@@ -27,6 +27,8 @@ const char* path_name(Path path);  // "bullet-classic" / "bullet-deformable"
 
 // True for the bullet-float64 build (the default), false for the float build.
 bool uses_double_precision();
+// The Bullet version the library was built with, as Bullet writes it (324 = 3.24).
+int bullet_version();
 
 // One classic-path link material: every enabled spring of one kind whose two ends have
 // the same combined inverse mass shares it, because kLST depends on that mass.

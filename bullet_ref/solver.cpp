@@ -16,6 +16,7 @@ std::unique_ptr<internal::BodySolver> make_body_solver(Path path, const clothcmp
 }  // namespace
 
 bool uses_double_precision() { return sizeof(btScalar) == sizeof(double); }
+int bullet_version() { return btGetVersion(); }
 
 std::unique_ptr<clothcmp::Solver> make_solver(Path path, const clothcmp::Model& model,
                                               const clothcmp::SceneDef& scene) {

@@ -37,11 +37,11 @@ void check_comparable(const std::vector<PreparedRun>& runs) {
 }
 
 std::vector<SampledRun> run_solvers(const std::vector<PreparedRun>& prepared, int threads,
-                                    bool progress) {
+                                    bool progress, const SolverFactory& factory) {
   // Build every solver first, so a bad option or step is refused before anything runs.
   std::vector<std::unique_ptr<Solver>> built;
   for (const PreparedRun& run : prepared) {
-    built.push_back(make_solver(run));
+    built.push_back(factory ? factory(run) : make_solver(run));
     steps_per_output_frame(run.scene, *run.model, *built.back());
   }
   const std::size_t count = prepared.size();

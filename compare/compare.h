@@ -4,6 +4,7 @@
 // metrics.csv and summary.json.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -37,8 +38,11 @@ void check_comparable(const std::vector<PreparedRun>& runs);
 // single-threaded and deterministic, so the result does not depend on `threads`).
 // Throws BadInput before anything runs for a run that cannot be built or whose step does
 // not divide the frame interval.
+// `factory` builds each run's solver (empty: make_solver of compare/solvers.h); tests
+// change a solver's physics through it without any product code knowing.
+using SolverFactory = std::function<std::unique_ptr<Solver>(const PreparedRun&)>;
 std::vector<SampledRun> run_solvers(const std::vector<PreparedRun>& runs, int threads,
-                                    bool progress);
+                                    bool progress, const SolverFactory& factory = {});
 
 // A run saved by `clothcmp run` (all frames, velocities present), read back. Throws
 // BadInput for a directory that is not a complete run of this model.

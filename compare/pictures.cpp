@@ -1,11 +1,5 @@
 #include "compare/pictures.h"
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/stat.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
@@ -15,12 +9,11 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "compare/program.h"
 #include "compare/progress.h"
 #include "core/metrics.h"
 #include "core/run_files.h"
 #include "core/text.h"
-
-extern char** environ;
 
 namespace clothcmp {
 
@@ -108,63 +101,6 @@ render::Camera common_camera(const Model& model, const std::vector<SampledRun>& 
     for (std::size_t k : frames) box.add(render::scene_box(model, run.positions[k]));
   }
   return render::camera_for(box, static_cast<double>(options.panel_width) / options.panel_height);
-}
-
-// The program `name` on PATH, or empty when there is none.
-std::filesystem::path find_program(const std::string& name) {
-  const char* path = std::getenv("PATH");
-  const std::string dirs = path != nullptr ? path : "/usr/local/bin:/usr/bin:/bin";
-  std::size_t begin = 0;
-  while (begin <= dirs.size()) {
-    const std::size_t end = std::min(dirs.find(':', begin), dirs.size());
-    const std::string dir = dirs.substr(begin, end - begin);
-    const std::filesystem::path candidate = std::filesystem::path(dir.empty() ? "." : dir) / name;
-    struct stat info {};
-    if (stat(candidate.c_str(), &info) == 0 && S_ISREG(info.st_mode) &&
-        access(candidate.c_str(), X_OK) == 0) {
-      return candidate;
-    }
-    begin = end + 1;
-  }
-  return {};
-}
-
-// Runs `program` with `arguments` (no shell), standard input from /dev/null and its
-// standard output and error into `log`; waits for it. Returns "" when it exited with
-// status 0, else what went wrong.
-std::string run_program(const std::filesystem::path& program,
-                        const std::vector<std::string>& arguments,
-                        const std::filesystem::path& log) {
-  std::vector<std::string> args = {program.string()};
-  args.insert(args.end(), arguments.begin(), arguments.end());
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  pid_t pid = 0;
-  const int spawned = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (spawned != 0) return "could not start " + program.string() + ": " + std::strerror(spawned);
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR)
-      return "could not wait for " + program.string() + ": " + std::strerror(errno);
-  }
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return "";
-  std::string why = WIFEXITED(status)     ? "exit status " + std::to_string(WEXITSTATUS(status))
-                    : WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
-                                          : "stopped abnormally";
-  // The program's last line of output says why.
-  std::ifstream in(log);
-  std::string line, last;
-  while (std::getline(in, line)) {
-    if (!line.empty()) last = line;
-  }
-  return why + (last.empty() ? "" : ": " + last);
 }
 
 // `path` for an ffmpeg image-sequence pattern: a literal '%' is written "%%".

@@ -73,23 +73,7 @@ std::vector<std::pair<std::string, double>> case_walls(const SuiteResult& result
 }  // namespace
 
 std::vector<SuiteCase> load_suite_cases(const std::vector<std::string>& paths) {
-  std::vector<std::string> files;
-  for (const std::string& path : paths) {
-    std::error_code error;
-    if (std::filesystem::is_directory(path, error)) {
-      std::vector<std::string> found;
-      for (const auto& entry : std::filesystem::directory_iterator(path, error)) {
-        if (entry.path().extension() == ".json") found.push_back(entry.path().string());
-      }
-      if (error) throw BadInput(path + ": cannot list: " + error.message());
-      if (found.empty()) throw BadInput(path + ": expected scene files (*.json), found none");
-      std::sort(found.begin(), found.end());
-      files.insert(files.end(), found.begin(), found.end());
-    } else {
-      files.push_back(path);
-    }
-  }
-  if (files.empty()) throw BadInput("stability: expected at least one scene");
+  const std::vector<std::string> files = scene_files(paths, "stability");
   std::vector<SuiteCase> cases;
   std::set<std::string> names;
   for (const std::string& file : files) {

@@ -12,6 +12,9 @@ add_library(clothcmp_core STATIC
   run_spec.cpp
   text.cpp
   step_bound.cpp
+  tube.cpp
+  baseline_states.cpp
 )
 target_include_directories(clothcmp_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(clothcmp_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+find_package(ZLIB REQUIRED)
+target_link_libraries(clothcmp_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ZLIB::ZLIB)

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -494,7 +495,13 @@ constexpr std::string_view kBulletKeys[] = {
     "sdf_voxel", "contact_hardness",   "deformable_mode",     "klst_calibration"};
 constexpr std::string_view kDeformableModes[] = {"explicit", "implicit"};
 constexpr std::string_view kKlstCalibrations[] = {"fit", "formula"};
-constexpr std::string_view kCompareKeys[] = {"frames", "runs", "refine"};
+constexpr std::string_view kCompareKeys[] = {"frames", "runs", "refine", "regress"};
+constexpr std::string_view kRegressKeys[] = {"every_frames",          "state_every_frames",
+                                             "short_horizon",         "tight_relative",
+                                             "time_tolerance_frames", "picture_channel_tolerance",
+                                             "picture_max_outside",   "picture_width",
+                                             "picture_height",        "classes"};
+constexpr std::string_view kToleranceClasses[] = {"exact", "tight", "measured", "report-only"};
 constexpr std::string_view kStabilityKeys[] = {
     "energy_growth", "max_strain",         "overstretch_strain", "max_penetration",
     "escape_margin", "stop_on_tunnelling", "forensic_states",    "check_every_steps"};
@@ -732,11 +739,55 @@ void read_runs(const Section& compare, CompareDef& out) {
   }
 }
 
-// The comparison's settings: the frames pictured, the runs compared.
+// A figure name of a baseline: one of the known figures, alone or after "LABEL/".
+bool known_figure(std::string_view key) {
+  const std::size_t slash = key.rfind('/');
+  const std::string_view figure = slash == std::string_view::npos ? key : key.substr(slash + 1);
+  if (slash == 0) return false;
+  for (const auto& list : {std::span<const std::string_view>(kRunFigures),
+                           std::span<const std::string_view>(kPairFigures),
+                           std::span<const std::string_view>(kWholeRunFigures)}) {
+    if (std::find(list.begin(), list.end(), figure) != list.end()) return true;
+  }
+  return false;
+}
+
+RegressDef read_regress(const Section& regress) {
+  RegressDef out;
+  regress.read("every_frames", out.every_frames, 0, INT_MAX);
+  regress.read("state_every_frames", out.state_every_frames, 0, INT_MAX);
+  regress.read("short_horizon", out.short_horizon, Range::at_least(0.0));
+  regress.read("tight_relative", out.tight_relative, Range::closed(0.0, 1.0));
+  regress.read("time_tolerance_frames", out.time_tolerance_frames, Range::closed(0.0, 1000.0));
+  regress.read("picture_channel_tolerance", out.picture_channel_tolerance, 0, 255);
+  regress.read("picture_max_outside", out.picture_max_outside, Range::closed(0.0, 1.0));
+  regress.read("picture_width", out.picture_width, 16, 4096);
+  regress.read("picture_height", out.picture_height, 16, 4096);
+  if (const json* classes = regress.find("classes")) {
+    const std::string path = regress.path_of("classes");
+    if (!classes->is_object()) regress.reader().fail(path, "an object", describe(*classes));
+    for (auto it = classes->begin(); it != classes->end(); ++it) {
+      const std::string key_path = path + "/" + pointer_token(it.key());
+      if (!known_figure(it.key())) {
+        regress.reader().fail(key_path, "a figure name (FIGURE or LABEL/FIGURE, docs/regress.md)",
+                              "\"" + it.key() + "\"");
+      }
+      const std::size_t chosen = regress.reader().choice(*it, key_path, kToleranceClasses);
+      out.classes.emplace_back(it.key(), static_cast<ToleranceClass>(chosen));
+    }
+  }
+  return out;
+}
+
+// The comparison's settings: the frames pictured, the runs compared, regress's settings.
 CompareDef read_compare(const Section& compare) {
   CompareDef out;
   read_runs(compare, out);
   compare.read("refine", out.refine, 0, kMaxRefineLevels);
+  if (const json* regress = compare.find("regress")) {
+    out.regress =
+        read_regress(Section(compare.reader(), *regress, compare.path_of("regress"), kRegressKeys));
+  }
   const json* frames = compare.find("frames");
   if (frames == nullptr) return out;
   const std::string path = compare.path_of("frames");
@@ -818,6 +869,32 @@ const char* integrator_name(Integrator integrator) {
 }
 
 const char* step_law_name(StepLaw law) { return kStepLaws[static_cast<std::size_t>(law)].data(); }
+
+std::vector<std::string> scene_files(const std::vector<std::string>& paths,
+                                     const std::string& command) {
+  std::vector<std::string> files;
+  for (const std::string& path : paths) {
+    std::error_code error;
+    if (std::filesystem::is_directory(path, error)) {
+      std::vector<std::string> found;
+      for (const auto& entry : std::filesystem::directory_iterator(path, error)) {
+        if (entry.path().extension() == ".json") found.push_back(entry.path().string());
+      }
+      if (error) throw BadInput(path + ": cannot list: " + error.message());
+      if (found.empty()) throw BadInput(path + ": expected scene files (*.json), found none");
+      std::sort(found.begin(), found.end());
+      files.insert(files.end(), found.begin(), found.end());
+    } else {
+      files.push_back(path);
+    }
+  }
+  if (files.empty()) throw BadInput(command + ": expected at least one scene");
+  return files;
+}
+
+const char* tolerance_class_name(ToleranceClass tolerance) {
+  return kToleranceClasses[static_cast<std::size_t>(tolerance)].data();
+}
 
 int SceneDef::frame_count() const {
   return static_cast<int>(std::llround(simulation.duration * simulation.frames_per_second));

@@ -8,6 +8,8 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "core/run_spec.h"
@@ -93,12 +95,45 @@ struct BulletDef {
   KlstCalibration klst_calibration = KlstCalibration::fit;
 };
 
+// How strictly `clothcmp regress` holds a figure to its baseline (docs/regress.md).
+//   exact:    bit for bit (the final state's hash; same build only);
+//   tight:    within tight_relative of the figure's scale over the short horizon, and in
+//             its measured band over the whole run;
+//   measured: in a tube around the baseline, as wide as the spread measured across builds;
+//   report_only: shown, never failing.
+enum class ToleranceClass { exact, tight, measured, report_only };
+const char* tolerance_class_name(ToleranceClass tolerance);  // "exact", ..., "report-only"
+
+// The figures a baseline keeps per run and per pair of runs, and the picture.
+inline constexpr std::string_view kRunFigures[] = {"com_x",   "com_y",           "com_z",
+                                                   "kinetic", "elastic",         "gravitational",
+                                                   "total",   "max_penetration", "max_strain"};
+inline constexpr std::string_view kPairFigures[] = {"vertex_rms", "vertex_max", "chamfer",
+                                                    "centre_offset"};
+inline constexpr std::string_view kWholeRunFigures[] = {"final_state", "status", "picture"};
+
+// Settings of `clothcmp regress` (the scene's compare.regress section).
+struct RegressDef {
+  int every_frames = 0;          // figures kept every k-th frame (and the last); 0 = at most 100
+  int state_every_frames = 0;    // states kept for pictures every k-th frame; 0 = about 10
+  double short_horizon = 0.0;    // s, where the tight class applies; 0 = half the run
+  double tight_relative = 1e-9;  // the tight class's tolerance, times the figure's scale
+  double time_tolerance_frames = 1.0;  // the measured tube's width in time, in frames
+  int picture_channel_tolerance = 8;   // 0-255 per channel
+  double picture_max_outside = 1e-3;   // fraction of pixels allowed outside it
+  int picture_width = 320;             // px per panel of the stored picture
+  int picture_height = 240;
+  // Figure name ("elastic") or "LABEL/figure" -> class; absent: the figure's default.
+  std::vector<std::pair<std::string, ToleranceClass>> classes;
+};
+
 // Settings of `clothcmp compare`.
 struct CompareDef {
   std::vector<std::int64_t>
       picture_frames;         // frames drawn side by side; empty = first, middle, last
   std::vector<RunSpec> runs;  // the runs compared; empty = the default solvers
   int refine = 0;             // step refinement levels of runs that do not set their own (0 = none)
+  RegressDef regress;
 };
 
 // When a run counts as blown up, and what is reported without stopping it (issue 9,
@@ -150,6 +185,12 @@ class SceneError : public BadInput {
 // Loads and validates a scene file. Throws SceneError naming the file, the JSON path
 // (e.g. /cloth/ks) and what was expected; never returns a partly valid scene.
 SceneDef load_scene(const std::string& path);
+
+// The scene files of a command's arguments: each a file, or a directory standing for its
+// *.json files (sorted). Throws BadInput naming `command` when there are none, or a
+// directory that cannot be listed or holds no scene.
+std::vector<std::string> scene_files(const std::vector<std::string>& paths,
+                                     const std::string& command);
 
 // The same from text already in memory; `source` names it in messages.
 SceneDef parse_scene(const std::string& json_text, const std::string& source);

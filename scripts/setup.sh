@@ -13,7 +13,8 @@ packages=(
   g++ cmake ninja-build pkg-config
   libbullet-dev libeigen3-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libbenchmark-dev
-  libosmesa6-dev libfreetype-dev libpng-dev fonts-dejavu-core libnanoflann-dev
+  libosmesa6-dev libfreetype-dev libpng-dev zlib1g-dev libssl-dev fonts-dejavu-core libnanoflann-dev
+  git
   ffmpeg chromium parallel
 )
 

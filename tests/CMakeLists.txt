@@ -15,6 +15,7 @@ set(test_links
   "run_files_:clothcmp_core"
   "bullet_sag_:bullet_ref,mycloth"  # compares Bullet's sag with mycloth's
   "bullet_:bullet_ref"
+  "compare_image_diff_:clothcmp_compare"  # pure: needs no clothcmp binary
   "compare_:clothcmp_compare,clothcmp"
   "cli_:clothcmp_compare,clothcmp"
   "run_test:clothcmp_compare,clothcmp"
@@ -57,3 +58,25 @@ foreach(source ${test_sources})
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
     DISCOVERY_TIMEOUT 30)
 endforeach()
+
+# The single-precision Bullet build, for the test that holds it to the double baselines.
+if(TARGET clothcmp-float)
+  target_compile_definitions(cli_regress_test PRIVATE
+                             CLOTHCMP_FLOAT_BINARY="$<TARGET_FILE:clothcmp-float>")
+  add_dependencies(cli_regress_test clothcmp-float)
+endif()
+
+# ctest -L regression: the reduced canonical scenes against their stored baselines, each
+# build by what holds for it (the float build across builds: the measured class).
+add_test(NAME regression.reduced
+  COMMAND clothcmp regress tests/regression --baselines tests/baselines -q
+          -o ${CMAKE_CURRENT_BINARY_DIR}/regress --junit ${CMAKE_CURRENT_BINARY_DIR}/regress.xml
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(regression.reduced PROPERTIES LABELS regression)
+if(TARGET clothcmp-float)
+  add_test(NAME regression.reduced_float
+    COMMAND clothcmp-float regress tests/regression --baselines tests/baselines -q
+            --tolerance measured -o ${CMAKE_CURRENT_BINARY_DIR}/regress-float
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(regression.reduced_float PROPERTIES LABELS regression)
+endif()

@@ -61,5 +61,6 @@ Command add_render(CLI::App& app, GlobalFlags& flags);
 Command add_solvers(CLI::App& app, GlobalFlags& flags);
 Command add_sweep(CLI::App& app, GlobalFlags& flags);
 Command add_stability(CLI::App& app, GlobalFlags& flags);
+Command add_regress(CLI::App& app, GlobalFlags& flags);
 
 }  // namespace clothcmp::cli

@@ -13,7 +13,8 @@ int main(int argc, char** argv) {
 
   const std::vector<Command> commands = {add_run(app, flags),    add_compare(app, flags),
                                          add_render(app, flags), add_solvers(app, flags),
-                                         add_sweep(app, flags),  add_stability(app, flags)};
+                                         add_sweep(app, flags),  add_stability(app, flags),
+                                         add_regress(app, flags)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& help) {

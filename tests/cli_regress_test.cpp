@@ -1,0 +1,230 @@
+// `clothcmp regress` through the command line, on the reduced canonical scenes and their
+// stored baselines (tests/regression, tests/baselines): an unchanged tree passes with one
+// line; ks 5 % higher in a copy of a scene fails on the figures that moved, naming each,
+// with a picture and a JUnit file; the single-precision Bullet build passes the measured
+// class and fails the exact one; --update refuses without a commit, and in a repository of
+// its own records one and says what changed; bad input is refused before anything runs.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "cli_process.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using cli_process::read_text;
+using cli_process::Result;
+using nlohmann::json;
+
+const fs::path kSource = CLOTHCMP_SOURCE_DIR;
+const std::string kSphere = (kSource / "tests/regression/drape_sphere_small.json").string();
+const std::string kPlane = (kSource / "tests/regression/drape_plane_small.json").string();
+const std::string kBaselines = (kSource / "tests/baselines").string();
+
+class RegressCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("clothcmp_regress_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  Result clothcmp(const std::vector<std::string>& args,
+                  const std::string& binary = CLOTHCMP_BINARY) {
+    return cli_process::run(binary, args, dir_);
+  }
+  // A copy of a reduced scene with `edit` applied, under the same name (so it is checked
+  // against that scene's baseline).
+  std::string edited_copy(const std::string& scene, const std::function<void(json&)>& edit,
+                          const std::string& folder = "scenes") {
+    json j = json::parse(read_text(scene));
+    edit(j);
+    const fs::path copy = dir_ / folder / fs::path(scene).filename();
+    fs::create_directories(copy.parent_path());
+    cli_process::write_text(copy, j.dump(2));
+    return copy.string();
+  }
+  fs::path dir_;
+};
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> lines;
+  std::size_t begin = 0;
+  while (begin < text.size()) {
+    const std::size_t end = text.find('\n', begin);
+    lines.push_back(text.substr(begin, end - begin));
+    if (end == std::string::npos) break;
+    begin = end + 1;
+  }
+  return lines;
+}
+
+bool has_line(const std::string& text, const std::string& a, const std::string& b = "") {
+  for (const std::string& line : lines_of(text)) {
+    if (line.find(a) != std::string::npos && line.find(b) != std::string::npos) return true;
+  }
+  return false;
+}
+
+TEST_F(RegressCli, AnUnchangedTreePassesQuietlyWithOneLine) {
+  const Result r = clothcmp(
+      {"regress", kSphere, kPlane, "--baselines", kBaselines, "-o", (dir_ / "out").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const std::vector<std::string> lines = lines_of(r.out);
+  ASSERT_EQ(lines.size(), 1u) << r.out;
+  EXPECT_TRUE(lines[0].starts_with("regress: 2 scenes, ")) << lines[0];
+  EXPECT_NE(lines[0].find("checks passed"), std::string::npos) << lines[0];
+  EXPECT_FALSE(fs::exists(dir_ / "out")) << "a pass writes no picture";
+}
+
+TEST_F(RegressCli, KsFivePercentHigherFailsOnTheFiguresThatMovedAndSaysWhere) {
+  const std::string scene = edited_copy(
+      kSphere, [](json& j) { j["cloth"]["ks"] = j["cloth"]["ks"].get<double>() * 1.05; });
+  const fs::path junit = dir_ / "regress.xml";
+  const fs::path out = dir_ / "out";
+  const Result r = clothcmp(
+      {"regress", scene, "--baselines", kBaselines, "-o", out.string(), "--junit", junit.string()});
+  ASSERT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_TRUE(has_line(r.out, "note:", "differs from the scene the baseline was made with"))
+      << r.out;
+  // Every run's exact final state moved, and mycloth's figures left their measured bands
+  // (mycloth does not depend on Bullet's precision: its band is the tight level).
+  for (const char* run : {"mycloth", "bullet-classic", "bullet-deformable"}) {
+    EXPECT_TRUE(has_line(r.out, std::string(run) + ": final_state [exact]", "SHA-256")) << r.out;
+  }
+  for (const char* figure : {"elastic", "com_y", "kinetic", "max_strain"}) {
+    EXPECT_TRUE(has_line(
+        r.out, std::string("drape_sphere_small: mycloth: ") + figure + " [measured] at frame",
+        "expected "))
+        << figure << "\n"
+        << r.out;
+  }
+  // The sag of a stiffer cloth is a real change for the Bullet paths too: their height
+  // leaves the band measured across float and double builds.
+  EXPECT_TRUE(has_line(r.out, "bullet-deformable: com_y [measured]", "band [")) << r.out;
+  // The figure line names expected, got and the band; a picture of the first frame out of
+  // band is written for each run.
+  EXPECT_TRUE(has_line(r.out, "picture of the first frame out of band:", "mycloth")) << r.out;
+  int pictures = 0;
+  for (const auto& entry : fs::directory_iterator(out)) {
+    EXPECT_EQ(entry.path().extension(), ".png");
+    ++pictures;
+  }
+  EXPECT_EQ(pictures, 3);
+  const std::string xml = read_text(junit);
+  EXPECT_NE(xml.find("<testcase classname=\"drape_sphere_small.mycloth\" name=\"elastic "
+                     "[measured]\"><failure"),
+            std::string::npos);
+  EXPECT_TRUE(lines_of(r.out).back().starts_with("regress: ")) << r.out;
+  EXPECT_NE(lines_of(r.out).back().find("checks failed in 1 of 1 scenes"), std::string::npos);
+}
+
+TEST_F(RegressCli, TheFloatBuildPassesTheMeasuredClassAndFailsTheExactOne) {
+#ifndef CLOTHCMP_FLOAT_BINARY
+  GTEST_SKIP() << "built without CLOTHCMP_FLOAT_TWIN";
+#else
+  const std::vector<std::string> args = {
+      "regress", kSphere, kPlane, "--baselines", kBaselines, "-o", (dir_ / "out").string()};
+  std::vector<std::string> measured = args;
+  measured.insert(measured.end(), {"--tolerance", "measured"});
+  const Result pass = clothcmp(measured, CLOTHCMP_FLOAT_BINARY);
+  EXPECT_EQ(pass.exit_code, 0) << pass.out << pass.err;
+  EXPECT_NE(pass.out.find("not checked at --tolerance measured"), std::string::npos) << pass.out;
+
+  const Result fail = clothcmp(args, CLOTHCMP_FLOAT_BINARY);
+  ASSERT_EQ(fail.exit_code, 1) << fail.out << fail.err;
+  EXPECT_TRUE(has_line(fail.out, "note:", "another build")) << fail.out;
+  EXPECT_TRUE(has_line(fail.out, "bullet-classic: final_state [exact]",
+                       "holds the hash of a double build only"))
+      << fail.out;
+  // Nothing of the measured class fails: what the float build changes is inside the bands
+  // measured from it.
+  for (const std::string& line : lines_of(fail.out)) {
+    EXPECT_EQ(line.find("[measured]"), std::string::npos) << line;
+  }
+#endif
+}
+
+TEST_F(RegressCli, UpdateRefusesWithoutACommitAndWritesNothing) {
+  const fs::path baselines = dir_ / "baselines";  // the temp dir is not in a git work tree
+  const Result r = clothcmp({"regress", kSphere, "--baselines", baselines.string(), "--update"});
+  EXPECT_EQ(r.exit_code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("commit"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(baselines));
+}
+
+TEST_F(RegressCli, UpdateInARepositoryRecordsTheCommitAndSaysWhatChanged) {
+  const fs::path git = "/usr/bin/git";
+  if (!fs::exists(git)) GTEST_SKIP() << "no git";
+  const std::string repo = (dir_ / "repo").string();
+  fs::create_directories(repo);
+  for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
+           {"init", "-q", repo},
+           {"-C", repo, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q",
+            "--allow-empty", "-m", "start"}}) {
+    ASSERT_EQ(cli_process::run(git.string(), args, dir_).exit_code, 0);
+  }
+  const std::string baselines = repo + "/baselines";
+  const std::string scene = edited_copy(kSphere, [](json& j) {
+    j["cloth"]["num_width_points"] = 8;
+    j["cloth"]["num_height_points"] = 8;
+    j["simulation"]["duration"] = 0.8;  // the cloth meets the sphere at about 0.5 s
+    j["compare"]["runs"] = json::array({"mycloth"});
+  });
+  const Result made = clothcmp({"regress", scene, "--baselines", baselines, "--update"});
+  ASSERT_EQ(made.exit_code, 0) << made.out << made.err;
+  EXPECT_TRUE(has_line(made.out, "drape_sphere_small: new baseline")) << made.out;
+  const json baseline =
+      json::parse(read_text(fs::path(baselines) / "drape_sphere_small/baseline.json"));
+  const std::string head =
+      cli_process::run(git.string(), {"-C", repo, "rev-parse", "HEAD"}, dir_).out;
+  EXPECT_EQ(baseline["provenance"]["commit"].get<std::string>(), head.substr(0, 40));
+  EXPECT_EQ(clothcmp({"regress", scene, "--baselines", baselines, "-q"}).exit_code, 0);
+
+  // 5 % stiffer: the update names the figures that moved and by how much.
+  const std::string stiffer = edited_copy(
+      scene, [](json& j) { j["cloth"]["ks"] = 5250.0; }, "stiffer");
+  const Result updated = clothcmp({"regress", stiffer, "--baselines", baselines, "--update"});
+  ASSERT_EQ(updated.exit_code, 0) << updated.out << updated.err;
+  EXPECT_TRUE(has_line(updated.out, "mycloth/elastic: moved by up to", "at frame")) << updated.out;
+  EXPECT_TRUE(has_line(updated.out, "mycloth: final state hash")) << updated.out;
+  EXPECT_TRUE(has_line(updated.out, "figures unchanged")) << updated.out;
+  EXPECT_EQ(clothcmp({"regress", stiffer, "--baselines", baselines, "-q"}).exit_code, 0);
+  EXPECT_EQ(clothcmp({"regress", scene, "--baselines", baselines, "-q"}).exit_code, 1);
+}
+
+TEST_F(RegressCli, BadInputIsRefusedBeforeAnythingRuns) {
+  const fs::path out = dir_ / "out";
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {{"regress", kSphere, "--baselines", (dir_ / "none").string()}, "no baseline"},
+      {{"regress", kSphere, "--baselines", kBaselines, "--tolerance", "loose"}, "--tolerance"},
+      {{"regress", kSphere, "--baselines", kBaselines, "--spread-from", kBaselines},
+       "--spread-from"},
+      {{"regress", kSphere, kSphere, "--baselines", kBaselines}, "a second scene named"},
+      {{"regress", (dir_ / "missing.json").string(), "--baselines", kBaselines}, "missing.json"},
+      {{"regress", kSphere, "--baselines", kBaselines, "--junit", dir_.string()}, "--junit"},
+  };
+  for (const Case& c : cases) {
+    std::vector<std::string> args = c.args;
+    args.insert(args.end(), {"-o", out.string()});
+    const Result r = clothcmp(args);
+    EXPECT_EQ(r.exit_code, 2) << c.message << "\n" << r.out << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
+    EXPECT_EQ(lines_of(r.err).size(), 1u) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
+}
+
+}  // namespace
