@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -28,6 +29,8 @@ namespace {
 constexpr const char* kFormat = "clothcmp-baseline/1";
 constexpr std::uintmax_t kMaxBaselineJsonBytes = 64u << 20;
 constexpr std::uintmax_t kMaxStatesBytes = 64u << 20;
+constexpr std::size_t kMaxDecodedStates = std::size_t{128} << 20;  // all runs' payloads
+constexpr int kMaxPictureWidth = 8192;                             // what read_png accepts
 constexpr std::size_t kMaxVertices = std::size_t{1} << 24;
 constexpr std::size_t kMaxFrames = 1000000;
 const std::vector<std::string> kDefaultRuns = {"mycloth", "bullet-classic", "bullet-deformable"};
@@ -159,7 +162,13 @@ class Reader {
   explicit Reader(std::string file) : file_(std::move(file)) {}
   [[noreturn]] void fail(const std::string& path, const std::string& expected,
                          const json* got) const {
-    std::string shown = got ? got->dump() : "nothing";
+    // Never dump a structured value whole: a hostile one nests deep enough to overflow the
+    // stack of a recursive dump.
+    std::string shown = got == nullptr ? "nothing"
+                        : got->is_array()
+                            ? "an array of " + std::to_string(got->size()) + " entries"
+                        : got->is_object() ? "an object of " + std::to_string(got->size()) + " keys"
+                                           : got->dump();
     if (shown.size() > 60) shown = shown.substr(0, 57) + "...";
     throw BadInput(file_ + ": " + path + ": expected " + expected + ", got " + shown);
   }
@@ -179,10 +188,13 @@ class Reader {
     if (!value.is_boolean()) fail(path + "/" + key, "true or false", &value);
     return value.get<bool>();
   }
-  // A number; null reads as NaN (how a NaN figure is written).
+  // A number; null reads as NaN and "inf" / "-inf" as infinities (how values_json
+  // writes what JSON has no number for).
   double number(const json& value, const std::string& path) const {
     if (value.is_null()) return std::numeric_limits<double>::quiet_NaN();
-    if (!value.is_number()) fail(path, "a number or null", &value);
+    if (value == "inf") return std::numeric_limits<double>::infinity();
+    if (value == "-inf") return -std::numeric_limits<double>::infinity();
+    if (!value.is_number()) fail(path, "a number, null, \"inf\" or \"-inf\"", &value);
     return value.get<double>();
   }
   double number(const json& object, const std::string& path, const char* key) const {
@@ -240,8 +252,8 @@ json settings_json(const RegressDef& s) {
 
 RegressDef settings_from(const Reader& in, const json& j, const std::string& path) {
   RegressDef s;
-  s.every_frames = static_cast<int>(in.integer(j, path, "every_frames", 1, 1000000));
-  s.state_every_frames = static_cast<int>(in.integer(j, path, "state_every_frames", 1, 1000000));
+  s.every_frames = static_cast<int>(in.integer(j, path, "every_frames", 1, INT_MAX));
+  s.state_every_frames = static_cast<int>(in.integer(j, path, "state_every_frames", 1, INT_MAX));
   s.short_horizon = in.number(j, path, "short_horizon");
   s.tight_relative = in.number(j, path, "tight_relative");
   s.time_tolerance_frames = in.number(j, path, "time_tolerance_frames");
@@ -282,7 +294,11 @@ Provenance provenance_from(const Reader& in, const json& j, const std::string& p
 
 json values_json(const std::vector<double>& values) {
   json out = json::array();
-  for (double v : values) out.push_back(std::isfinite(v) ? json(v) : json(nullptr));
+  for (double v : values) {
+    out.push_back(std::isnan(v)   ? json(nullptr)
+                  : std::isinf(v) ? json(v > 0 ? "inf" : "-inf")
+                                  : json(v));
+  }
   return out;
 }
 
@@ -429,6 +445,14 @@ MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions&
     }
   }
   result.picture_frame = picture_frame;
+  if (static_cast<long long>(settings.picture_width) *
+          static_cast<long long>(measured.runs.size()) >
+      kMaxPictureWidth - 100) {
+    throw BadInput(scene_path + ": /compare/regress/picture_width: expected at most " +
+                   std::to_string((kMaxPictureWidth - 100) / measured.runs.size()) + " px for " +
+                   std::to_string(measured.runs.size()) + " runs side by side, got " +
+                   std::to_string(settings.picture_width));
+  }
   result.picture =
       side_by_side_picture(model, measured.runs, picture_frame, settings, result.frame_interval);
   return measured;
@@ -439,6 +463,9 @@ fs::path baseline_dir(const fs::path& baselines, const std::string& scene_name) 
 }
 
 void write_baseline(const fs::path& dir, const RegressResult& result) {
+  if (result.picture.width > kMaxPictureWidth || result.picture.height > kMaxPictureWidth) {
+    throw std::invalid_argument("write_baseline: a picture wider than read_png reads back");
+  }
   json runs = json::array();
   std::set<std::string> taken;
   std::vector<std::pair<std::string, std::string>> states;  // file name, bytes
@@ -556,6 +583,10 @@ RegressResult read_baseline(const fs::path& dir) {
   if (r.frames.empty()) in.fail("/frames", "at least one frame", &frames);
 
   const json& runs = in.array(j, "", "runs", 1000);
+  // Decoded states of all runs together stay within one budget, so that a hostile baseline
+  // cannot make many runs decode large payloads.
+  std::size_t states_budget = kMaxDecodedStates;
+  std::set<std::string> states_names;
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const std::string path = "/runs/" + std::to_string(i);
     const json& run = runs[i];
@@ -573,7 +604,12 @@ RegressResult read_baseline(const fs::path& dir) {
     const std::string hash_path = path + "/final_state_sha256";
     if (!hashes.is_object()) in.fail(hash_path, "an object {precision: hash}", &hashes);
     const auto own = hashes.find(r.provenance.bullet_precision);
-    if (own == hashes.end() || !own->is_string() || own->get<std::string>().size() != 64) {
+    const auto is_hex = [](const std::string& text) {
+      return text.size() == 64 && std::all_of(text.begin(), text.end(), [](char c) {
+               return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f');
+             });
+    };
+    if (own == hashes.end() || !own->is_string() || !is_hex(own->get<std::string>())) {
       in.fail(hash_path + "/" + r.provenance.bullet_precision, "a SHA-256 in hex", nullptr);
     }
     rr.final_state_sha256 = own->get<std::string>();
@@ -582,9 +618,14 @@ RegressResult read_baseline(const fs::path& dir) {
       in.fail(path + "/states", "a file name NAME.bin of letters, digits and - _ + = .",
               &run.at("states"));
     }
+    if (!states_names.insert(name).second) {
+      in.fail(path + "/states", "a states file of this run's own", &run.at("states"));
+    }
     const std::string states_path = (dir / "states" / name).string();
     rr.states = decode_compact_states(read_bytes(dir / "states" / name, kMaxStatesBytes),
-                                      r.vertices, states_path, kMaxStatesBytes * 16);
+                                      r.vertices, states_path, states_budget);
+    const std::size_t used = rr.states.size() * (16 + 6 * r.vertices);
+    states_budget -= std::min(states_budget, used);
     for (const CompactFrame& f : rr.states) {
       if (f.frame < 0 || f.frame > rr.last_frame) {
         throw BadInput(states_path + ": frame " + std::to_string(f.frame) +
@@ -640,6 +681,7 @@ void add_spread(RegressResult& result, const RegressResult& other) {
                    "this one (different regress settings?); measure both with the same scene");
   }
   const std::string other_build = build_id(other.provenance);
+  if (other_build == build_id(result.provenance)) return;  // no spread between a build and itself
   const auto note_build = [&other_build](std::vector<std::string>& builds) {
     if (std::find(builds.begin(), builds.end(), other_build) == builds.end()) {
       builds.push_back(other_build);

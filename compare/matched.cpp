@@ -70,9 +70,10 @@ std::vector<RunSpec> matched_specs(int refine) {
   specs.front().refine = refine;
   for (const ModelTerm& term : cs184_terms()) {
     RunSpec spec = matched("mycloth-matched+" + std::string(term.name));
-    for (const auto& [key, value] : term.options) {
-      std::erase_if(spec.options, [&key](const auto& option) { return option.first == key; });
-      spec.options.emplace_back(key, value);
+    for (const auto& option : term.options) {
+      std::erase_if(spec.options,
+                    [&option](const auto& given) { return given.first == option.first; });
+      spec.options.push_back(option);
     }
     specs.push_back(std::move(spec));
   }

@@ -71,9 +71,12 @@ FigureCheck tube_check(const RegressResult& baseline, const RegressResult& now,
   // A run that ends early is out of band where it ends.
   const std::size_t reached = std::min(got->values.size(), now.frames.size());
   c.frame = reached == 0 ? -1 : now.frames[std::min(tube.first_index, reached - 1)];
-  c.time = tube.first_time;
+  c.time = c.frame < 0 ? tube.first_time : now.time_of(c.frame);
   c.expected = tube.expected;
   c.got = tube.got;
+  if (tube.first_index >= reached && reached > 0) {  // ended early: its last value, there
+    c.got = got->values[reached - 1];
+  }
   c.lower = tube.lower;
   c.upper = tube.upper;
   c.detail = tube.reason + "; " + std::to_string(tube.samples_outside) + " of " +
@@ -152,7 +155,10 @@ SceneCheck check_against_baseline(const RegressResult& baseline, const RegressRe
                     : status.pass  ? got->status
                                    : "expected " + expected.status + ", got " + got->status +
                                         (got->failure.empty() ? "" : " (" + got->failure + ")");
-    if (got != nullptr && got->status != expected.status) status.frame = got->last_frame;
+    if (got != nullptr && got->status != expected.status) {
+      status.frame = got->last_frame;
+      status.time = now.time_of(got->last_frame);
+    }
     add(status);
     if (got == nullptr) continue;
 
@@ -220,10 +226,10 @@ SceneCheck check_against_baseline(const RegressResult& baseline, const RegressRe
     const ImageDiff diff =
         diff_images(baseline.picture, now.picture, settings.picture_channel_tolerance);
     const double allowed = std::max(2.0 * baseline.picture_spread, settings.picture_max_outside);
-    const double outside =
-        diff.same_size && diff.pixels > 0
-            ? static_cast<double>(diff.pixels_outside) / static_cast<double>(diff.pixels)
-            : 1.0;
+    const double outside = !diff.same_size   ? 1.0
+                           : diff.pixels > 0 ? static_cast<double>(diff.pixels_outside) /
+                                                   static_cast<double>(diff.pixels)
+                                             : 0.0;
     picture.expected = 0.0;
     picture.got = outside;
     picture.upper = allowed;
@@ -272,8 +278,9 @@ std::vector<fs::path> write_failure_pictures(const SceneCheck& check, const Regr
       fs::remove(entry.path(), error);
     }
   }
-  for (const auto& [label, failed] : first) {
-    const FigureCheck& c = *failed;
+  for (const auto& entry : first) {
+    const std::string& label = entry.first;
+    const FigureCheck& c = *entry.second;
     const RunResult* expected = baseline.find_run(label);
     const auto run = std::find_if(now.runs.begin(), now.runs.end(), [&label](const SampledRun& r) {
       return r.record.label == label;
@@ -372,7 +379,7 @@ std::vector<std::string> update_changes(const RegressResult& older, const Regres
     const std::size_t n = std::min(s.values.size(), old->values.size());
     for (std::size_t k = 0; k < n && k < newer.frames.size(); ++k) {
       const double a = old->values[k], b = s.values[k];
-      if (std::isnan(a) && std::isnan(b)) continue;
+      if (a == b || (std::isnan(a) && std::isnan(b))) continue;
       const double d =
           std::isfinite(a - b) ? std::abs(a - b) : std::numeric_limits<double>::infinity();
       if (d > largest) {

@@ -422,8 +422,10 @@ PreparedRun prepare_run(const RunSpec& spec, const SceneDef& scene) {
   std::vector<std::string_view> option_names;
   for (const OptionSpec& o : run.entry->options) option_names.push_back(o.name);
   for (const auto& [name, value] : spec.options) {
+    // A copy: lambdas capture structured bindings only from Clang 16.
+    const std::string& option = name;
     const auto found = std::find_if(run.entry->options.begin(), run.entry->options.end(),
-                                    [&](const OptionSpec& o) { return o.name == name; });
+                                    [&option](const OptionSpec& o) { return o.name == option; });
     if (found == run.entry->options.end()) {
       const std::string best = closest_name(name, option_names);
       throw BadInput(where + ": unknown option \"" + name + "\" of " + spec.solver + "; " +

@@ -754,8 +754,8 @@ bool known_figure(std::string_view key) {
 
 RegressDef read_regress(const Section& regress) {
   RegressDef out;
-  regress.read("every_frames", out.every_frames, 0, INT_MAX);
-  regress.read("state_every_frames", out.state_every_frames, 0, INT_MAX);
+  regress.read("every_frames", out.every_frames, 0, 1000000);
+  regress.read("state_every_frames", out.state_every_frames, 0, 1000000);
   regress.read("short_horizon", out.short_horizon, Range::at_least(0.0));
   regress.read("tight_relative", out.tight_relative, Range::closed(0.0, 1.0));
   regress.read("time_tolerance_frames", out.time_tolerance_frames, Range::closed(0.0, 1000.0));

@@ -114,8 +114,14 @@ int regress(const RegressArguments& args, const GlobalFlags& flags) {
       continue;
     }
     if (fs::exists(dir / "baseline.json")) {
-      stored[i] = read_baseline(dir);
-      has_stored[i] = true;
+      // An update is how a damaged baseline is replaced: say so, and write a new one.
+      try {
+        stored[i] = read_baseline(dir);
+        has_stored[i] = true;
+      } catch (const BadInput& error) {
+        std::fprintf(stderr, "clothcmp: note: replacing an unreadable baseline: %s\n",
+                     error.what());
+      }
     }
     for (const std::string& other : args.spread_from) {
       spreads[i].push_back(read_baseline(baseline_dir(other, names[i])));
