@@ -690,11 +690,24 @@ void add_spread(RegressResult& result, const RegressResult& other) {
   for (FigureSeries& s : result.series) {
     const FigureSeries* o = other.find(s.name());
     if (o == nullptr) continue;
+    // The band the other build needs to pass the tube of the measured class: how far each
+    // of its values lies outside this build's values within the tube's time window. A
+    // contact that comes a frame earlier there is the tube's to absorb, not the band's.
+    const double window = result.settings.time_tolerance_frames * result.frame_interval;
     const std::size_t n = std::min(s.values.size(), o->values.size());
     for (std::size_t k = 0; k < n; ++k) {
-      const double a = s.values[k], b = o->values[k];
-      if (std::isnan(a) && std::isnan(b)) continue;
-      const double d = std::abs(a - b);
+      const double b = o->values[k];
+      const double t = result.time_of(result.frames[k]);
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      bool nan_here = false;
+      for (std::size_t m = 0; m < s.values.size(); ++m) {
+        if (std::abs(result.time_of(result.frames[m]) - t) > window + 1e-12) continue;
+        nan_here |= std::isnan(s.values[m]);
+        lo = std::min(lo, s.values[m]);
+        hi = std::max(hi, s.values[m]);
+      }
+      if (std::isnan(b) && nan_here) continue;
+      const double d = std::max({0.0, b - hi, lo - b});
       // A figure one build cannot compute is no spread to widen a band by.
       if (std::isfinite(d)) s.spread = std::max(s.spread, d);
     }

@@ -40,8 +40,9 @@ struct FigureSeries {
   std::string figure;  // one of kRunFigures or kPairFigures (core/scene.h)
   std::string unit;
   std::vector<double> values;  // at RegressResult::frames, as far as the owner reached
-  // The largest |other build - this build| over the frames, measured against the builds
-  // named (build_id); the measured class's band is made from it.
+  // How far another build's values lie outside this build's tube (compare/baseline.h
+  // add_spread), the largest over the builds named (build_id); the measured class's band
+  // is made from it.
   double spread = 0.0;
   std::vector<std::string> spread_builds;
   std::string name() const { return owner + "/" + figure; }
@@ -114,8 +115,10 @@ void write_baseline(const std::filesystem::path& dir, const RegressResult& resul
 RegressResult read_baseline(const std::filesystem::path& dir);
 
 // The measured spread: for every figure of `result` also in `other` (another build's
-// result of the same scene), spread = max(spread, max over common frames |this - other|);
-// the picture's fraction of pixels outside the channel tolerance likewise.
+// result of the same scene), spread = max(spread, the largest distance of one of other's
+// values outside the range of this build's values within the tube's time window around
+// it): the band other needs to pass the measured class. The picture's fraction of pixels
+// outside the channel tolerance likewise.
 void add_spread(RegressResult& result, const RegressResult& other);
 // Carries the spreads of an older baseline over to `result` (figure by figure), so that an
 // update never narrows a band that was measured.

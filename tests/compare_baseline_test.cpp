@@ -843,6 +843,25 @@ TEST(RegressCheck, MeasuredBandIsTwiceTheSpreadOrTheTightLevel) {
 
 // ---- 4. the measured spread ----
 
+// The spread is the band the other build needs inside the measured class's tube: a step
+// one frame earlier there is absorbed by the tube's time tolerance, not widened into a band.
+TEST(Spread, AStepOneFrameEarlierInTheOtherBuildNeedsNoBand) {
+  for (const double frames_of_tolerance : {1.0, 0.0}) {
+    RegressResult result = small_result();
+    result.frames = {0, 1, 2, 3, 4};
+    result.settings.time_tolerance_frames = frames_of_tolerance;
+    FigureSeries& step = series(result, "mycloth/elastic");
+    step.values = {0.0, 0.0, 1.0, 1.0, 1.0};
+    step.spread = 0.0;
+    RegressResult other = result;
+    other.provenance.compiler = "Clang 17";
+    series(other, "mycloth/elastic").values = {0.0, 1.0, 1.0, 1.0, 1.0};
+    add_spread(result, other);
+    EXPECT_DOUBLE_EQ(result.find("mycloth/elastic")->spread, frames_of_tolerance > 0 ? 0.0 : 1.0)
+        << frames_of_tolerance;
+  }
+}
+
 TEST(Spread, AddSpreadTakesTheLargestDifferenceOverCommonFrames) {
   RegressResult result = small_result();
   for (FigureSeries& s : result.series) s.spread_builds.clear();
