@@ -698,13 +698,27 @@ void add_spread(RegressResult& result, const RegressResult& other) {
     for (std::size_t k = 0; k < n; ++k) {
       const double b = o->values[k];
       const double t = result.time_of(result.frames[k]);
+      // This build's curve (piecewise linear, as the tube reads it) over [t - window,
+      // t + window]: its samples inside and its values at the two ends.
       double lo = std::numeric_limits<double>::infinity(), hi = -lo;
       bool nan_here = false;
+      const auto take = [&](double v) {
+        nan_here |= std::isnan(v);
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      };
       for (std::size_t m = 0; m < s.values.size(); ++m) {
-        if (std::abs(result.time_of(result.frames[m]) - t) > window + 1e-12) continue;
-        nan_here |= std::isnan(s.values[m]);
-        lo = std::min(lo, s.values[m]);
-        hi = std::max(hi, s.values[m]);
+        const double tm = result.time_of(result.frames[m]);
+        if (std::abs(tm - t) <= window + 1e-12) take(s.values[m]);
+        if (m + 1 < s.values.size()) {
+          const double tn = result.time_of(result.frames[m + 1]);
+          for (const double end : {t - window, t + window}) {
+            if (end > tm && end < tn) {
+              const double w = (end - tm) / (tn - tm);
+              take(s.values[m] + w * (s.values[m + 1] - s.values[m]));
+            }
+          }
+        }
       }
       if (std::isnan(b) && nan_here) continue;
       const double d = std::max({0.0, b - hi, lo - b});

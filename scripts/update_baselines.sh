@@ -26,4 +26,5 @@ if [[ "${CLANG:-1}" == 1 ]]; then
   spread+=(--spread-from out/baselines-clang)
 fi
 
-./build/clothcmp regress "${scenes[@]}" --baselines tests/baselines --update "${spread[@]}"
+# --remeasure: the bands are what these builds measure now, not the wider of now and before.
+./build/clothcmp regress "${scenes[@]}" --baselines tests/baselines --update --remeasure "${spread[@]}"

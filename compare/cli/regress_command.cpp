@@ -21,6 +21,7 @@ struct RegressArguments {
   std::vector<std::string> scenes;
   std::string baselines = "tests/baselines";
   bool update = false;
+  bool remeasure = false;
   std::vector<std::string> spread_from;
   std::string tolerance = "exact";
   std::string junit;
@@ -75,6 +76,9 @@ int regress(const RegressArguments& args, const GlobalFlags& flags) {
   const ToleranceClass strictest = parse_tolerance(args.tolerance);
   if (!args.update && !args.spread_from.empty()) {
     throw BadInput("--spread-from: only with --update (it sets the bands a baseline keeps)");
+  }
+  if (args.remeasure && !args.update) {
+    throw BadInput("--remeasure: only with --update (it drops the spreads a baseline kept)");
   }
   if (args.update && args.tolerance != "exact") {
     throw BadInput("--tolerance: not with --update (an update checks nothing)");
@@ -142,7 +146,7 @@ int regress(const RegressArguments& args, const GlobalFlags& flags) {
       result.provenance.commit = commit.commit;
       result.provenance.dirty = commit.dirty;
       result.provenance.date = utc_now();
-      if (has_stored[i]) keep_spread(result, stored[i]);
+      if (has_stored[i] && !args.remeasure) keep_spread(result, stored[i]);
       for (const RegressResult& other : spreads[i]) add_spread(result, other);
       const std::vector<std::string> lines =
           has_stored[i] ? update_changes(stored[i], result)
@@ -210,6 +214,8 @@ Command add_regress(CLI::App& app, GlobalFlags& flags) {
   cmd->add_option("--spread-from", args->spread_from,
                   "With --update: baselines made by other builds (e.g. build/clothcmp-float), "
                   "whose differences set the measured bands");
+  cmd->add_flag("--remeasure", args->remeasure,
+                "With --update: drop the stored spreads; the bands come from --spread-from only");
   cmd->add_option("--tolerance", args->tolerance,
                   "The strictest class checked: exact (all), tight, or measured (what holds "
                   "across builds)");
