@@ -864,6 +864,7 @@ TEST(Spread, AStepOneFrameEarlierInTheOtherBuildNeedsNoBand) {
 
 TEST(Spread, AddSpreadTakesTheLargestDifferenceOverCommonFrames) {
   RegressResult result = small_result();
+  result.settings.time_tolerance_frames = 0.0;  // pointwise here: the window has its own test
   for (FigureSeries& s : result.series) s.spread_builds.clear();
   result.picture_spread = 0.0;
   result.picture_spread_builds.clear();
@@ -874,9 +875,7 @@ TEST(Spread, AddSpreadTakesTheLargestDifferenceOverCommonFrames) {
   series(other, "mycloth/elastic").values = {0.0, 1.25, 2.0, 2.5, 4.0};
   series(other, "mycloth/max_penetration").values = {kNaN, kNaN, 0.0015, 0.002, kNaN};
   // The other build's run got less far: only three common values.
-  // (-0.1 at t = 0 is below this build's curve anywhere within one frame of it; +0.1 would
-  // not be: the curve reaches 0.75 J at t = 0.02 s, inside the tube.)
-  series(other, "bullet-classic/elastic").values = {-0.1, 1.5, 2.5};
+  series(other, "bullet-classic/elastic").values = {0.1, 1.5, 2.5};
   series(result, "bullet-classic/elastic").values = {0.0, 1.5, 2.5, 9.0};
   for (int k = 0; k < 4; ++k) other.picture.pixel(3 + k, 5)[1] += 50;
 
