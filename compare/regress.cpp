@@ -8,6 +8,7 @@
 
 #include "compare/image_diff.h"
 #include "compare/render.h"
+#include "compare/report.h"
 #include "core/metrics.h"
 #include "core/tube.h"
 
@@ -431,35 +432,13 @@ std::vector<std::string> update_changes(const RegressResult& older, const Regres
 }
 
 std::string junit_xml(const std::vector<SceneCheck>& scenes) {
+  // XML 1.0 has no control characters but tab and line breaks: those become spaces.
   const auto escape = [](const std::string& text) {
-    std::string out;
-    for (char c : text) {
-      switch (c) {
-        case '&':
-          out += "&amp;";
-          break;
-        case '<':
-          out += "&lt;";
-          break;
-        case '>':
-          out += "&gt;";
-          break;
-        case '"':
-          out += "&quot;";
-          break;
-        case '\'':
-          out += "&apos;";
-          break;
-        default:
-          // XML 1.0 has no other control characters than tab and line breaks.
-          if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n' && c != '\r') {
-            out += ' ';
-          } else {
-            out += c;
-          }
-      }
+    std::string clean = text;
+    for (char& c : clean) {
+      if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n') c = ' ';
     }
-    return out;
+    return html_escape(clean);
   };
   std::size_t tests = 0, failures = 0, skipped = 0;
   for (const SceneCheck& s : scenes) {

@@ -1089,12 +1089,12 @@ TEST(Junit, CountsAndEscaping) {
       const std::string rest = v.substr(at);
       EXPECT_TRUE(rest.starts_with("&amp;") || rest.starts_with("&lt;") ||
                   rest.starts_with("&gt;") || rest.starts_with("&quot;") ||
-                  rest.starts_with("&apos;"))
+                  rest.starts_with("&apos;") || rest.starts_with("&#39;"))
           << v;
     }
   }
-  EXPECT_TRUE(contains(xml, "a&lt;b&gt;&amp;c&quot;d&apos;e")) << xml;
-  EXPECT_TRUE(contains(xml, "scene&lt;1&gt;&amp;&quot;&apos;")) << xml;
+  EXPECT_TRUE(contains(xml, "a&lt;b&gt;&amp;c&quot;d&#39;e")) << xml;
+  EXPECT_TRUE(contains(xml, "scene&lt;1&gt;&amp;&quot;&#39;")) << xml;
 }
 
 TEST(Junit, OneTestcasePerCheckOfARealCheck) {
