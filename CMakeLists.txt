@@ -12,6 +12,7 @@ option(CLOTHCMP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CLOTHCMP_BUILD_BENCH "Build the Google Benchmark programs" ON)
 # build/clothcmp-float: the same tool against Debian's single-precision Bullet, so that a
 # regression baseline's "measured" bands can be measured across builds (docs/regress.md).
+option(CLOTHCMP_FUZZ "Build the libFuzzer targets of tests/fuzz (needs Clang)" OFF)
 option(CLOTHCMP_FLOAT_TWIN "Also build clothcmp-float, against single-precision Bullet" ON)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -55,4 +56,7 @@ if(CLOTHCMP_BUILD_TESTS)
 endif()
 if(CLOTHCMP_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(CLOTHCMP_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -155,22 +155,42 @@ SampledRun load_run(const std::filesystem::path& run_dir, const Model& model) {
     throw BadInput(summary_path.string() + ": expected a clothcmp run summary");
   }
   SampledRun run;
-  double dt = 0.0;  // the run's step, s, when its settings say it; 0 if not
-  try {             // a mis-typed field of this untrusted file is bad input, named with the file
-    run.record.solver = summary.value("solver", std::string());
-    run.record.label = summary.value("label", run.record.solver);
-    run.record.spec = summary.value("spec", run.record.solver);
-    run.record.settings = summary.value("settings", nlohmann::json::object());
-    run.record.counters = summary.value("counters", nlohmann::json::object());
-    run.record.wall_seconds = summary.value("wall_seconds", 0.0);
-    run.record.steps = summary.value("steps", std::int64_t{0});
-    if (run.record.settings.is_object()) {
-      const auto step = run.record.settings.find("dt");
-      if (step != run.record.settings.end() && step->is_number()) dt = step->get<double>();
+  // Each field of this untrusted file is read with its type checked, and a wrong one is
+  // bad input naming the file and the field.
+  const std::string file = summary_path.string();
+  const auto field = [&](const char* key, bool (nlohmann::json::*is)() const,
+                         const char* expected) -> const nlohmann::json* {
+    const auto it = summary.find(key);
+    if (it == summary.end()) return nullptr;
+    if (!((*it).*is)()) {
+      std::string got = it->is_structured() ? std::string(it->type_name()) : it->dump();
+      if (got.size() > 60) got = got.substr(0, 57) + "...";
+      throw BadInput(file + ": /" + key + ": expected " + expected + ", got " + got);
     }
-  } catch (const nlohmann::json::exception& error) {
-    throw BadInput(summary_path.string() + ": expected a clothcmp run summary: " + error.what());
+    return &*it;
+  };
+  const auto text = [&](const char* key, const std::string& otherwise) {
+    const nlohmann::json* value = field(key, &nlohmann::json::is_string, "a string");
+    return value ? value->get<std::string>() : otherwise;
+  };
+  const auto object = [&](const char* key) {
+    const nlohmann::json* value = field(key, &nlohmann::json::is_object, "an object");
+    return value ? *value : nlohmann::json::object();
+  };
+  run.record.solver = text("solver", "");
+  run.record.label = text("label", run.record.solver);
+  run.record.spec = text("spec", run.record.solver);
+  run.record.settings = object("settings");
+  run.record.counters = object("counters");
+  if (const auto* wall = field("wall_seconds", &nlohmann::json::is_number, "a number")) {
+    run.record.wall_seconds = wall->get<double>();
   }
+  if (const auto* steps = field("steps", &nlohmann::json::is_number_integer, "an integer")) {
+    run.record.steps = steps->get<std::int64_t>();
+  }
+  double dt = 0.0;  // the run's step, s, when its settings say it; 0 if not
+  const auto step = run.record.settings.find("dt");
+  if (step != run.record.settings.end() && step->is_number()) dt = step->get<double>();
   run.record.failure = saved_failure(summary, summary_path.string(), model.vertex_count());
 
   const std::filesystem::path states_path = run_dir / "states.bin";

@@ -1,5 +1,6 @@
 #include "compare/run.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -34,6 +35,34 @@ Failure solver_failure(const Solver& solver, std::int64_t steps) {
   }
   if (failure.step < 0) failure.step = steps;
   return failure;
+}
+
+// Adds a failed run's forensics.bin to `files`; otherwise an older one is stale.
+void add_forensics(FileSet& files, const std::filesystem::path& dir, const Model& model,
+                   const RunRecord& run) {
+  const std::filesystem::path path = dir / "forensics.bin";
+  if (!run.failure.failed || run.forensics.empty()) {
+    files.remove_on_commit(path);  // an older run's, not this one's
+    return;
+  }
+  StatesWriter lead_up(files.add(path), model.vertex_count(), true);
+  for (const StoredFrame& s : run.forensics)
+    lead_up.append(s.frame, s.time, s.positions, s.velocities);
+  lead_up.finish();
+}
+
+// The obj/frame_NNNN.obj files in `obj_dir` (an older run's --obj-sequence).
+std::vector<std::filesystem::path> sequence_objs(const std::filesystem::path& obj_dir) {
+  std::vector<std::filesystem::path> objs;
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(obj_dir, error)) {
+    const std::string name = entry.path().filename().string();
+    const std::size_t digits = name.size() - std::min(name.size(), sizeof "frame_.obj" - 1);
+    const bool numbered = digits > 0 && name.starts_with("frame_") && name.ends_with(".obj") &&
+                          name.find_first_not_of("0123456789", 6) == 6 + digits;
+    if (numbered) objs.push_back(entry.path());
+  }
+  return objs;
 }
 
 }  // namespace
@@ -196,14 +225,9 @@ nlohmann::json tunnelling_json(const TunnellingSummary& tunnelling) {
 }
 
 void write_forensics(const std::filesystem::path& dir, const Model& model, const RunRecord& run) {
-  if (!run.failure.failed || run.forensics.empty()) {
-    std::filesystem::remove(dir / "forensics.bin");  // an older run's, not this one's
-    return;
-  }
-  StatesWriter lead_up(dir / "forensics.bin", model.vertex_count(), true);
-  for (const StoredFrame& s : run.forensics)
-    lead_up.append(s.frame, s.time, s.positions, s.velocities);
-  lead_up.commit();
+  FileSet files;
+  add_forensics(files, dir, model, run);
+  files.commit();
 }
 
 std::string failure_line(const RunRecord& run) {
@@ -251,7 +275,13 @@ RunRecord run_command(const PreparedRun& prepared, Solver& solver,
   fs::create_directories(dir);
   if (options.obj_sequence) fs::create_directories(dir / "obj");
 
-  StatesWriter states(dir / "states.bin", model.vertex_count(), true);
+  // Every file is written under a temporary name and all are renamed into place together,
+  // summary.json last, when all are written; a failed write throws, naming the file, and
+  // leaves the older run's files as they were. An older run's files this one does not
+  // write (obj/ frames, forensics.bin) go with the commit.
+  FileSet files;
+  for (const fs::path& old : sequence_objs(dir / "obj")) files.remove_on_commit(old);
+  StatesWriter states(files.add(dir / "states.bin"), model.vertex_count(), true);
   std::int64_t stored = 0;
   std::vector<Vec3> last_positions = model.initial_positions;
   std::vector<Vec3> last_velocities(model.vertex_count(), Vec3::Zero());
@@ -267,7 +297,7 @@ RunRecord run_command(const PreparedRun& prepared, Solver& solver,
     if (options.obj_sequence) {
       char name[32];
       std::snprintf(name, sizeof name, "frame_%04lld.obj", static_cast<long long>(frame));
-      write_file_atomically(dir / "obj" / name, mesh_obj(model, x));
+      files.add(dir / "obj" / name, mesh_obj(model, x));
     }
     last_positions.assign(x.begin(), x.end());
     last_velocities.assign(v.begin(), v.end());
@@ -281,15 +311,21 @@ RunRecord run_command(const PreparedRun& prepared, Solver& solver,
     ++stored;
   }
 
+  states.finish();
   const bool forensics = run.failure.failed && !run.forensics.empty();
-  write_forensics(dir, model, run);
-  write_file_atomically(dir / "frames.csv", frames_csv(run));
-  write_file_atomically(dir / "final.obj", mesh_obj(model, last_positions));
-  states.commit();
+  add_forensics(files, dir, model, run);
+  files.add(dir / "frames.csv", frames_csv(run));
+  files.add(dir / "final.obj", mesh_obj(model, last_positions));
 
   const FrameSample& final_sample = run.samples.back();
+  // The scene as seen from the run directory, so that `render RUN` finds it from anywhere.
+  std::error_code error;
+  const fs::path scene_from_run =
+      scene.source.empty()
+          ? fs::path()
+          : fs::relative(fs::absolute(scene.source, error), fs::absolute(dir, error), error);
   nlohmann::json summary = {
-      {"scene", scene.source},
+      {"scene", scene_from_run.empty() ? scene.source : scene_from_run.string()},
       {"label", run.label},
       {"solver", run.solver},
       {"spec", run.spec},
@@ -324,7 +360,12 @@ RunRecord run_command(const PreparedRun& prepared, Solver& solver,
       {"microseconds_per_step", run.steps > 0 ? 1e6 * run.wall_seconds / run.steps : 0.0},
       {"files", {{"states", "states.bin"}, {"frames", "frames.csv"}, {"final_mesh", "final.obj"}}},
   };
-  write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
+  files.add(dir / "summary.json", summary.dump(2) + "\n");
+  files.commit();
+  if (!options.obj_sequence && fs::is_directory(dir / "obj")) {
+    std::error_code not_empty;  // holds files of someone else's: kept
+    fs::remove(dir / "obj", not_empty);
+  }
   return run;
 }
 

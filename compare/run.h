@@ -85,7 +85,11 @@ struct RunCommandOptions {
 };
 
 // `clothcmp run`: simulates and writes states.bin, frames.csv, final.obj (and
-// obj/frame_NNNN.obj), summary.json into output_dir, each file atomically.
+// obj/frame_NNNN.obj), forensics.bin if the run failed and summary.json into output_dir,
+// together: all under temporary names, renamed into place (summary.json last) once all
+// are written, an older run's obj/ frames and forensics.bin that this run does not write
+// removed. A failed write throws std::runtime_error naming the file and why, and leaves
+// the older files as they were.
 RunRecord run_command(const PreparedRun& run, Solver& solver, const RunCommandOptions& options);
 
 // summary.json's "failure" (null when the run did not fail) and "stability" objects.
@@ -93,8 +97,8 @@ nlohmann::json failure_json(const Failure& failure);
 nlohmann::json tunnelling_json(const TunnellingSummary& tunnelling);
 nlohmann::json stability_json(const RunRecord& run);
 
-// forensics.bin in `dir` (states.bin format, frame = step) of a failed run's lead-up; an
-// older one is removed when the run did not fail.
+// forensics.bin in `dir` (states.bin format, frame = step) of a failed run's lead-up,
+// written atomically; an older one is removed when the run did not fail.
 void write_forensics(const std::filesystem::path& dir, const Model& model, const RunRecord& run);
 
 // "LABEL stopped at t = T s (step N), rule RULE: REASON", the line a failed run reports.

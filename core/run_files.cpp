@@ -1,9 +1,15 @@
 #include "core/run_files.h"
 
+#include <fcntl.h>
 #include <unistd.h>
+#include <zlib.h>
 
+#include <algorithm>
 #include <bit>
+#include <cassert>
+#include <cerrno>
 #include <charconv>
+#include <csignal>
 #include <cstring>
 #include <stdexcept>
 #include <system_error>
@@ -18,82 +24,202 @@ static_assert(std::endian::native == std::endian::little,
 namespace {
 
 constexpr char kMagic[8] = {'C', 'L', 'T', 'H', 'S', 'T', 'A', 'T'};
-constexpr std::uint32_t kVersion = 1;
-constexpr std::streamoff kFrameCountOffset = 16;
-
-template <typename T>
-void put(std::ostream& out, const T& value) {
-  out.write(reinterpret_cast<const char*>(&value), sizeof(T));
-}
+constexpr std::uint32_t kVersion = 2;          // written; 1 (no checksums) is read too
+constexpr std::uint32_t kVelocitiesFlag = 1u;  // the only flag
+constexpr std::uint64_t kFrameCountOffset = 16;
+constexpr std::size_t kBufferBytes = std::size_t{1} << 16;
 
 template <typename T>
 bool get(std::istream& in, T& value) {
   return static_cast<bool>(in.read(reinterpret_cast<char*>(&value), sizeof(T)));
 }
 
-void put_vectors(std::ostream& out, std::span<const Vec3> values) {
-  // Vec3 is three packed doubles, so the span is the 3n doubles the format wants.
-  static_assert(sizeof(Vec3) == 3 * sizeof(double));
-  out.write(reinterpret_cast<const char*>(values.data()),
-            static_cast<std::streamsize>(values.size() * sizeof(Vec3)));
+// zlib's CRC-32 of `size` bytes at `data` continuing `crc` (0 to start).
+std::uint32_t crc_of(std::uint32_t crc, const void* data, std::size_t size) {
+  if (size == 0) return crc;  // crc32_z with no buffer returns the initial value instead
+  return static_cast<std::uint32_t>(crc32_z(crc, static_cast<const Bytef*>(data), size));
 }
+
+// A file size limit (RLIMIT_FSIZE) raises SIGXFSZ, whose default kills the process; ignored,
+// the write fails with EFBIG and is reported. A handler someone installed is left alone.
+void ignore_file_size_signal() {
+  struct sigaction current {};
+  if (sigaction(SIGXFSZ, nullptr, &current) != 0) return;
+  if ((current.sa_flags & SA_SIGINFO) == 0 && current.sa_handler == SIG_DFL) {
+    std::signal(SIGXFSZ, SIG_IGN);
+  }
+}
+
+std::string reason(int error) { return std::error_code(error, std::generic_category()).message(); }
 
 }  // namespace
 
 AtomicFile::AtomicFile(std::filesystem::path path)
-    : path_(std::move(path)),
-      temporary_(path_.string() + ".tmp-" + std::to_string(::getpid())),
-      stream_(temporary_, std::ios::binary | std::ios::trunc) {
-  if (!stream_) throw std::runtime_error(temporary_.string() + ": cannot create file");
+    : path_(std::move(path)), temporary_(path_.string() + ".tmp-" + std::to_string(::getpid())) {
+  ignore_file_size_signal();
+  fd_ = ::open(temporary_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd_ < 0) {
+    throw std::runtime_error(path_.string() + ": cannot create " + temporary_.string() + ": " +
+                             reason(errno));
+  }
+  buffer_.reserve(kBufferBytes);
 }
 
 AtomicFile::~AtomicFile() {
-  if (committed_) return;
-  stream_.close();
+  if (fd_ >= 0) ::close(fd_);
+  if (published_) return;
   std::error_code ignored;
   std::filesystem::remove(temporary_, ignored);
 }
 
-void AtomicFile::commit() {
-  stream_.flush();
-  if (!stream_) throw std::runtime_error(temporary_.string() + ": write failed");
-  stream_.close();
-  std::filesystem::rename(temporary_, path_);
-  committed_ = true;
+void AtomicFile::fail(int error) const {
+  throw std::runtime_error(path_.string() + ": cannot write: " + reason(error));
 }
 
-void write_file_atomically(const std::filesystem::path& path, const std::string& text) {
+void AtomicFile::write(const void* data, std::size_t size) {
+  assert(fd_ >= 0 && "written after finish()");
+  const char* bytes = static_cast<const char*>(data);
+  buffer_.insert(buffer_.end(), bytes, bytes + size);
+  if (buffer_.size() >= kBufferBytes) drain();
+}
+
+void AtomicFile::drain() {
+  const char* next = buffer_.data();
+  std::size_t left = buffer_.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd_, next, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail(n < 0 ? errno : EIO);
+    next += n;
+    left -= static_cast<std::size_t>(n);
+    written_ += static_cast<std::uint64_t>(n);
+  }
+  buffer_.clear();
+}
+
+void AtomicFile::overwrite(std::uint64_t offset, const void* data, std::size_t size) {
+  assert(fd_ >= 0 && offset + size <= written_ + buffer_.size());
+  drain();
+  const char* next = static_cast<const char*>(data);
+  while (size > 0) {
+    const ssize_t n = ::pwrite(fd_, next, size, static_cast<off_t>(offset));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail(n < 0 ? errno : EIO);
+    next += n;
+    size -= static_cast<std::size_t>(n);
+    offset += static_cast<std::uint64_t>(n);
+  }
+}
+
+void AtomicFile::finish() {
+  if (fd_ < 0) return;
+  drain();
+  const int fd = fd_;
+  fd_ = -1;
+  // On Linux the descriptor is released even when close() reports EINTR.
+  if (::close(fd) != 0 && errno != EINTR) fail(errno);
+}
+
+void AtomicFile::publish() {
+  finish();
+  std::error_code error;
+  std::filesystem::rename(temporary_, path_, error);
+  if (error) {
+    throw std::runtime_error(path_.string() + ": cannot rename " + temporary_.string() +
+                             " into place: " + error.message());
+  }
+  published_ = true;
+}
+
+AtomicFile& FileSet::add(const std::filesystem::path& path) {
+  return *files_.emplace_back(std::make_unique<AtomicFile>(path));
+}
+
+void FileSet::add(const std::filesystem::path& path, std::string_view bytes) {
+  AtomicFile& file = add(path);
+  file.write(bytes);
+  file.finish();
+}
+
+void FileSet::remove_on_commit(const std::filesystem::path& path) { stale_.push_back(path); }
+
+void FileSet::commit() {
+  for (const auto& file : files_) file->finish();  // everything written before anything moves
+  const auto remove = [](const std::filesystem::path& path) {
+    std::error_code error;
+    std::filesystem::remove(path, error);
+    if (error) throw std::runtime_error(path.string() + ": cannot remove: " + error.message());
+  };
+  // The older summary goes first: should a rename below fail, the directory holds no
+  // summary rather than an old one beside new files.
+  if (!files_.empty()) remove(files_.back()->path());
+  for (const std::filesystem::path& path : stale_) {
+    const bool replaced = std::any_of(files_.begin(), files_.end(),
+                                      [&](const auto& file) { return file->path() == path; });
+    if (!replaced) remove(path);
+  }
+  for (const auto& file : files_) file->publish();
+  files_.clear();
+  stale_.clear();
+}
+
+void write_file_atomically(const std::filesystem::path& path, std::string_view text) {
   AtomicFile file(path);
-  file.stream() << text;
-  file.commit();
+  file.write(text);
+  file.publish();
 }
 
 StatesWriter::StatesWriter(const std::filesystem::path& path, int vertex_count,
                            bool with_velocities)
-    : file_(path), vertex_count_(vertex_count), with_velocities_(with_velocities) {
-  std::ofstream& out = file_.stream();
-  out.write(kMagic, sizeof kMagic);
-  put(out, kVersion);
-  put(out, static_cast<std::uint32_t>(vertex_count));
-  put(out, std::uint32_t{0});  // frame count, patched by commit()
-  put(out, static_cast<std::uint32_t>(with_velocities ? 1 : 0));
+    : owned_(std::make_unique<AtomicFile>(path)),
+      file_(*owned_),
+      vertex_count_(vertex_count),
+      with_velocities_(with_velocities) {
+  write_header();
+}
+
+StatesWriter::StatesWriter(AtomicFile& file, int vertex_count, bool with_velocities)
+    : file_(file), vertex_count_(vertex_count), with_velocities_(with_velocities) {
+  write_header();
+}
+
+void StatesWriter::write_header() {
+  const std::uint32_t fields[4] = {kVersion, static_cast<std::uint32_t>(vertex_count_),
+                                   0,  // frame count, patched by finish()
+                                   with_velocities_ ? kVelocitiesFlag : 0};
+  file_.write(kMagic, sizeof kMagic);
+  file_.write(fields, sizeof fields);
 }
 
 void StatesWriter::append(std::int64_t frame, double time, std::span<const Vec3> positions,
                           std::span<const Vec3> velocities) {
-  std::ofstream& out = file_.stream();
-  put(out, frame);
-  put(out, time);
-  put_vectors(out, positions.first(vertex_count_));
-  if (with_velocities_) put_vectors(out, velocities.first(vertex_count_));
+  // Vec3 is three packed doubles, so a span of them is the 3n doubles the format wants.
+  static_assert(sizeof(Vec3) == 3 * sizeof(double));
+  std::uint32_t crc = 0;
+  const auto put = [&](const void* data, std::size_t size) {
+    file_.write(data, size);
+    crc = crc_of(crc, data, size);
+  };
+  const std::size_t n = static_cast<std::size_t>(vertex_count_);
+  put(&frame, sizeof frame);
+  put(&time, sizeof time);
+  put(positions.first(n).data(), n * sizeof(Vec3));
+  if (with_velocities_) put(velocities.first(n).data(), n * sizeof(Vec3));
+  file_.write(&crc, sizeof crc);
   ++frames_;
 }
 
+void StatesWriter::finish() {
+  if (finished_) return;
+  file_.overwrite(kFrameCountOffset, &frames_, sizeof frames_);
+  file_.finish();
+  finished_ = true;
+}
+
 void StatesWriter::commit() {
-  std::ofstream& out = file_.stream();
-  out.seekp(kFrameCountOffset);
-  put(out, frames_);
-  file_.commit();
+  assert(owned_ && "commit() is for a writer of its own file; a FileSet publishes the others");
+  finish();
+  owned_->publish();
 }
 
 std::vector<StoredFrame> read_states(const std::filesystem::path& path) {
@@ -105,19 +231,26 @@ std::vector<StoredFrame> read_states(const std::filesystem::path& path) {
   if (!in.read(magic, sizeof magic) || std::memcmp(magic, kMagic, sizeof magic) != 0) {
     throw BadInput(name + ": not a clothcmp states file (bad magic)");
   }
-  if (!get(in, version) || version != kVersion) {
-    throw BadInput(name + ": unsupported states version " + std::to_string(version));
+  if (!get(in, version) || version < 1 || version > kVersion) {
+    throw BadInput(name + ": unsupported states version " + std::to_string(version) +
+                   " (this build reads versions 1 to " + std::to_string(kVersion) + ")");
   }
   if (!get(in, n) || !get(in, m) || !get(in, flags)) {
     throw BadInput(name + ": truncated header");
   }
-  const bool with_velocities = (flags & 1u) != 0;
+  if ((flags & ~kVelocitiesFlag) != 0) {
+    throw BadInput(name + ": unknown flags " + std::to_string(flags) +
+                   " in its header (expected 0 or 1)");
+  }
+  const bool with_velocities = (flags & kVelocitiesFlag) != 0;
+  const bool checksums = version >= 2;
   // The header is untrusted: its sizes are checked against the file's, without overflow,
   // before anything is allocated.
   std::error_code error;
   const std::uintmax_t actual = std::filesystem::file_size(path, error);
   if (error) throw BadInput(name + ": cannot read its size: " + error.message());
-  const std::uint64_t record = 16 + std::uint64_t{n} * 24 * (with_velocities ? 2 : 1);
+  const std::uint64_t record =
+      16 + std::uint64_t{n} * 24 * (with_velocities ? 2 : 1) + (checksums ? 4 : 0);
   std::uint64_t records = 0, expected = 0;
   if (__builtin_mul_overflow(record, std::uint64_t{m}, &records) ||
       __builtin_add_overflow(records, std::uint64_t{24}, &expected)) {
@@ -134,7 +267,8 @@ std::vector<StoredFrame> read_states(const std::filesystem::path& path) {
                    std::to_string(actual) + " bytes, but " + declared);
   }
   std::vector<StoredFrame> frames(m);
-  for (StoredFrame& frame : frames) {
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    StoredFrame& frame = frames[k];
     get(in, frame.frame);
     get(in, frame.time);
     frame.positions.resize(n);
@@ -143,8 +277,20 @@ std::vector<StoredFrame> read_states(const std::filesystem::path& path) {
       frame.velocities.resize(n);
       in.read(reinterpret_cast<char*>(frame.velocities.data()), std::streamsize{n} * 24);
     }
+    std::uint32_t stored = 0;
+    if (checksums) get(in, stored);
+    if (!in) throw BadInput(name + ": truncated");
+    if (!checksums) continue;
+    std::uint32_t crc = 0;
+    crc = crc_of(crc, &frame.frame, sizeof frame.frame);
+    crc = crc_of(crc, &frame.time, sizeof frame.time);
+    crc = crc_of(crc, frame.positions.data(), frame.positions.size() * sizeof(Vec3));
+    crc = crc_of(crc, frame.velocities.data(), frame.velocities.size() * sizeof(Vec3));
+    if (crc != stored) {
+      throw BadInput(name + ": record " + std::to_string(k) + " (frame " +
+                     std::to_string(frame.frame) + "): checksum mismatch (corrupt file)");
+    }
   }
-  if (!in) throw BadInput(name + ": truncated");
   return frames;
 }
 

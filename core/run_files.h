@@ -1,24 +1,28 @@
 #pragma once
 // The files a run writes and later commands read back. Every file is written to a
-// temporary name beside its destination and renamed into place when complete, so a
-// reader never sees a partial file.
+// temporary name beside its destination, every write checked, and renamed into place
+// when complete, so a reader never sees a partial file; a FileSet replaces a run
+// directory's files together.
 //
-// states.bin (version 1), little-endian IEEE-754:
+// states.bin (version 2; version 1 is read too), little-endian IEEE-754:
 //   bytes 0-7   magic "CLTHSTAT"
-//   u32         version (1)
+//   u32         version (2)
 //   u32         vertex count n
 //   u32         stored frame count m
-//   u32         flags (bit 0: velocities present)
+//   u32         flags (bit 0: velocities present; the other bits are 0)
 //   then m records, each:
 //     i64       frame index (0 = initial state)
 //     f64       simulated time, s
 //     f64[3n]   positions x0 y0 z0 x1 ... in m, vertex order of the Model
 //     f64[3n]   velocities in m/s (when flag bit 0 is set)
+//     u32       CRC-32 (zlib's crc32) of the record's bytes before it (version 2 only)
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/model.h"
@@ -26,8 +30,12 @@
 
 namespace clothcmp {
 
-// A file written under a temporary name and renamed to `path` by commit(); removed if
-// destroyed uncommitted.
+// A file written under a temporary name beside `path` ("PATH.tmp-PID") and renamed to
+// `path` by publish(); the temporary is removed if the file is destroyed unpublished.
+// Every write is checked, flush and close included: a failure throws std::runtime_error
+// "PATH: cannot write: REASON" (strerror's text), PATH the destination. SIGXFSZ is
+// ignored while the process has it at its default, so a file size limit is EFBIG, an
+// error, rather than the process killed.
 class AtomicFile {
  public:
   explicit AtomicFile(std::filesystem::path path);
@@ -35,19 +43,53 @@ class AtomicFile {
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
 
-  std::ofstream& stream() { return stream_; }
-  // Flushes, checks for write errors and renames; throws std::runtime_error on failure.
+  void write(const void* data, std::size_t size);
+  void write(std::string_view bytes) { write(bytes.data(), bytes.size()); }
+  // Overwrites `size` bytes at `offset`, inside what was written already.
+  void overwrite(std::uint64_t offset, const void* data, std::size_t size);
+  // Writes out what is buffered and closes the temporary; throws on failure. Idempotent.
+  void finish();
+  // finish(), then renames the temporary to the destination.
+  void publish();
+
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  void drain();                             // writes the buffer out
+  [[noreturn]] void fail(int error) const;  // throws "PATH: cannot write: REASON"
+
+  std::filesystem::path path_;
+  std::filesystem::path temporary_;
+  int fd_ = -1;
+  std::vector<char> buffer_;
+  std::uint64_t written_ = 0;  // bytes handed to the kernel
+  bool published_ = false;
+};
+
+// The files of one run directory, replaced together. Each added file is written under a
+// temporary name; commit() removes the older file where the last added one goes
+// (summary.json) and the older files named by remove_on_commit() that the set does not
+// write, then renames the set's files into place in the order they were added, the last
+// one last: a reader that sees a new summary sees the new files and no stale one. Before
+// commit() nothing in place changes; destroyed uncommitted (a write failed), the set
+// removes its temporaries and leaves the older files as they were.
+class FileSet {
+ public:
+  // A new file of the set, to be written by the caller.
+  AtomicFile& add(const std::filesystem::path& path);
+  // A new file holding `bytes`, written and closed now.
+  void add(const std::filesystem::path& path, std::string_view bytes);
+  // An older file to remove on commit() unless the set writes it.
+  void remove_on_commit(const std::filesystem::path& path);
   void commit();
 
  private:
-  std::filesystem::path path_;
-  std::filesystem::path temporary_;
-  std::ofstream stream_;
-  bool committed_ = false;
+  std::vector<std::unique_ptr<AtomicFile>> files_;
+  std::vector<std::filesystem::path> stale_;
 };
 
 // Writes `text` to `path` atomically.
-void write_file_atomically(const std::filesystem::path& path, const std::string& text);
+void write_file_atomically(const std::filesystem::path& path, std::string_view text);
 
 struct StoredFrame {
   std::int64_t frame = 0;
@@ -56,23 +98,34 @@ struct StoredFrame {
   std::vector<Vec3> velocities;  // empty when the file has none
 };
 
+// Writes a states.bin of the current version.
 class StatesWriter {
  public:
+  // Into a file of its own, renamed into place by commit().
   StatesWriter(const std::filesystem::path& path, int vertex_count, bool with_velocities);
+  // Into `file` (of a FileSet, which publishes it), closed by finish().
+  StatesWriter(AtomicFile& file, int vertex_count, bool with_velocities);
   void append(std::int64_t frame, double time, std::span<const Vec3> positions,
               std::span<const Vec3> velocities);
-  void commit();  // patches the frame count in the header, then renames into place
+  void finish();  // patches the frame count in the header and closes the file
+  void commit();  // finish(), then renames into place (a writer of its own file only)
 
  private:
-  AtomicFile file_;
+  void write_header();
+
+  std::unique_ptr<AtomicFile> owned_;
+  AtomicFile& file_;
   int vertex_count_;
   bool with_velocities_;
   std::uint32_t frames_ = 0;
+  bool finished_ = false;
 };
 
-// Reads a whole states.bin; throws BadInput (a std::runtime_error) naming the file and
-// what was wrong on any defect: bad magic or version, a header whose sizes do not match
-// the file's (checked before anything is allocated), a truncated file or extra bytes.
+// Reads a whole states.bin, version 1 or 2; throws BadInput (a std::runtime_error)
+// naming the file and what was wrong on any defect: bad magic, version or flags, a header
+// whose sizes do not match the file's (checked before anything is allocated), a truncated
+// file or extra bytes, and in version 2 a record whose checksum does not match, named by
+// its place in the file ("PATH: record 3 (frame 3): checksum mismatch (corrupt file)").
 std::vector<StoredFrame> read_states(const std::filesystem::path& path);
 
 // Wavefront OBJ of the mesh in the given positions (vertices then triangles).

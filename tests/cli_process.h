@@ -38,9 +38,10 @@ struct Result {
   std::string err;
 };
 
-// Runs `program` with `arguments`; its output goes through files in `scratch`.
+// Runs `program` with `arguments`; its output goes through files in `scratch`. With `cwd`,
+// the program runs in that working directory.
 inline Result run(const std::string& program, const std::vector<std::string>& arguments,
-                  const std::filesystem::path& scratch) {
+                  const std::filesystem::path& scratch, const std::filesystem::path& cwd = {}) {
   std::vector<std::string> args = {program};
   args.insert(args.end(), arguments.begin(), arguments.end());
   std::vector<char*> argv;
@@ -51,6 +52,7 @@ inline Result run(const std::string& program, const std::vector<std::string>& ar
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (!cwd.empty()) posix_spawn_file_actions_addchdir_np(&actions, cwd.c_str());
   pid_t pid = 0;
   Result result;
   if (posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ) == 0) {
@@ -101,6 +103,40 @@ inline int in_limited_child(std::size_t headroom, const std::function<int()>& bo
   int status = 0;
   waitpid(pid, &status, 0);
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+// As run(), in a child whose files may not grow past `bytes` (RLIMIT_FSIZE), started with
+// SIGXFSZ at its default action, which kills a process writing past the limit unless it
+// ignores or handles the signal; exit_code -1 then.
+inline Result run_with_file_size_limit(const std::string& program,
+                                       const std::vector<std::string>& arguments,
+                                       const std::filesystem::path& scratch, rlim_t bytes) {
+  std::vector<std::string> args = {program};
+  args.insert(args.end(), arguments.begin(), arguments.end());
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const std::filesystem::path out = scratch / "stdout.txt", err = scratch / "stderr.txt";
+  Result result;
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int out_fd = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err_fd = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (out_fd < 0 || err_fd < 0 || dup2(out_fd, 1) < 0 || dup2(err_fd, 2) < 0) _exit(127);
+    signal(SIGXFSZ, SIG_DFL);  // <signal.h> comes with <sys/wait.h>
+    const rlimit limit{bytes, bytes};
+    if (setrlimit(RLIMIT_FSIZE, &limit) != 0) _exit(127);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  if (pid > 0) {
+    int status = 0;
+    waitpid(pid, &status, 0);
+    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  result.out = read_text(out);
+  result.err = read_text(err);
+  return result;
 }
 
 }  // namespace cli_process

@@ -98,15 +98,15 @@ TEST(RunFilesHardening, ATruncatedFileSaysTruncatedWithBothSizes) {
   const fs::path dir = scratch("truncated");
   const fs::path path = dir / "states.bin";
   write_valid(path);
-  const std::uintmax_t size = fs::file_size(path);  // 24 + 2 x (16 + 4 x 48) = 440
-  ASSERT_EQ(size, 440u);
+  const std::uintmax_t size = fs::file_size(path);  // 24 + 2 x (16 + 4 x 48 + 4) = 448
+  ASSERT_EQ(size, 448u);
   ASSERT_EQ(read_states(path).size(), 2u);
   fs::resize_file(path, size - 1);
   const std::string message = read_error(path);
   EXPECT_NE(message.find(path.string()), std::string::npos) << message;
   EXPECT_NE(message.find("truncated"), std::string::npos) << message;
-  EXPECT_NE(message.find("439 bytes"), std::string::npos) << message;
-  EXPECT_NE(message.find("440 bytes"), std::string::npos) << message;
+  EXPECT_NE(message.find("447 bytes"), std::string::npos) << message;
+  EXPECT_NE(message.find("448 bytes"), std::string::npos) << message;
   // Only the header, and not even all of it.
   fs::resize_file(path, 24);
   EXPECT_NE(read_error(path).find("truncated"), std::string::npos);
@@ -123,7 +123,7 @@ TEST(RunFilesHardening, ExtraBytesAfterTheLastFrameAreRefused) {
   const std::string message = read_error(path);
   EXPECT_NE(message.find(path.string()), std::string::npos) << message;
   EXPECT_NE(message.find("extra bytes"), std::string::npos) << message;
-  EXPECT_NE(message.find("444 bytes"), std::string::npos) << message;
+  EXPECT_NE(message.find("452 bytes"), std::string::npos) << message;
   EXPECT_NE(message.find("2 frames of 4 vertices"), std::string::npos) << message;
   fs::remove_all(dir);
 }

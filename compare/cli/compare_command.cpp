@@ -2,6 +2,7 @@
 // scene side by side, the first the one the others are compared with.
 #include <cstdio>
 #include <memory>
+#include <optional>
 
 #include "compare/cli/command.h"
 #include "compare/cli/picture_flags.h"
@@ -49,6 +50,7 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
   std::vector<RunRefinement> refinement;
   MatchedReport matched;
   std::vector<RunRecord> failed_elsewhere;  // refinement and matched runs that failed
+  std::optional<OutputLock> lock;           // taken once the input has been checked
   if (args.runs.empty()) {
     std::vector<PreparedRun> prepared =
         prepare_runs(requested_runs(args.solvers, scene, kDefaultRuns), scene);
@@ -77,6 +79,7 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
       check_picture_frames(model->frame_count, picture_options.frames, frames_source);
     }
     const RefinementPlan plan = plan_refinement(std::move(prepared), levels);
+    lock.emplace(output_dir);
     std::vector<SampledRun> all = run_solvers(plan.runs, threads, progress);
     refinement = measure_refinement(plan, all, threads);
     if (plan.runs.size() == plan.compared) refinement.clear();  // nothing was refined
@@ -97,10 +100,10 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
     if (!args.pictures.no_pictures) {
       check_picture_frames(runs, picture_options.frames, frames_source);
     }
+    lock.emplace(output_dir);
   }
 
   const std::vector<PairSeries> pairs = compare_runs(*model, runs, threads);
-  std::filesystem::create_directories(output_dir);
   write_file_atomically(output_dir / "metrics.csv", metrics_csv(pairs));
   nlohmann::json summary = compare_summary(scene, *model, runs, pairs);
   if (!refinement.empty()) {

@@ -33,11 +33,23 @@ nlohmann::json summary_of_run(const std::filesystem::path& run_dir) {
   return summary;
 }
 
+// Where a run's scene is: summary.json's "scene" is relative to the run directory (older
+// runs wrote it relative to the directory `run` was started in, tried second).
+std::string scene_path_of(const std::filesystem::path& run_dir, const std::string& stored) {
+  const std::filesystem::path path(stored);
+  if (path.is_absolute()) return stored;
+  std::error_code error;
+  const std::filesystem::path beside = run_dir / path;
+  if (std::filesystem::is_regular_file(beside, error)) return beside.lexically_normal().string();
+  return stored;
+}
+
 // The scene of the first run, with that run's scene overrides, unless --scene names one.
 SceneDef scene_of(const RenderArguments& args) {
   if (!args.scene.empty()) return load_scene(args.scene);
   const nlohmann::json summary = summary_of_run(args.runs.front());
-  const SceneDef scene = load_scene(summary["scene"].get<std::string>());
+  const SceneDef scene =
+      load_scene(scene_path_of(args.runs.front(), summary["scene"].get<std::string>()));
   RunSpec spec;
   spec.origin = (std::filesystem::path(args.runs.front()) / "summary.json").string();
   std::string label = "run";
@@ -67,7 +79,7 @@ int render_forensics(const RenderArguments& args, const std::filesystem::path& o
   const Model model = build_model(scene_of(args));
   const Forensics forensics = read_forensics(args.runs.front(), model);
   check_output_dir(output_dir);
-  std::filesystem::create_directories(output_dir);
+  const OutputLock lock(output_dir);
   const std::filesystem::path png = draw_forensics(model, forensics, options, output_dir);
   if (!flags.quiet) {
     std::printf("drew %zu of the %zu states up to the failure (%s, step %lld) into %s\n",
@@ -92,7 +104,7 @@ int render(const RenderArguments& args, const GlobalFlags& flags) {
   check_picture_frames(runs, picture_options.frames,
                        args.pictures.frames.empty() ? "the scene's compare.frames" : "--frames");
   check_output_dir(output_dir);
-  std::filesystem::create_directories(output_dir);
+  const OutputLock lock(output_dir);
   const std::vector<ReportImage> images = draw_pictures(model, runs, picture_options, output_dir);
   if (!flags.quiet)
     std::printf("drew %zu pictures into %s\n", images.size(), output_dir.string().c_str());

@@ -29,6 +29,7 @@ int run(const RunArguments& args, const GlobalFlags& flags) {
   options.progress = flags.progress();
   check_output_dir(options.output_dir);
 
+  const OutputLock lock(options.output_dir);
   const RunRecord record = run_command(prepared, *solver, options);
   if (!flags.quiet) {
     const FrameSample& last = record.samples.back();

@@ -74,7 +74,7 @@ int max_step(const StabilityArguments& args, const std::vector<SuiteCase>& cases
     csv += csv.empty() ? rows : rows.substr(rows.find('\n') + 1);
     json.push_back(max_step_json(studies.back()));
   }
-  std::filesystem::create_directories(output_dir);
+  const OutputLock lock(output_dir);
   write_file_atomically(output_dir / "max_step.csv", csv);
   write_file_atomically(output_dir / "max_step.json", json.dump(2) + "\n");
   write_file_atomically(output_dir / "max_step.html", max_step_html(studies));
@@ -106,6 +106,7 @@ int stability(const StabilityArguments& args, const GlobalFlags& flags) {
   options.output_dir = std::filesystem::absolute(output_dir);  // printed in render hints
   // run_suite checks every run before it creates the directory.
   const SuiteResult result = run_suite(cases, suite_runs(args), options);
+  const OutputLock lock(output_dir);
   write_file_atomically(output_dir / "stability.csv", suite_csv(result));
   write_file_atomically(output_dir / "stability.json", suite_json(result).dump(2) + "\n");
   write_file_atomically(output_dir / "stability.html", suite_html(result));

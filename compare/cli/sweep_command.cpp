@@ -62,7 +62,7 @@ int sweep(const SweepArguments& args, const GlobalFlags& flags) {
     if (std::filesystem::is_directory(plan_file, error)) {
       throw BadInput("--plan: " + args.plan + ": expected a file name, got a directory");
     }
-    std::filesystem::create_directories(output_dir);
+    const OutputLock lock(output_dir);
     const std::filesystem::path dir = std::filesystem::absolute(output_dir);
     // The plan's `run` lines read this copy (the loader ignores its `sweep` section).
     write_file_atomically(dir / "scene.json", scene.text);
@@ -89,7 +89,7 @@ int sweep(const SweepArguments& args, const GlobalFlags& flags) {
   const SweepResult result = assemble_sweep(scene, grid, settings, outcomes,
                                             *grid.prepared.front().model, !args.collect.empty());
 
-  std::filesystem::create_directories(output_dir);
+  const OutputLock lock(output_dir);
   write_file_atomically(output_dir / "sweep.csv", sweep_csv(result));
   write_file_atomically(output_dir / "sweep.json", sweep_json(result).dump(2) + "\n");
   write_file_atomically(output_dir / "sweep.html", sweep_html(result));

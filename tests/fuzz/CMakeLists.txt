@@ -1,0 +1,9 @@
+# libFuzzer targets (Clang, -DCLOTHCMP_FUZZ=ON; .ci/run builds them with ASan and UBSan in
+# build-fuzz/ and runs each for a bounded time over the corpora here).
+foreach(name scene_fuzzer run_dir_fuzzer)
+  add_executable(${name} ${name}.cpp)
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endforeach()
+target_link_libraries(scene_fuzzer PRIVATE clothcmp_core)
+target_link_libraries(run_dir_fuzzer PRIVATE clothcmp_compare)
