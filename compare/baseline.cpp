@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <climits>
 #include <cmath>
 #include <fstream>
@@ -77,14 +78,14 @@ class Sha256 {
   EVP_MD_CTX* context_;
 };
 
-// A file name made of the label: its characters that are safe in a path, others as '_'.
+bool safe_file_char(char c) {
+  return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '+' ||
+         c == '=' || c == '.';
+}
+
+// A states file name made of the label, unique among `taken`.
 std::string states_file_name(const std::string& label, std::set<std::string>& taken) {
-  std::string name;
-  for (char c : label) {
-    const bool safe = std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' ||
-                      c == '+' || c == '=' || c == '.';
-    name += safe ? c : '_';
-  }
+  std::string name = file_name_of(label);
   if (name.empty() || name.front() == '.') name.insert(name.begin(), 'r');
   std::string unique = name;
   for (int n = 2; taken.count(unique + ".bin") > 0; ++n) unique = name + "-" + std::to_string(n);
@@ -97,10 +98,12 @@ bool safe_states_name(const std::string& name) {
       name.substr(name.size() - 4) != ".bin") {
     return false;
   }
-  return std::all_of(name.begin(), name.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '+' ||
-           c == '=' || c == '.';
-  });
+  return std::all_of(name.begin(), name.end(), safe_file_char);
+}
+
+// Adds `build` to `builds` unless it is there already.
+void add_build(std::vector<std::string>& builds, const std::string& build) {
+  if (std::find(builds.begin(), builds.end(), build) == builds.end()) builds.push_back(build);
 }
 
 std::vector<std::int64_t> sampled_frames(std::int64_t last, int every) {
@@ -110,19 +113,20 @@ std::vector<std::int64_t> sampled_frames(std::int64_t last, int every) {
   return frames;
 }
 
-double figure_of_run(const SampledRun& run, const Model& model, std::size_t frame,
-                     std::string_view figure) {
+// Every run figure of one frame, in kRunFigures' order.
+std::array<double, std::size(kRunFigures)> figures_of_run(const SampledRun& run, const Model& model,
+                                                          std::size_t frame) {
   const FrameSample& sample = run.record.samples[frame];
-  if (figure == "kinetic") return sample.energies.kinetic;
-  if (figure == "elastic") return sample.energies.elastic;
-  if (figure == "gravitational") return sample.energies.gravitational;
-  if (figure == "total") return sample.energies.total();
-  if (figure == "max_penetration") return sample.figures.max_penetration;
-  if (figure == "max_strain") return sample.figures.max_strain;
   const Vec3 com = centre_of_mass(model, run.positions[frame]);
-  if (figure == "com_x") return com.x();
-  if (figure == "com_y") return com.y();
-  return com.z();
+  return {com.x(),
+          com.y(),
+          com.z(),
+          sample.energies.kinetic,
+          sample.energies.elastic,
+          sample.energies.gravitational,
+          sample.energies.total(),
+          sample.figures.max_penetration,
+          sample.figures.max_strain};
 }
 
 const char* unit_of_run_figure(std::string_view figure) {
@@ -320,6 +324,12 @@ std::string read_bytes(const fs::path& path, std::uintmax_t limit) {
 
 }  // namespace
 
+std::string file_name_of(const std::string& label) {
+  std::string name;
+  for (char c : label) name += safe_file_char(c) ? c : '_';
+  return name;
+}
+
 const FigureSeries* RegressResult::find(const std::string& name) const {
   for (const FigureSeries& s : series) {
     if (s.name() == name) return &s;
@@ -422,13 +432,16 @@ MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions&
       r.states.push_back({f, std::vector<Vec3>(x.begin(), x.end())});
     }
     const Model& run_model = run.model ? *run.model : model;
+    const std::size_t first = result.series.size();
     for (std::string_view figure : kRunFigures) {
-      FigureSeries s{r.label, std::string(figure), unit_of_run_figure(figure), {}, 0.0, {}};
-      for (std::int64_t f : result.frames) {
-        if (f > r.last_frame) break;
-        s.values.push_back(figure_of_run(run, run_model, static_cast<std::size_t>(f), figure));
-      }
-      result.series.push_back(std::move(s));
+      result.series.push_back(
+          {r.label, std::string(figure), unit_of_run_figure(figure), {}, 0.0, {}});
+    }
+    for (std::int64_t f : result.frames) {
+      if (f > r.last_frame) break;
+      const auto values = figures_of_run(run, run_model, static_cast<std::size_t>(f));
+      for (std::size_t i = 0; i < values.size(); ++i)
+        result.series[first + i].values.push_back(values[i]);
     }
     result.runs.push_back(std::move(r));
   }
@@ -682,11 +695,6 @@ void add_spread(RegressResult& result, const RegressResult& other) {
   }
   const std::string other_build = build_id(other.provenance);
   if (other_build == build_id(result.provenance)) return;  // no spread between a build and itself
-  const auto note_build = [&other_build](std::vector<std::string>& builds) {
-    if (std::find(builds.begin(), builds.end(), other_build) == builds.end()) {
-      builds.push_back(other_build);
-    }
-  };
   for (FigureSeries& s : result.series) {
     const FigureSeries* o = other.find(s.name());
     if (o == nullptr) continue;
@@ -725,7 +733,7 @@ void add_spread(RegressResult& result, const RegressResult& other) {
       // A figure one build cannot compute is no spread to widen a band by.
       if (std::isfinite(d)) s.spread = std::max(s.spread, d);
     }
-    note_build(s.spread_builds);
+    add_build(s.spread_builds, other_build);
   }
   if (other.picture.width == result.picture.width &&
       other.picture.height == result.picture.height) {
@@ -736,7 +744,7 @@ void add_spread(RegressResult& result, const RegressResult& other) {
           std::max(result.picture_spread,
                    static_cast<double>(diff.pixels_outside) / static_cast<double>(diff.pixels));
     }
-    note_build(result.picture_spread_builds);
+    add_build(result.picture_spread_builds, other_build);
   }
 }
 
@@ -745,19 +753,11 @@ void keep_spread(RegressResult& result, const RegressResult& older) {
     const FigureSeries* o = older.find(s.name());
     if (o == nullptr) continue;
     s.spread = std::max(s.spread, o->spread);
-    for (const std::string& b : o->spread_builds) {
-      if (std::find(s.spread_builds.begin(), s.spread_builds.end(), b) == s.spread_builds.end()) {
-        s.spread_builds.push_back(b);
-      }
-    }
+    for (const std::string& b : o->spread_builds) add_build(s.spread_builds, b);
   }
   result.picture_spread = std::max(result.picture_spread, older.picture_spread);
-  for (const std::string& b : older.picture_spread_builds) {
-    if (std::find(result.picture_spread_builds.begin(), result.picture_spread_builds.end(), b) ==
-        result.picture_spread_builds.end()) {
-      result.picture_spread_builds.push_back(b);
-    }
-  }
+  for (const std::string& b : older.picture_spread_builds)
+    add_build(result.picture_spread_builds, b);
 }
 
 }  // namespace clothcmp

@@ -103,6 +103,10 @@ std::string state_sha256(std::int64_t frame, std::span<const Vec3> positions,
                          std::span<const Vec3> velocities);
 std::string file_sha256(const std::filesystem::path& path);
 
+// `label` with every character but letters, digits and - _ + = . written as '_': a name
+// safe in a path (states files, failure pictures).
+std::string file_name_of(const std::string& label);
+
 // The baseline directory of a scene: DIR/<scene name>.
 std::filesystem::path baseline_dir(const std::filesystem::path& baselines,
                                    const std::string& scene_name);

@@ -314,11 +314,8 @@ std::vector<fs::path> write_failure_pictures(const SceneCheck& check, const Regr
                                                {current, now_label, heat}};
     const render::Image image = renderer.side_by_side(
         *now.model, panels, render::camera_for_panels(*now.model, panels, renderer.options()));
-    std::string name;
-    for (char ch : label)
-      name += std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' ? ch : '_';
-    const fs::path file =
-        dir / (check.scene + "-" + name + "-frame" + std::to_string(state->frame) + ".png");
+    const fs::path file = dir / (check.scene + "-" + file_name_of(label) + "-frame" +
+                                 std::to_string(state->frame) + ".png");
     render::write_png(file, image);
     written.push_back(file);
   }

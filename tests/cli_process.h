@@ -38,15 +38,21 @@ struct Result {
   std::string err;
 };
 
+// A NUL-terminated argv over `args` (which must outlive it).
+inline std::vector<char*> argument_vector(std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  return argv;
+}
+
 // Runs `program` with `arguments`; its output goes through files in `scratch`. With `cwd`,
 // the program runs in that working directory.
 inline Result run(const std::string& program, const std::vector<std::string>& arguments,
                   const std::filesystem::path& scratch, const std::filesystem::path& cwd = {}) {
   std::vector<std::string> args = {program};
   args.insert(args.end(), arguments.begin(), arguments.end());
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
+  const std::vector<char*> argv = argument_vector(args);
   const std::filesystem::path out = scratch / "stdout.txt", err = scratch / "stderr.txt";
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
@@ -113,9 +119,7 @@ inline Result run_with_file_size_limit(const std::string& program,
                                        const std::filesystem::path& scratch, rlim_t bytes) {
   std::vector<std::string> args = {program};
   args.insert(args.end(), arguments.begin(), arguments.end());
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
+  const std::vector<char*> argv = argument_vector(args);
   const std::filesystem::path out = scratch / "stdout.txt", err = scratch / "stderr.txt";
   Result result;
   const pid_t pid = fork();
