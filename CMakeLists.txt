@@ -23,6 +23,12 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 # Determinism: no fused multiply-add contraction, so the same source gives the same
 # rounding whatever the optimiser decides; no -ffast-math anywhere.
 add_compile_options(-Wall -Wextra -ffp-contract=off)
+# One Eigen heap alignment in every file: mycloth is built for this CPU (AVX-512: Eigen
+# aligns to 64 bytes with its own malloc wrapper) and the rest is not (16 bytes, plain
+# malloc), and Eigen's out-of-line aligned_malloc and aligned_free are one symbol each in
+# the program, so memory one allocated could be freed by the other's rule
+# (AddressSanitizer caught it). Eigen's documented remedy: the same bound everywhere.
+add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=64)
 # GCC 12 reports false -Wrestrict positives inside std::string at -O3 (GCC bug 105329).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   add_compile_options(-Wno-restrict)
@@ -58,5 +64,9 @@ if(CLOTHCMP_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 if(CLOTHCMP_FUZZ)
+  # libFuzzer's coverage on the code the targets reach (scene loading, run files, the
+  # run-directory loader), not on the solvers, whose tests it would only slow down.
+  target_compile_options(clothcmp_core PRIVATE -fsanitize=fuzzer-no-link)
+  target_compile_options(clothcmp_compare_objects PRIVATE -fsanitize=fuzzer-no-link)
   add_subdirectory(tests/fuzz)
 endif()

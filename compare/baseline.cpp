@@ -542,6 +542,7 @@ void write_baseline(const fs::path& dir, const RegressResult& result) {
   const fs::path fresh = dir.parent_path() / (dir.filename().string() + suffix);
   const fs::path old =
       dir.parent_path() / (dir.filename().string() + ".old-" + std::to_string(getpid()));
+  const RemoveOnSignal remove_on_signal(fresh, RemoveOnSignal::Kind::directory);
   try {
     fs::remove_all(fresh);
     fs::create_directories(fresh / "states");

@@ -70,8 +70,8 @@ std::vector<SampledRun> run_solvers(const std::vector<PreparedRun>& prepared, in
     SimulateOptions options;
     options.label = prepared[k].label();
     options.observer = [&](std::int64_t, double, std::span<const Vec3> x, std::span<const Vec3> v) {
-      run.positions.emplace_back(x.begin(), x.end());
-      run.velocities.emplace_back(v.begin(), v.end());
+      run.positions.push_back(x);
+      run.velocities.push_back(v);
       bar.done().fetch_add(1, std::memory_order_relaxed);
     };
     run.model = prepared[k].model;
@@ -137,7 +137,7 @@ Failure saved_failure(const nlohmann::json& summary, const std::string& file, in
 }
 
 // The first vertex of `x` with a non-finite coordinate, or -1.
-int first_non_finite(const std::vector<Vec3>& x) {
+int first_non_finite(std::span<const Vec3> x) {
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (!x[i].allFinite()) return static_cast<int>(i);
   }
@@ -194,13 +194,11 @@ SampledRun load_run(const std::filesystem::path& run_dir, const Model& model) {
   run.record.failure = saved_failure(summary, summary_path.string(), model.vertex_count());
 
   const std::filesystem::path states_path = run_dir / "states.bin";
-  const std::vector<StoredFrame> frames = read_states(states_path);
-  if (frames.empty()) {
-    throw BadInput(states_path.string() +
-                   ": no frames (its header says 0); expected at least the initial state");
-  }
-  for (std::size_t k = 0; k < frames.size(); ++k) {
-    const StoredFrame& frame = frames[k];
+  // Frame by frame into scratch files: the run is never all in memory.
+  std::size_t k = 0;
+  bool stopped = false;  // at a non-finite state: the frames after it are read, not kept
+  for_each_state(states_path, [&](const StoredFrame& frame) {
+    if (stopped) return;
     if (frame.frame != static_cast<std::int64_t>(k) || frame.velocities.empty() ||
         frame.positions.size() != static_cast<std::size_t>(model.vertex_count())) {
       throw BadInput(states_path.string() + ": expected every frame from 0 with velocities, for " +
@@ -226,13 +224,19 @@ SampledRun load_run(const std::filesystem::path& run_dir, const Model& model) {
                      ? std::llround(frame.time / dt)
                      : -1;
       }
-      break;
+      stopped = true;
+      return;
     }
     run.record.samples.push_back({frame.frame, frame.time,
                                   energies(model, frame.positions, frame.velocities),
                                   state_figures(model, frame.positions)});
     run.positions.push_back(frame.positions);
     run.velocities.push_back(frame.velocities);
+    ++k;
+  });
+  if (k == 0 && !stopped) {
+    throw BadInput(states_path.string() +
+                   ": no frames (its header says 0); expected at least the initial state");
   }
   return run;
 }
@@ -254,7 +258,7 @@ std::vector<PairSeries> compare_runs(const Model& model, const std::vector<Sampl
     series.metrics.resize(reached);
   }
 
-  const auto finite = [](const std::vector<Vec3>& x) {
+  const auto finite = [](std::span<const Vec3> x) {
     return std::all_of(x.begin(), x.end(), [](const Vec3& p) { return p.allFinite(); });
   };
   // Each frame is one task; frames are independent, so the figures do not depend on threads.
@@ -274,6 +278,12 @@ std::vector<PairSeries> compare_runs(const Model& model, const std::vector<Sampl
         pairs[r - 1].metrics[k] = pair_metrics(model, a, *surface_a, b, surface_b, model_b);
       } else {
         pairs[r - 1].metrics[k] = pair_metrics(model, a, b, model_b);  // NaN surface figures
+      }
+    }
+    for (const SampledRun& run : runs) {
+      if (k < run.positions.size()) {
+        run.positions.forget(k);
+        run.velocities.forget(k);
       }
     }
   });

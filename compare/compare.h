@@ -12,20 +12,22 @@
 
 #include "compare/figures.h"
 #include "compare/run.h"
+#include "core/frame_store.h"
 #include "core/metrics.h"
 #include "core/model.h"
 #include "core/scene.h"
 
 namespace clothcmp {
 
-// One solver's run kept in memory: the record and the state at every output frame.
+// One solver's run: the record in memory and the state at every output frame in
+// scratch files (core/frame_store.h), read back a frame at a time.
 struct SampledRun {
   RunRecord record;
   // The run's own model when its scene overrides differ from the reference's (its
   // energies and strains are measured with its own springs); null: the reference model.
   std::shared_ptr<const Model> model;
-  std::vector<std::vector<Vec3>> positions;   // [frame][vertex], m
-  std::vector<std::vector<Vec3>> velocities;  // [frame][vertex], m/s
+  FrameStore positions;   // [frame][vertex], m
+  FrameStore velocities;  // [frame][vertex], m/s
 };
 
 struct PreparedRun;

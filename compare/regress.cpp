@@ -298,7 +298,7 @@ std::vector<fs::path> write_failure_pictures(const SceneCheck& check, const Regr
     }
     const auto frame = static_cast<std::size_t>(
         std::min<std::int64_t>(state->frame, static_cast<std::int64_t>(run->positions.size()) - 1));
-    const std::vector<Vec3>& current = run->positions[frame];
+    const std::span<const Vec3> current = run->positions[frame];
     const std::vector<double> heat = vertex_distances(state->positions, current);
     char time[64];
     std::snprintf(time, sizeof time, "frame %lld", static_cast<long long>(state->frame));

@@ -8,6 +8,12 @@
 // glGenerateMipmap is GL 3.0; Mesa exports it, the header declares it only on request.
 #define GL_GLEXT_PROTOTYPES
 #include <GL/osmesa.h>
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#include <sanitizer/lsan_interface.h>
+#define CLOTHCMP_LSAN 1
+#endif
+#endif
 #include <png.h>
 
 #include "compare/font.h"
@@ -315,7 +321,12 @@ struct Renderer::Impl {
                               0};
     // The texture is read before the context exists, so a bad file leaks nothing.
     const Image picture = options.texture.empty() ? checker_texture() : read_png(options.texture);
-    context = OSMesaCreateContextAttribs(attributes, nullptr);
+    {
+#ifdef CLOTHCMP_LSAN
+      const __lsan::ScopedDisabler mesa_keeps_these;  // as in make_current()
+#endif
+      context = OSMesaCreateContextAttribs(attributes, nullptr);
+    }
     if (!context) throw std::runtime_error("OSMesa: cannot create an offscreen GL context");
     make_current();
     glGenTextures(1, &texture);
@@ -332,6 +343,13 @@ struct Renderer::Impl {
   ~Impl() { OSMesaDestroyContext(context); }
 
   void make_current() {
+#ifdef CLOTHCMP_LSAN
+    // Mesa keeps a few hundred bytes it allocates on the first OSMesaMakeCurrent for
+    // the life of the process, with no clothcmp frame on their stack (and none that
+    // LeakSanitizer can unwind in Debian's libOSMesa, so a suppressions file cannot name
+    // the call): ignored, for this call only, in the sanitizer build.
+    const __lsan::ScopedDisabler mesa_keeps_these;
+#endif
     if (!OSMesaMakeCurrent(context, buffer.data(), GL_UNSIGNED_BYTE, width, height)) {
       throw std::runtime_error("OSMesa: cannot make the context current");
     }

@@ -323,6 +323,8 @@ RunSeries run_series(const Model& model, const SampledRun& run) {
                                         : std::span<const Vec3>();
     series.times.push_back(run.record.samples[k].time);
     series.states.push_back(state_metrics(model, {run.positions[k], v}));
+    run.positions.forget(k);
+    if (k < run.velocities.size()) run.velocities.forget(k);
   }
   return series;
 }

@@ -37,20 +37,6 @@ Failure solver_failure(const Solver& solver, std::int64_t steps) {
   return failure;
 }
 
-// Adds a failed run's forensics.bin to `files`; otherwise an older one is stale.
-void add_forensics(FileSet& files, const std::filesystem::path& dir, const Model& model,
-                   const RunRecord& run) {
-  const std::filesystem::path path = dir / "forensics.bin";
-  if (!run.failure.failed || run.forensics.empty()) {
-    files.remove_on_commit(path);  // an older run's, not this one's
-    return;
-  }
-  StatesWriter lead_up(files.add(path), model.vertex_count(), true);
-  for (const StoredFrame& s : run.forensics)
-    lead_up.append(s.frame, s.time, s.positions, s.velocities);
-  lead_up.finish();
-}
-
 // The obj/frame_NNNN.obj files in `obj_dir` (an older run's --obj-sequence).
 std::vector<std::filesystem::path> sequence_objs(const std::filesystem::path& obj_dir) {
   std::vector<std::filesystem::path> objs;
@@ -202,8 +188,6 @@ std::string frames_csv(const RunRecord& run) {
   return text;
 }
 
-namespace {}  // namespace
-
 nlohmann::json failure_json(const Failure& failure) {
   if (!failure.failed) return nullptr;
   return {{"time", failure.time},  {"step", failure.step},     {"vertex", failure.vertex},
@@ -224,10 +208,17 @@ nlohmann::json tunnelling_json(const TunnellingSummary& tunnelling) {
   return {{"tunnelled", tunnelling.events > 0}, {"events", tunnelling.events}, {"first", first}};
 }
 
-void write_forensics(const std::filesystem::path& dir, const Model& model, const RunRecord& run) {
-  FileSet files;
-  add_forensics(files, dir, model, run);
-  files.commit();
+void add_forensics(FileSet& files, const std::filesystem::path& dir, const Model& model,
+                   const RunRecord& run) {
+  const std::filesystem::path path = dir / "forensics.bin";
+  if (!run.failure.failed || run.forensics.empty()) {
+    files.remove_on_commit(path);  // an older run's, not this one's
+    return;
+  }
+  StatesWriter lead_up(files.add(path), model.vertex_count(), true);
+  for (const StoredFrame& s : run.forensics)
+    lead_up.append(s.frame, s.time, s.positions, s.velocities);
+  lead_up.finish();
 }
 
 std::string failure_line(const RunRecord& run) {

@@ -17,6 +17,8 @@
 
 namespace clothcmp {
 
+class FileSet;
+
 // Figures of one output frame.
 struct FrameSample {
   std::int64_t frame = 0;
@@ -97,9 +99,10 @@ nlohmann::json failure_json(const Failure& failure);
 nlohmann::json tunnelling_json(const TunnellingSummary& tunnelling);
 nlohmann::json stability_json(const RunRecord& run);
 
-// forensics.bin in `dir` (states.bin format, frame = step) of a failed run's lead-up,
-// written atomically; an older one is removed when the run did not fail.
-void write_forensics(const std::filesystem::path& dir, const Model& model, const RunRecord& run);
+// Adds forensics.bin in `dir` (states.bin format, frame = step), a failed run's lead-up, to
+// `files`; when the run did not fail, an older one is removed at the commit instead.
+void add_forensics(FileSet& files, const std::filesystem::path& dir, const Model& model,
+                   const RunRecord& run);
 
 // "LABEL stopped at t = T s (step N), rule RULE: REASON", the line a failed run reports.
 std::string failure_line(const RunRecord& run);

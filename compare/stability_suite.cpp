@@ -38,11 +38,13 @@ std::string where(const Failure& f) {
   return text;
 }
 
-// The run's summary.json and forensics.bin, enough for `clothcmp render --forensics`.
+// The run's forensics.bin and summary.json, enough for `clothcmp render --forensics`,
+// committed together, summary.json last (as `clothcmp run` writes its files).
 void write_lead_up(const std::filesystem::path& dir, const SuiteCase& suite_case,
                    const PreparedRun& run, const RunRecord& record) {
   std::filesystem::create_directories(dir);
-  write_forensics(dir, *run.model, record);
+  FileSet files;
+  add_forensics(files, dir, *run.model, record);
   const nlohmann::json summary = {
       {"scene", suite_case.path},
       {"label", record.label},
@@ -56,7 +58,8 @@ void write_lead_up(const std::filesystem::path& dir, const SuiteCase& suite_case
        {{"file", "forensics.bin"}, {"states", record.forensics.size()}, {"index", "step"}}},
       {"stability", stability_json(record)},
   };
-  write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
+  files.add(dir / "summary.json", summary.dump(2) + "\n");
+  files.commit();
 }
 
 // Each case's name and the wall time of its runs together, in the rows' order.

@@ -369,8 +369,7 @@ double& ErrorFigures::at(ErrorMeasure measure) {
   return rms_rest;
 }
 
-ErrorAccumulator::ErrorAccumulator(const Model& model,
-                                   const std::vector<std::vector<Vec3>>* reference)
+ErrorAccumulator::ErrorAccumulator(const Model& model, const FrameStore* reference)
     : model_(model), reference_(reference) {}
 
 void ErrorAccumulator::add(std::int64_t frame, std::span<const Vec3> positions) {
@@ -388,7 +387,7 @@ void ErrorAccumulator::add(std::int64_t frame, std::span<const Vec3> positions) 
     rms_series_.push_back(kNaN);
     return;
   }
-  const std::vector<Vec3>& ref = (*reference_)[frame];
+  const std::span<const Vec3> ref = (*reference_)[frame];
   const double rms = vertex_distance(ref, positions).rms;
   rms_series_.push_back(rms);
   if (frame > 0) {
@@ -406,18 +405,17 @@ ErrorFigures ErrorAccumulator::finish() const {
   out.rms_mean = n > 0 ? rms_sum_ / static_cast<double>(n) : rms_last_;
   out.rms_last = rms_last_;
   out.centre_height = n > 0 ? centre_sum_ / static_cast<double>(n) : 0.0;
-  const auto finite = [](const std::vector<Vec3>& x) {
+  const auto finite = [](std::span<const Vec3> x) {
     return std::all_of(x.begin(), x.end(), [](const Vec3& p) { return p.allFinite(); });
   };
-  const std::vector<Vec3>& ref = (*reference_)[n];
+  const std::span<const Vec3> ref = (*reference_)[n];
   out.chamfer_last =
       finite(ref) && finite(last_) ? surface_distance(model_, ref, last_).chamfer : kNaN;
   return out;
 }
 
 RunPhases sweep_phases(const Model& model, std::span<const double> times,
-                       std::span<const double> kinetic,
-                       const std::vector<std::vector<Vec3>>& frames) {
+                       std::span<const double> kinetic, const FrameStore& frames) {
   const std::size_t n = std::min({times.size(), kinetic.size(), frames.size()});
   std::vector<double> contact(n);
   for (std::size_t k = 0; k < n; ++k) contact[k] = contact_areas(model, frames[k]).any_area;
@@ -901,8 +899,7 @@ namespace {
 
 // One run in process. `keep`: keep every frame's positions; `reference`: accumulate errors
 // against it (null for references).
-RunOutcome simulate_outcome(const PreparedRun& run, bool keep,
-                            const std::vector<std::vector<Vec3>>* reference,
+RunOutcome simulate_outcome(const PreparedRun& run, bool keep, const FrameStore* reference,
                             std::atomic<std::int64_t>& frames_done) {
   RunOutcome outcome;
   const std::unique_ptr<Solver> solver = make_solver(run);
@@ -912,7 +909,7 @@ RunOutcome simulate_outcome(const PreparedRun& run, bool keep,
   options.observer = [&](std::int64_t frame, double, std::span<const Vec3> x,
                          std::span<const Vec3>) {
     acc.add(frame, x);
-    if (keep) outcome.frames.emplace_back(x.begin(), x.end());
+    if (keep) outcome.frames.push_back(x);
     frames_done.fetch_add(1, std::memory_order_relaxed);
   };
   const RunRecord record = simulate(run.scene, *run.model, *solver, options);
@@ -1030,8 +1027,7 @@ std::vector<RunOutcome> collect_sweep(const SceneDef& scene, const SweepGrid& gr
 
   const Model model = build_model(scene);
   std::vector<RunOutcome> outcomes(grid.runs.size());
-  const auto read_one = [&](std::size_t r, bool keep,
-                            const std::vector<std::vector<Vec3>>* reference) {
+  const auto read_one = [&](std::size_t r, bool keep, const FrameStore* reference) {
     const fs::path dir = found.at(grid.runs[r].spec.label);
     const fs::path summary_path = dir / "summary.json";
     const nlohmann::json summary = nlohmann::json::parse(read_text(summary_path), nullptr, false);

@@ -19,6 +19,7 @@
 
 #include "compare/render.h"
 #include "compare/solvers.h"
+#include "core/frame_store.h"
 #include "core/model.h"
 #include "core/run_spec.h"
 #include "core/scene.h"
@@ -141,7 +142,7 @@ struct ErrorFigures {
 class ErrorAccumulator {
  public:
   // `reference`: positions at every frame (may be null or short: the figures are NaN).
-  ErrorAccumulator(const Model& model, const std::vector<std::vector<Vec3>>* reference);
+  ErrorAccumulator(const Model& model, const FrameStore* reference);
   // Frames in order from 0.
   void add(std::int64_t frame, std::span<const Vec3> positions);
   // Figures over the frames added (the phase figures NaN: set_phase_errors); NaN when the
@@ -153,7 +154,7 @@ class ErrorAccumulator {
 
  private:
   const Model& model_;
-  const std::vector<std::vector<Vec3>>* reference_;
+  const FrameStore* reference_;
   std::vector<Vec3> start_;
   std::vector<Vec3> last_;
   std::int64_t frames_ = 0;  // frames added
@@ -168,8 +169,7 @@ class ErrorAccumulator {
 // The phases of a reference run: run_phases on its kinetic energy per frame and its contact
 // area (core/shape_figures.h's contact_areas().any_area of each kept frame).
 RunPhases sweep_phases(const Model& model, std::span<const double> times,
-                       std::span<const double> kinetic,
-                       const std::vector<std::vector<Vec3>>& frames);
+                       std::span<const double> kinetic, const FrameStore& frames);
 // rms_fall ... rms_rest of `figures`: the RMS vertex distance at the last frame of each
 // phase, from a run's rms_series; NaN for a phase that does not exist (e.g. no rest: the
 // reference still moves at its end) or a frame the series does not reach, and all NaN
@@ -184,12 +184,12 @@ struct RunOutcome {
   std::vector<double> wall_seconds;  // one per timed repeat (stepping only)
   std::int64_t steps = 0;
   double simulated_seconds = 0.0;
-  double max_strain = 0.0;                // over every frame
-  double max_displacement = 0.0;          // m, over every frame and vertex, from the start
-  ErrorFigures errors;                    // against the family's reference (NaN for a reference)
-  std::vector<double> rms_series;         // RMS vertex distance per frame (ErrorAccumulator)
-  std::vector<double> times, kinetic;     // s and J per frame (the reference's phases)
-  std::vector<std::vector<Vec3>> frames;  // positions, kept for references and checks
+  double max_strain = 0.0;             // over every frame
+  double max_displacement = 0.0;       // m, over every frame and vertex, from the start
+  ErrorFigures errors;                 // against the family's reference (NaN for a reference)
+  std::vector<double> rms_series;      // RMS vertex distance per frame (ErrorAccumulator)
+  std::vector<double> times, kinetic;  // s and J per frame (the reference's phases)
+  FrameStore frames;                   // positions, kept for references and checks
 };
 
 // One configuration of a ladder, as the tables show it.

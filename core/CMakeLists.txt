@@ -8,6 +8,7 @@ add_library(clothcmp_core STATIC
   shape_figures.cpp
   stability.cpp
   run_files.cpp
+  frame_store.cpp
   timing.cpp
   run_spec.cpp
   text.cpp

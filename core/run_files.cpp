@@ -1,16 +1,23 @@
 #include "core/run_files.h"
 
+#include <dirent.h>
 #include <fcntl.h>
+#include <limits.h>
+#include <pthread.h>
 #include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cassert>
 #include <cerrno>
 #include <charconv>
 #include <csignal>
 #include <cstring>
+#include <functional>
+#include <mutex>
+#include <new>
 #include <stdexcept>
 #include <system_error>
 
@@ -52,10 +59,168 @@ void ignore_file_size_signal() {
 
 std::string reason(int error) { return std::error_code(error, std::generic_category()).message(); }
 
+// The registry of temporaries that install_temporary_cleanup()'s handler removes. A slot
+// goes free -> writing (its registrant fills it in) -> ready -> free again on release,
+// or ready -> claimed by the handler, which then ends the process. Slots come in chunks,
+// the first static and the others allocated when all are taken, linked and never freed,
+// so the handler walks them without a lock.
+enum SlotState : int { kFree, kWriting, kReady, kClaimed };
+static_assert(std::atomic<int>::is_always_lock_free, "the signal handler reads slot states");
+
 }  // namespace
 
+struct TemporarySlot {
+  std::atomic<int> state{kFree};
+  RemoveOnSignal::Kind kind = RemoveOnSignal::Kind::file;
+  char path[PATH_MAX] = {};  // absolute, NUL-terminated
+};
+
+namespace {
+
+struct SlotChunk {
+  TemporarySlot slots[256];
+  std::atomic<SlotChunk*> next{nullptr};
+};
+static_assert(std::atomic<SlotChunk*>::is_always_lock_free);
+
+constinit SlotChunk first_chunk;  // the registry is process-wide by nature
+constinit std::atomic<bool> cleaning{false};
+constexpr int kCleanupSignals[] = {SIGINT, SIGTERM, SIGHUP};
+constexpr int kMaxTreeDepth = 8;
+
+// A free slot, taken (state kWriting); null when memory for another chunk runs out.
+TemporarySlot* take_slot() {
+  for (SlotChunk* chunk = &first_chunk;;) {
+    for (TemporarySlot& slot : chunk->slots) {
+      int expected = kFree;
+      if (slot.state.compare_exchange_strong(expected, kWriting, std::memory_order_acquire)) {
+        return &slot;
+      }
+    }
+    SlotChunk* next = chunk->next.load(std::memory_order_acquire);
+    if (next == nullptr) {
+      static std::mutex growing;  // held by registrants only, never by the handler
+      const std::lock_guard<std::mutex> lock(growing);
+      next = chunk->next.load(std::memory_order_acquire);
+      if (next == nullptr) {
+        next = new (std::nothrow) SlotChunk;
+        if (next == nullptr) return nullptr;
+        chunk->next.store(next, std::memory_order_release);
+      }
+    }
+    chunk = next;
+  }
+}
+
+// Removes the directory `name` (relative to the directory `parent`, or AT_FDCWD) and
+// everything in it, down to `depth` levels below, with system calls only; true when it
+// is gone.
+bool remove_tree_at(int parent, const char* name, int depth) {
+  const int fd = ::openat(parent, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) return errno == ENOENT;
+  // Entries removed while the directory is read may hide others from that reading, so it
+  // is read again until a reading removes nothing (a few times at most: another thread
+  // may still be writing there).
+  for (int reading = 0; depth > 0 && reading < 4; ++reading) {
+    bool removed = false;
+    ::lseek(fd, 0, SEEK_SET);
+    alignas(dirent64) char buffer[2048];
+    ssize_t size = 0;
+    while ((size = ::getdents64(fd, buffer, sizeof buffer)) > 0) {
+      for (ssize_t at = 0; at < size;) {
+        const dirent64* entry = reinterpret_cast<const dirent64*>(buffer + at);
+        at += entry->d_reclen;
+        const char* entry_name = entry->d_name;
+        if (std::strcmp(entry_name, ".") == 0 || std::strcmp(entry_name, "..") == 0) continue;
+        if (::unlinkat(fd, entry_name, 0) == 0 ||
+            (errno == EISDIR && remove_tree_at(fd, entry_name, depth - 1))) {
+          removed = true;
+        }
+      }
+    }
+    if (!removed) break;
+  }
+  ::close(fd);
+  return ::unlinkat(parent, name, AT_REMOVEDIR) == 0 || errno == ENOENT;
+}
+
+// SIGINT, SIGTERM and SIGHUP: removes every recorded temporary, then ends the process by
+// the same signal at its default action. Async-signal-safe: lock-free atomics, strcmp and
+// system calls only.
+extern "C" void remove_temporaries(int signal_number) {
+  if (!cleaning.exchange(true)) {
+    for (SlotChunk* chunk = &first_chunk; chunk != nullptr;
+         chunk = chunk->next.load(std::memory_order_acquire)) {
+      for (TemporarySlot& slot : chunk->slots) {
+        int expected = kReady;
+        if (!slot.state.compare_exchange_strong(expected, kClaimed, std::memory_order_acquire)) {
+          continue;
+        }
+        if (slot.kind == RemoveOnSignal::Kind::file) {
+          ::unlink(slot.path);
+        } else {
+          remove_tree_at(AT_FDCWD, slot.path, kMaxTreeDepth);
+        }
+      }
+    }
+  } else {
+    // Another thread is cleaning up and ends the process when done.
+    for (;;) ::pause();
+  }
+  struct sigaction default_action {};
+  default_action.sa_handler = SIG_DFL;
+  sigemptyset(&default_action.sa_mask);
+  ::sigaction(signal_number, &default_action, nullptr);
+  sigset_t unblock;
+  sigemptyset(&unblock);
+  sigaddset(&unblock, signal_number);
+  ::pthread_sigmask(SIG_UNBLOCK, &unblock, nullptr);
+  ::raise(signal_number);  // killed here, at the default action
+  ::_exit(128 + signal_number);
+}
+
+}  // namespace
+
+void install_temporary_cleanup() {
+  struct sigaction action {};
+  action.sa_handler = remove_temporaries;
+  sigemptyset(&action.sa_mask);  // the others wait while one cleans up
+  for (const int s : kCleanupSignals) sigaddset(&action.sa_mask, s);
+  for (const int s : kCleanupSignals) {
+    struct sigaction current {};
+    if (::sigaction(s, nullptr, &current) != 0) continue;
+    if ((current.sa_flags & SA_SIGINFO) == 0 && current.sa_handler == SIG_DFL) {
+      ::sigaction(s, &action, nullptr);
+    }
+  }
+}
+
+RemoveOnSignal::RemoveOnSignal(const std::filesystem::path& path, Kind kind) {
+  std::error_code error;
+  const std::filesystem::path absolute = std::filesystem::absolute(path, error);
+  const std::string& text = error ? path.native() : absolute.native();
+  if (text.size() >= PATH_MAX) return;
+  slot_ = take_slot();
+  if (slot_ == nullptr) return;
+  slot_->kind = kind;
+  std::memcpy(slot_->path, text.c_str(), text.size() + 1);
+  slot_->state.store(kReady, std::memory_order_release);
+}
+
+void RemoveOnSignal::release() {
+  if (slot_ == nullptr) return;
+  int expected = kReady;
+  if (!slot_->state.compare_exchange_strong(expected, kFree, std::memory_order_release)) {
+    // Claimed by the handler on another thread, which is about to end the process.
+    for (;;) ::pause();
+  }
+  slot_ = nullptr;
+}
+
 AtomicFile::AtomicFile(std::filesystem::path path)
-    : path_(std::move(path)), temporary_(path_.string() + ".tmp-" + std::to_string(::getpid())) {
+    : path_(std::move(path)),
+      temporary_(path_.string() + ".tmp-" + std::to_string(::getpid())),
+      on_signal_(temporary_, RemoveOnSignal::Kind::file) {
   ignore_file_size_signal();
   fd_ = ::open(temporary_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
   if (fd_ < 0) {
@@ -70,7 +235,7 @@ AtomicFile::~AtomicFile() {
   if (published_) return;
   std::error_code ignored;
   std::filesystem::remove(temporary_, ignored);
-}
+}  // on_signal_ releases the temporary's entry after its removal
 
 void AtomicFile::fail(int error) const {
   throw std::runtime_error(path_.string() + ": cannot write: " + reason(error));
@@ -128,6 +293,7 @@ void AtomicFile::publish() {
     throw std::runtime_error(path_.string() + ": cannot rename " + temporary_.string() +
                              " into place: " + error.message());
   }
+  on_signal_.release();
   published_ = true;
 }
 
@@ -222,7 +388,8 @@ void StatesWriter::commit() {
   owned_->publish();
 }
 
-std::vector<StoredFrame> read_states(const std::filesystem::path& path) {
+void for_each_state(const std::filesystem::path& path,
+                    const std::function<void(const StoredFrame&)>& each) {
   const std::string name = path.string();
   std::ifstream in(path, std::ios::binary);
   if (!in) throw BadInput(name + ": cannot open");
@@ -266,9 +433,9 @@ std::vector<StoredFrame> read_states(const std::filesystem::path& path) {
     throw BadInput(name + (actual < expected ? ": truncated: " : ": extra bytes: ") +
                    std::to_string(actual) + " bytes, but " + declared);
   }
-  std::vector<StoredFrame> frames(m);
-  for (std::size_t k = 0; k < frames.size(); ++k) {
-    StoredFrame& frame = frames[k];
+  // One frame at a time, into the same buffers: memory does not grow with the frames.
+  StoredFrame frame;
+  for (std::uint32_t k = 0; k < m; ++k) {
     get(in, frame.frame);
     get(in, frame.time);
     frame.positions.resize(n);
@@ -280,17 +447,24 @@ std::vector<StoredFrame> read_states(const std::filesystem::path& path) {
     std::uint32_t stored = 0;
     if (checksums) get(in, stored);
     if (!in) throw BadInput(name + ": truncated");
-    if (!checksums) continue;
-    std::uint32_t crc = 0;
-    crc = crc_of(crc, &frame.frame, sizeof frame.frame);
-    crc = crc_of(crc, &frame.time, sizeof frame.time);
-    crc = crc_of(crc, frame.positions.data(), frame.positions.size() * sizeof(Vec3));
-    crc = crc_of(crc, frame.velocities.data(), frame.velocities.size() * sizeof(Vec3));
-    if (crc != stored) {
-      throw BadInput(name + ": record " + std::to_string(k) + " (frame " +
-                     std::to_string(frame.frame) + "): checksum mismatch (corrupt file)");
+    if (checksums) {
+      std::uint32_t crc = 0;
+      crc = crc_of(crc, &frame.frame, sizeof frame.frame);
+      crc = crc_of(crc, &frame.time, sizeof frame.time);
+      crc = crc_of(crc, frame.positions.data(), frame.positions.size() * sizeof(Vec3));
+      crc = crc_of(crc, frame.velocities.data(), frame.velocities.size() * sizeof(Vec3));
+      if (crc != stored) {
+        throw BadInput(name + ": record " + std::to_string(k) + " (frame " +
+                       std::to_string(frame.frame) + "): checksum mismatch (corrupt file)");
+      }
     }
+    each(frame);
   }
+}
+
+std::vector<StoredFrame> read_states(const std::filesystem::path& path) {
+  std::vector<StoredFrame> frames;
+  for_each_state(path, [&frames](const StoredFrame& frame) { frames.push_back(frame); });
   return frames;
 }
 

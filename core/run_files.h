@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -30,8 +31,43 @@
 
 namespace clothcmp {
 
+// Temporaries removed on the way out. Every temporary file (each AtomicFile's) and every
+// temporary directory a caller names with RemoveOnSignal is recorded in a process-wide
+// registry while it exists; install_temporary_cleanup() makes SIGINT, SIGTERM and SIGHUP
+// remove what the registry holds, then end the process by that signal at its default
+// action, so that its parent sees "killed by SIGINT". The handler is async-signal-safe:
+// it takes no lock and allocates nothing. It does not clean up after SIGKILL, a crash, or
+// a signal it does not handle, nor a temporary another thread creates while it runs.
+//
+// Installs the handlers, once, at the start of main(). A signal whose disposition is not
+// the default (ignored under nohup, or handled by someone else) is left as it is.
+void install_temporary_cleanup();
+
+struct TemporarySlot;  // an entry of the registry, in core/run_files.cpp
+
+// Records `path`, a temporary of this process, for install_temporary_cleanup()'s handler
+// until destroyed or release()d. A file is unlinked; a directory is removed with
+// everything in it, at most 8 levels deep (read with the getdents64 system call, not
+// readdir, which allocates). The caller creates, renames and removes the temporary
+// itself. A path of PATH_MAX bytes or more, or one recorded when memory for the registry
+// runs out, is not recorded: it is then left behind by a signal, as without the handler.
+class RemoveOnSignal {
+ public:
+  enum class Kind { file, directory };
+  RemoveOnSignal(const std::filesystem::path& path, Kind kind);
+  ~RemoveOnSignal() { release(); }
+  RemoveOnSignal(const RemoveOnSignal&) = delete;
+  RemoveOnSignal& operator=(const RemoveOnSignal&) = delete;
+  // Forgets the path (after it was renamed into place or removed). Idempotent.
+  void release();
+
+ private:
+  TemporarySlot* slot_ = nullptr;  // the registry's entry; null when not recorded
+};
+
 // A file written under a temporary name beside `path` ("PATH.tmp-PID") and renamed to
-// `path` by publish(); the temporary is removed if the file is destroyed unpublished.
+// `path` by publish(); the temporary is removed if the file is destroyed unpublished, or
+// by install_temporary_cleanup()'s handler if a signal ends the process first.
 // Every write is checked, flush and close included: a failure throws std::runtime_error
 // "PATH: cannot write: REASON" (strerror's text), PATH the destination. SIGXFSZ is
 // ignored while the process has it at its default, so a file size limit is EFBIG, an
@@ -60,6 +96,7 @@ class AtomicFile {
 
   std::filesystem::path path_;
   std::filesystem::path temporary_;
+  RemoveOnSignal on_signal_;  // the temporary's entry, released when renamed or removed
   int fd_ = -1;
   std::vector<char> buffer_;
   std::uint64_t written_ = 0;  // bytes handed to the kernel
@@ -127,6 +164,11 @@ class StatesWriter {
 // file or extra bytes, and in version 2 a record whose checksum does not match, named by
 // its place in the file ("PATH: record 3 (frame 3): checksum mismatch (corrupt file)").
 std::vector<StoredFrame> read_states(const std::filesystem::path& path);
+// As read_states, but hands each frame to `each` as it is read and checked, so a reader
+// holds one frame at a time; a defect throws as soon as it is reached (frames before it
+// were handed over).
+void for_each_state(const std::filesystem::path& path,
+                    const std::function<void(const StoredFrame&)>& each);
 
 // Wavefront OBJ of the mesh in the given positions (vertices then triangles).
 std::string mesh_obj(const Model& model, std::span<const Vec3> positions);

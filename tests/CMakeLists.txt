@@ -12,6 +12,7 @@ set(test_links
   "scene_:clothcmp_core"
   "energy_:clothcmp_core"
   "metrics_:clothcmp_core"
+  "run_files_signal_:clothcmp_core,clothcmp"  # also interrupts `clothcmp run`
   "run_files_:clothcmp_core"
   "bullet_sag_:bullet_ref,mycloth"  # compares Bullet's sag with mycloth's
   "bullet_:bullet_ref"

@@ -33,7 +33,8 @@ inline void write_text(const std::filesystem::path& path, const std::string& tex
 }
 
 struct Result {
-  int exit_code = -1;  // -1: did not start or did not exit normally
+  int exit_code = -1;          // -1: did not start or did not exit normally
+  long peak_resident_kib = 0;  // the child's peak resident set (getrusage ru_maxrss)
   std::string out;
   std::string err;
 };
@@ -63,8 +64,10 @@ inline Result run(const std::string& program, const std::vector<std::string>& ar
   Result result;
   if (posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ) == 0) {
     int status = 0;
-    waitpid(pid, &status, 0);
+    struct rusage usage {};
+    wait4(pid, &status, 0, &usage);
     result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    result.peak_resident_kib = usage.ru_maxrss;
   }
   posix_spawn_file_actions_destroy(&actions);
   result.out = read_text(out);

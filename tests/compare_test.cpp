@@ -67,11 +67,15 @@ TEST(Compare, MetricsDoNotDependOnTheThreadCount) {
   const Model& model = *prepared.front().model;
   std::vector<SampledRun> runs = run_solvers(prepared, 1, false);
   // Make the second run differ, vertex by vertex and frame by frame.
+  FrameStore moved;
   for (std::size_t k = 0; k < runs[1].positions.size(); ++k) {
-    for (std::size_t i = 0; i < runs[1].positions[k].size(); ++i) {
-      runs[1].positions[k][i].y() += 1e-3 * std::sin(0.1 * static_cast<double>(i + 7 * k));
+    std::vector<Vec3> x(runs[1].positions[k].begin(), runs[1].positions[k].end());
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      x[i].y() += 1e-3 * std::sin(0.1 * static_cast<double>(i + 7 * k));
     }
+    moved.push_back(x);
   }
+  runs[1].positions = moved;
   runs.push_back(runs[1]);
   const std::string one = metrics_csv(compare_runs(model, runs, 1));
   const std::string three = metrics_csv(compare_runs(model, runs, 3));

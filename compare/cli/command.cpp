@@ -19,6 +19,20 @@ namespace clothcmp::cli {
 
 bool GlobalFlags::progress() const { return !quiet && ProgressBar::terminal(); }
 
+ResourceLimits GlobalFlags::limits(const std::filesystem::path& output_dir) const {
+  return resource_limits(max_memory.empty() ? 0 : parse_size(max_memory, "--max-memory"),
+                         max_disk.empty() ? 0 : parse_size(max_disk, "--max-disk"), output_dir);
+}
+
+void add_resource_flags(CLI::App* command, GlobalFlags& flags) {
+  command->add_option("--max-memory", flags.max_memory,
+                      "Refuse to start when the estimated memory exceeds this (e.g. 4G; "
+                      "default: MemAvailable)");
+  command->add_option("--max-disk", flags.max_disk,
+                      "Refuse to start when the estimated scratch ($TMPDIR) and output files "
+                      "exceed this (e.g. 20G; default: the free space there)");
+}
+
 int bad_input(const std::string& message) {
   std::cerr << "clothcmp: error: " << message << '\n';
   return kBadInput;
@@ -30,7 +44,9 @@ int guarded(const std::function<int()>& body) {
   } catch (const BadInput& error) {
     return bad_input(error.what());
   } catch (const std::bad_alloc&) {
-    std::cerr << "clothcmp: error: out of memory\n";
+    // The estimate let it start (compare/resources.h) but the memory was not there.
+    std::cerr << "clothcmp: error: out of memory (the machine or a limit refused an "
+                 "allocation); use a smaller grid, fewer runs or fewer --threads\n";
   } catch (const std::exception& error) {
     std::cerr << "clothcmp: error: " << error.what() << '\n';
   }

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "compare/resources.h"
 #include "compare/solvers.h"
 #include "core/scene.h"
 
@@ -24,8 +25,16 @@ inline constexpr int kRunFailed = 3;
 // Flags every command shares.
 struct GlobalFlags {
   bool quiet = false;
-  bool progress() const;  // a progress bar: on a terminal and not --quiet
+  std::string max_memory;  // --max-memory, "" for what the machine has
+  std::string max_disk;    // --max-disk, "" for what the file systems have
+  bool progress() const;   // a progress bar: on a terminal and not --quiet
+  // The limits a command's estimate is checked against (compare/resources.h); throws
+  // BadInput for a malformed size.
+  ResourceLimits limits(const std::filesystem::path& output_dir) const;
 };
+
+// Adds --max-memory and --max-disk to a command that simulates.
+void add_resource_flags(CLI::App* command, GlobalFlags& flags);
 
 // A subcommand: its CLI11 node and what runs when it was chosen.
 struct Command {

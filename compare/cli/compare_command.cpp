@@ -19,6 +19,35 @@ namespace {
 
 const std::vector<std::string> kDefaultRuns = {"mycloth", "bullet-classic", "bullet-deformable"};
 
+// What compare writes beside metrics.csv: pictures, report, summaries (a generous bound).
+constexpr std::uint64_t kCompareOutputBytes = 64ull << 20;
+
+// A run's refinement levels: none with --no-refine, else its own refine=N or the command's.
+int refinement_levels(const RunSpec& spec, int levels, bool no_refine) {
+  return no_refine ? 0 : spec.refine >= 0 ? spec.refine : levels;
+}
+
+// The runs a comparison will simulate, as the estimate sees them: each requested run, its
+// refinements (the same cloth, more steps) and --matched's runs.
+ResourceNeed compare_need(const SceneDef& scene, const std::vector<RunSpec>& requested, int levels,
+                          bool no_refine, bool matched, int threads) {
+  std::vector<RunSpec> specs;
+  for (const RunSpec& spec : requested) {
+    const int refine = refinement_levels(spec, levels, no_refine);
+    for (int level = 0; level <= refine; ++level) specs.push_back(spec);
+  }
+  if (matched) {
+    for (const RunSpec& spec : matched_specs(levels)) {
+      const int refine = refinement_levels(spec, levels, no_refine);
+      for (int level = 0; level <= refine; ++level) specs.push_back(spec);
+    }
+  }
+  const std::vector<RunFootprint> runs = footprints(scene, specs);
+  // metrics.csv: a row of about 2 kB per frame and pair.
+  const std::uint64_t per_run = static_cast<std::uint64_t>(scene.frame_count() + 1) * 2048;
+  return runs_need(runs, threads, true, true, per_run, kCompareOutputBytes);
+}
+
 struct CompareArguments {
   std::string scene;
   std::string output_dir;
@@ -51,12 +80,15 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
   MatchedReport matched;
   std::vector<RunRecord> failed_elsewhere;  // refinement and matched runs that failed
   std::optional<OutputLock> lock;           // taken once the input has been checked
+  const ResourceLimits limits = flags.limits(output_dir);
   if (args.runs.empty()) {
-    std::vector<PreparedRun> prepared =
-        prepare_runs(requested_runs(args.solvers, scene, kDefaultRuns), scene);
+    const std::vector<RunSpec> requested = requested_runs(args.solvers, scene, kDefaultRuns);
+    const int levels = args.no_refine ? 0 : args.refine >= 0 ? args.refine : scene.compare.refine;
+    check_resources(compare_need(scene, requested, levels, args.no_refine, args.matched, threads),
+                    limits, "this comparison");
+    std::vector<PreparedRun> prepared = prepare_runs(requested, scene);
     if (prepared.size() < 2) throw BadInput("--solvers: expected at least two runs");
     const std::size_t compared = prepared.size();
-    const int levels = args.no_refine ? 0 : args.refine >= 0 ? args.refine : scene.compare.refine;
     if (args.no_refine) {
       for (PreparedRun& run : prepared) run.spec.refine = 0;
     }
@@ -95,6 +127,10 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
     runs = std::move(all);
   } else {
     if (args.runs.size() < 2) throw BadInput("--runs: expected at least two run directories");
+    std::vector<RunFootprint> saved(args.runs.size(), footprints(scene, {RunSpec{}}).front());
+    for (RunFootprint& run : saved) run.solver = "saved";
+    check_resources(runs_need(saved, threads, false, true, 0, kCompareOutputBytes), limits,
+                    "this comparison");
     model = std::make_shared<const Model>(build_model(scene));
     for (const std::string& dir : args.runs) runs.push_back(load_run(dir, *model));
     if (!args.pictures.no_pictures) {
@@ -175,6 +211,7 @@ Command add_compare(CLI::App& app, GlobalFlags& flags) {
   args->pictures.add_to(cmd);
   cmd->add_flag("--no-pictures", args->pictures.no_pictures, "Skip the pictures");
   cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar or table");
+  add_resource_flags(cmd, flags);
   return {cmd, [args, &flags] { return compare(*args, flags); }};
 }
 

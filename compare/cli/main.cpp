@@ -3,8 +3,10 @@
 #include <vector>
 
 #include "compare/cli/command.h"
+#include "core/run_files.h"
 
 int main(int argc, char** argv) {
+  clothcmp::install_temporary_cleanup();
   using namespace clothcmp::cli;
   CLI::App app{"clothcmp: validate a cloth solver against Bullet on the same scene"};
   app.require_subcommand(1);

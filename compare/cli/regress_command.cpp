@@ -109,8 +109,17 @@ int regress(const RegressArguments& args, const GlobalFlags& flags) {
   std::vector<RegressResult> stored(files.size());
   std::vector<bool> has_stored(files.size(), false);
   std::vector<std::vector<RegressResult>> spreads(files.size());
+  const ResourceLimits limits = flags.limits(output_dir);
+  const int threads = worker_threads(args.threads);
   for (std::size_t i = 0; i < files.size(); ++i) {
-    load_scene(files[i]);
+    const SceneDef scene = load_scene(files[i]);
+    std::vector<RunSpec> specs = scene.compare.runs;
+    if (specs.empty()) {
+      for (const char* solver : {"mycloth", "bullet-classic", "bullet-deformable"})
+        specs.push_back(parse_run_spec(solver, "regress's default runs"));
+    }
+    check_resources(runs_need(footprints(scene, specs), threads, true, true, 0, 64ull << 20),
+                    limits, files[i] + ": checking it");
     const fs::path dir = baseline_dir(baselines, names[i]);
     if (!args.update) {
       stored[i] = read_baseline(dir);
@@ -134,7 +143,7 @@ int regress(const RegressArguments& args, const GlobalFlags& flags) {
   if (args.update) commit = commit_of(baselines);
 
   MeasureOptions measure;
-  measure.threads = worker_threads(args.threads);
+  measure.threads = threads;
   measure.progress = flags.progress();
   std::vector<SceneCheck> checks;
   std::size_t failures = 0, checked = 0, unchecked = 0;
@@ -226,6 +235,7 @@ Command add_regress(CLI::App& app, GlobalFlags& flags) {
   cmd->add_option("--threads", args->threads, "Runs at once (default and at most: one per core)")
       ->check(CLI::Range(1, 1024));
   cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar; print only failures");
+  add_resource_flags(cmd, flags);
   return {cmd, [args, &flags] { return regress(*args, flags); }};
 }
 

@@ -18,7 +18,23 @@ struct RunArguments {
 
 int run(const RunArguments& args, const GlobalFlags& flags) {
   const SceneDef scene = load_scene(args.scene);
-  const PreparedRun prepared = prepare_run(parse_run_spec(args.solver, "--solver"), scene);
+  const RunSpec spec = parse_run_spec(args.solver, "--solver");
+  {
+    // Before the model is built: a grid too large for the machine is refused here.
+    const FrameSelection wanted = parse_frame_selection(args.frames, scene.frame_count());
+    const std::int64_t frames = std::int64_t{scene.frame_count()} + 1;
+    const std::int64_t stored =
+        wanted.all
+            ? frames
+            : std::min<std::int64_t>(
+                  frames, static_cast<std::int64_t>(wanted.frames.size()) + (wanted.last ? 1 : 0));
+    const std::filesystem::path where = args.output_dir.empty()
+                                            ? default_output_dir(args.scene, "")
+                                            : std::filesystem::path(args.output_dir);
+    check_resources(run_need(footprints(scene, {spec}).front(), stored, args.obj_sequence),
+                    flags.limits(where), "this run");
+  }
+  const PreparedRun prepared = prepare_run(spec, scene);
   const std::unique_ptr<Solver> solver = make_solver(prepared);
   steps_per_output_frame(prepared.scene, *prepared.model, *solver);
   RunCommandOptions options;
@@ -67,6 +83,7 @@ Command add_run(CLI::App& app, GlobalFlags& flags) {
   cmd->add_flag("--obj-sequence", args->obj_sequence,
                 "Also write obj/frame_NNNN.obj for every frame");
   cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar or summary");
+  add_resource_flags(cmd, flags);
   return {cmd, [args, &flags] { return run(*args, flags); }};
 }
 

@@ -102,6 +102,19 @@ int stability(const StabilityArguments& args, const GlobalFlags& flags) {
 
   SuiteOptions options;
   options.threads = worker_threads(args.threads);
+  {
+    // Every case's runs, the dearest `threads` at once; a failed run's lead-up is written.
+    std::vector<RunFootprint> runs;
+    for (const SuiteCase& c : cases) {
+      for (const RunFootprint& run : footprints(c.scene, suite_runs(args))) runs.push_back(run);
+    }
+    std::uint64_t lead_ups = 0;
+    for (const RunFootprint& run : runs) {
+      lead_ups += static_cast<std::uint64_t>(run.vertices) * 48 * (run.forensic_states + 1);
+    }
+    check_resources(runs_need(runs, options.threads, false, false, 0, lead_ups + (16ull << 20)),
+                    flags.limits(output_dir), "this suite");
+  }
   options.progress = flags.progress();
   options.output_dir = std::filesystem::absolute(output_dir);  // printed in render hints
   // run_suite checks every run before it creates the directory.
@@ -144,6 +157,7 @@ Command add_stability(CLI::App& app, GlobalFlags& flags) {
                   "With --max-step: stop bisecting when unstable/stable <= 1 + this")
       ->check(CLI::Range(1e-4, 1.0));
   cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar or table");
+  add_resource_flags(cmd, flags);
   return {cmd, [args, cmd, &flags] {
             args->tolerance_given = cmd->count("--tolerance") > 0;
             return stability(*args, flags);

@@ -54,6 +54,19 @@ int sweep(const SweepArguments& args, const GlobalFlags& flags) {
                                                ? default_output_dir(args.scene, "sweep")
                                                : std::filesystem::path(args.output_dir);
   check_output_dir(output_dir);
+  const int threads = worker_threads(args.threads);
+  if (args.plan.empty() && args.collect.empty()) {
+    // Before the grid builds its models: each family's runs one at a time per thread,
+    // its reference's frames kept for the errors of the others.
+    std::vector<RunSpec> families = settings.families;
+    if (families.empty()) {
+      for (const std::string& text : default_sweep_families())
+        families.push_back(parse_run_spec(text, "default families"));
+    }
+    check_resources(
+        runs_need(footprints(scene.scene, families), threads, false, true, 0, 16ull << 20),
+        flags.limits(output_dir), "this sweep");
+  }
   const SweepGrid grid = make_grid(scene.scene, settings);
 
   if (!args.plan.empty()) {
@@ -78,7 +91,6 @@ int sweep(const SweepArguments& args, const GlobalFlags& flags) {
     return kDone;
   }
 
-  const int threads = worker_threads(args.threads);
   std::vector<RunOutcome> outcomes;
   if (args.collect.empty()) {
     outcomes = run_sweep(scene.scene, grid, settings.repeats, threads, flags.progress());
@@ -144,6 +156,7 @@ Command add_sweep(CLI::App& app, GlobalFlags& flags) {
                   "simulating")
       ->delimiter(',');
   cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar or tables; only the verdict");
+  add_resource_flags(cmd, flags);
   return {cmd, [args, &flags] { return sweep(*args, flags); }};
 }
 

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# The sanitizer stage of .ci/run (issue 11): the whole test suite under ASan and UBSan,
+# the fuzz targets from the same build, then the tests that use threads under TSan.
+#   tests/sanitizers/run.sh [FUZZ_SECONDS]    # default 60 per fuzz target
+# Builds with Clang 14 in build-asan/ and build-tsan/ (-O1, line tables for the reports);
+# any sanitizer report, leak or failing test fails the stage. Nothing is suppressed but
+# what Mesa allocates inside OSMesaCreateContextAttribs and OSMesaMakeCurrent and keeps
+# (compare/render.cpp): Debian's libOSMesa cannot be unwound, so a suppressions file could
+# not name those calls.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+fuzz_seconds="${1:-60}"
+
+# ASan + UBSan, every test but three (below). With CLOTHCMP_FUZZ the libraries the fuzz
+# targets reach get libFuzzer's coverage, so the targets link from the same objects.
+if [[ ! -f build-asan/build.ninja ]]; then
+  CC=clang CXX=clang++ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Release \
+    -DCMAKE_CXX_FLAGS_RELEASE="-O1 -gline-tables-only" \
+    -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
+    -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
+    -DCLOTHCMP_FUZZ=ON -DCLOTHCMP_BUILD_TESTS=ON -DCLOTHCMP_BUILD_BENCH=OFF \
+    -DCLOTHCMP_FLOAT_TWIN=OFF >/dev/null
+fi
+cmake --build build-asan
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+# Three tests are left out, each a full 3 s drape taking 3 to 8 minutes under ASan (the
+# stability suite's no-false-alarm check of six solvers on both canonical scenes, and the
+# CS184 reference at 3 s); the shorter tests run the same code.
+long_tests='StabilityCli\.The(Plane|Sphere)DrapeStaysStableForEverySolver|Cs184Reference\.SpherePositionsAgreeAfterThreeSeconds'
+ctest --test-dir build-asan --output-on-failure -j2 -E "$long_tests"
+echo "ASan+UBSan: every test passed with no sanitizer report"
+
+CLOTHCMP_FUZZ_BUILD=build-asan ./tests/fuzz/run.sh "$fuzz_seconds"
+unset ASAN_OPTIONS UBSAN_OPTIONS
+
+# TSan: the tests whose code runs on several threads (runs, frames, cases and sweep points
+# over parallel_tasks; frames read by concurrent threads; threads that cannot start), and
+# the clothcmp binary the CLI ones start. PROGRAM:GTEST_FILTER.
+tsan_tests=(
+  "compare_test:Compare.*"
+  "core_frame_store_test:*"
+  "max_step_test:MaxStepStudy.TablesDoNotDependOnThreads"
+  "compare_sweep_test:SmallSweep.ErrorsShrinkWithTheStepAndDoNotDependOnThreads"
+  "cli_stability_test:CliStability.TheVerdictsDoNotDependOnTheThreads"
+  "cli_hardening_runs_test:ParallelTasks.*:CliHardeningRuns.TwoThousandThreadsRun"
+)
+if [[ ! -f build-tsan/build.ninja ]]; then
+  CC=clang CXX=clang++ cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=Release \
+    -DCMAKE_CXX_FLAGS_RELEASE="-O1 -gline-tables-only" -DCMAKE_CXX_FLAGS="-fsanitize=thread" \
+    -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" \
+    -DCLOTHCMP_BUILD_TESTS=ON -DCLOTHCMP_BUILD_BENCH=OFF -DCLOTHCMP_FLOAT_TWIN=OFF >/dev/null
+fi
+cmake --build build-tsan --target clothcmp "${tsan_tests[@]%%:*}"
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1"
+for entry in "${tsan_tests[@]}"; do
+  (cd build-tsan/tests && "./${entry%%:*}" --gtest_brief=1 --gtest_filter="${entry#*:}")
+done
+echo "TSan: ${#tsan_tests[@]} test programs passed with no data race reported"
