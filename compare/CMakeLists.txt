@@ -34,7 +34,6 @@ find_package(OpenSSL REQUIRED)  # SHA-256 of a baseline's final states
 set(compare_dependencies clothcmp_core mycloth Threads::Threads PkgConfig::OSMESA
   PkgConfig::FREETYPE PkgConfig::LIBPNG OpenSSL::Crypto)
 target_link_libraries(clothcmp_compare_objects PUBLIC ${compare_dependencies})
-target_precompile_headers(clothcmp_compare_objects PRIVATE <nlohmann/json.hpp> <Eigen/Core>)
 # What a baseline's provenance records of the build: the flags that change results.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type)
 set_property(SOURCE baseline.cpp APPEND PROPERTY COMPILE_DEFINITIONS
@@ -54,8 +53,6 @@ add_library(clothcmp_cli_objects OBJECT
   cli/regress_command.cpp
 )
 target_link_libraries(clothcmp_cli_objects PUBLIC ${compare_dependencies} CLI11::CLI11)
-# CLI11 and nlohmann/json are most of each command file's compile time: parsed once.
-target_precompile_headers(clothcmp_cli_objects PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp>)
 
 # clothcmp_compare (with bullet_ref) and build/clothcmp, where the README says it is; the
 # same for single-precision Bullet when the twin is built.

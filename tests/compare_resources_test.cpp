@@ -167,7 +167,9 @@ TEST(Resources, AGridTooLargeForTheMachineIsRefusedBeforeAnythingIsBuilt) {
     EXPECT_NE(result.err.find("16777216 vertices"), std::string::npos) << result.err;
     EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
     EXPECT_LT(seconds, 5.0) << command << " took " << seconds << " s to refuse";
-    if (!kSanitized) EXPECT_LT(result.peak_resident_kib, 200 * 1024) << command;
+    if (!kSanitized) {
+      EXPECT_LT(result.peak_resident_kib, 200 * 1024) << command;
+    }
     EXPECT_FALSE(fs::exists(out)) << command;
   }
   fs::remove_all(dir);
