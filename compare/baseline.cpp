@@ -34,8 +34,6 @@ constexpr std::size_t kMaxDecodedStates = std::size_t{128} << 20;  // all runs' 
 constexpr int kMaxPictureWidth = 8192;                             // what read_png accepts
 constexpr std::size_t kMaxVertices = std::size_t{1} << 24;
 constexpr std::size_t kMaxFrames = 1000000;
-const std::vector<std::string> kDefaultRuns = {"mycloth", "bullet-classic", "bullet-deformable"};
-
 std::string hex(const unsigned char* bytes, unsigned size) {
   static const char* digits = "0123456789abcdef";
   std::string out;
@@ -387,7 +385,7 @@ std::string file_sha256(const fs::path& path) {
 MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions& options) {
   const SceneDef scene = load_scene(scene_path);
   std::vector<RunSpec> specs = scene.compare.runs;
-  if (specs.empty()) specs = parse_run_specs(kDefaultRuns, "regress's default runs");
+  if (specs.empty()) specs = default_runs("regress's default runs");
   const std::vector<PreparedRun> prepared = prepare_runs(specs, scene);
   check_comparable(prepared);
 

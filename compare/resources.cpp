@@ -1,5 +1,6 @@
 #include "compare/resources.h"
 
+#include <sys/stat.h>
 #include <sys/statvfs.h>
 
 #include <algorithm>
@@ -14,13 +15,14 @@
 namespace clothcmp {
 namespace {
 
+constexpr const char* kSavedRun = "saved";  // solver name of a run read back from disk
 constexpr std::uint64_t kVertexStateBytes = 2 * 3 * sizeof(double);  // position, velocity
 
 // Peak resident bytes per vertex of one run's solver and model while it steps, measured
 // (docs/hardening.md): the slope of peak RSS from 128x128 to 256x256 drapes of 0.4 s,
 // less the stability ring, rounded up by a quarter so the estimate errs high.
 std::uint64_t solver_bytes_per_vertex(const std::string& solver, const std::string& integrator) {
-  if (solver == "saved") return 500;  // a run read from disk: its model only
+  if (solver == kSavedRun) return 500;  // a run read from disk: its model only
   if (solver == "bullet-deformable") return 3400;
   if (solver == "bullet-classic") return 3000;
   if (integrator == "implicit_euler") return 2100;
@@ -107,15 +109,35 @@ std::uint64_t available_memory() {
   return 0;
 }
 
-std::uint64_t available_disk(const std::filesystem::path& path) {
+namespace {
+
+// `path` made absolute, or its nearest existing parent: where a file written there would
+// go. Empty when the current directory cannot be read.
+std::filesystem::path nearest_existing(const std::filesystem::path& path) {
   std::error_code error;
   std::filesystem::path at = std::filesystem::absolute(path, error);
-  if (error) return 0;
+  if (error) return {};
   while (!std::filesystem::exists(at, error) && at.has_parent_path() && at != at.parent_path()) {
     at = at.parent_path();
   }
+  return at;
+}
+
+// Whether `a` and `b` (or their nearest existing parents) are on one file system.
+bool same_file_system(const std::filesystem::path& a, const std::filesystem::path& b) {
+  struct stat sa {
+  }, sb{};
+  const std::filesystem::path at_a = nearest_existing(a), at_b = nearest_existing(b);
+  return !at_a.empty() && !at_b.empty() && stat(at_a.c_str(), &sa) == 0 &&
+         stat(at_b.c_str(), &sb) == 0 && sa.st_dev == sb.st_dev;
+}
+
+}  // namespace
+
+std::uint64_t available_disk(const std::filesystem::path& path) {
+  const std::filesystem::path at = nearest_existing(path);
   struct statvfs fs {};
-  if (statvfs(at.c_str(), &fs) != 0) return 0;
+  if (at.empty() || statvfs(at.c_str(), &fs) != 0) return 0;
   return mul(fs.f_bavail, fs.f_frsize);
 }
 
@@ -143,14 +165,22 @@ std::uint64_t run_memory(const RunFootprint& run) {
   return mul(count(run.vertices), per_vertex);
 }
 
+namespace {
+
+// The lead-up a failed run writes (forensics.bin: its stability ring).
+std::uint64_t lead_up_bytes(const RunFootprint& run) {
+  return mul(count(run.forensic_states), states_record_bytes(run.vertices));
+}
+
+}  // namespace
+
 ResourceNeed run_need(const RunFootprint& run, std::int64_t frames_stored, bool obj_sequence) {
   ResourceNeed need;
   need.memory = add(kProcessBaseBytes, add(run_memory(run), obj_bytes(run.vertices)));
   need.output = add(24, mul(count(frames_stored), states_record_bytes(run.vertices)));
   need.output = add(need.output, obj_bytes(run.vertices));      // final.obj
   need.output = add(need.output, mul(count(run.frames), 400));  // frames.csv
-  need.output =
-      add(need.output, mul(count(run.forensic_states), states_record_bytes(run.vertices)));
+  need.output = add(need.output, lead_up_bytes(run));
   if (obj_sequence) need.output = add(need.output, mul(count(run.frames), obj_bytes(run.vertices)));
   need.detail = format_text("a run of %lld vertices and %lld frames with %s",
                             static_cast<long long>(run.vertices),
@@ -191,6 +221,21 @@ ResourceNeed runs_need(const std::vector<RunFootprint>& runs, int concurrent, bo
   return need;
 }
 
+ResourceNeed saved_runs_need(const SceneDef& scene, std::size_t count, int concurrent,
+                             std::uint64_t output_fixed) {
+  RunFootprint saved = footprints(scene, {RunSpec{}}).front();
+  saved.solver = kSavedRun;
+  saved.integrator.clear();
+  return runs_need(std::vector<RunFootprint>(count, saved), concurrent, false, true, 0,
+                   output_fixed);
+}
+
+ResourceNeed suite_need(const std::vector<RunFootprint>& runs, int concurrent) {
+  std::uint64_t output = 16ull << 20;  // the tables, generously
+  for (const RunFootprint& run : runs) output = add(output, lead_up_bytes(run));
+  return runs_need(runs, concurrent, false, false, 0, output);
+}
+
 ResourceLimits resource_limits(std::uint64_t max_memory, std::uint64_t max_disk,
                                const std::filesystem::path& output_dir) {
   ResourceLimits limits;
@@ -205,7 +250,9 @@ ResourceLimits resource_limits(std::uint64_t max_memory, std::uint64_t max_disk,
   if (max_disk > 0) {
     limits.scratch_disk = limits.output_disk = max_disk;
     limits.scratch_source = limits.output_source = "--max-disk";
+    limits.one_disk = true;  // one budget for both
   } else {
+    limits.one_disk = same_file_system(scratch, output_dir);
     limits.scratch_disk = available_disk(scratch);
     limits.output_disk = available_disk(output_dir);
     limits.scratch_source = "free on " + scratch.string() + " ($TMPDIR)";
@@ -234,8 +281,7 @@ void check_resources(const ResourceNeed& need, const ResourceLimits& limits,
            limits.scratch_source, "--max-disk or TMPDIR");
   }
   // Scratch and outputs on one file system share its free space.
-  const bool shared = limits.scratch_source == limits.output_source;
-  const std::uint64_t output = shared ? add(need.output, need.scratch) : need.output;
+  const std::uint64_t output = limits.one_disk ? add(need.output, need.scratch) : need.output;
   if (limits.output_disk > 0 && output > limits.output_disk) {
     refuse("disk for its outputs", output, limits.output_disk, limits.output_source, "--max-disk");
   }

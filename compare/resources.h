@@ -65,6 +65,13 @@ ResourceNeed run_need(const RunFootprint& run, std::int64_t frames_stored, bool 
 // run beside `output_fixed`.
 ResourceNeed runs_need(const std::vector<RunFootprint>& runs, int concurrent, bool built_at_once,
                        bool hold_frames, std::uint64_t output_per_run, std::uint64_t output_fixed);
+// `compare --runs`: `count` runs of `scene` read back from disk, each holding its frames in
+// scratch files but no solver.
+ResourceNeed saved_runs_need(const SceneDef& scene, std::size_t count, int concurrent,
+                             std::uint64_t output_fixed);
+// `clothcmp stability`: every case's runs, the dearest `concurrent` at once, each able to
+// write its lead-up (forensics.bin) when it fails, and the verdict tables.
+ResourceNeed suite_need(const std::vector<RunFootprint>& runs, int concurrent);
 
 // The limits a command is held to: --max-memory / --max-disk when given (already
 // parsed, 0: not given), else what this machine has.
@@ -73,6 +80,7 @@ struct ResourceLimits {
   std::uint64_t scratch_disk = 0;
   std::uint64_t output_disk = 0;
   std::string memory_source, scratch_source, output_source;
+  bool one_disk = false;  // scratch and outputs share one free space (or one --max-disk)
 };
 ResourceLimits resource_limits(std::uint64_t max_memory, std::uint64_t max_disk,
                                const std::filesystem::path& output_dir);

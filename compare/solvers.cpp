@@ -147,6 +147,11 @@ std::vector<OptionSpec> mycloth_options() {
                      [](const SceneDef& s) { return s.mycloth.deformation_cap_ratio; }));
   o.push_back(boolean("self_collision", "CS184's spatial-hash self-collision",
                       [](const SceneDef& s) { return s.mycloth.self_collision; }));
+  o.push_back(integer("constraint_passes", 1, 1000,
+                      "passes of the colliders and the deformation cap per step, at most "
+                      "(CS184: 1); more go on until the cap has nothing left to shorten, "
+                      "for large steps",
+                      [](const SceneDef& s) { return options_from(s).constraint_passes; }));
   o.push_back(integer("newton_iterations", 1, 100,
                       "implicit_euler: Newton iterations per step, at most",
                       [](const SceneDef& s) { return options_from(s).newton_iterations; }));
@@ -183,6 +188,7 @@ std::unique_ptr<Solver> make_mycloth(const PreparedRun& run) {
   o.deformation_cap = v.at("deformation_cap").get<bool>();
   o.deformation_cap_ratio = v.at("deformation_cap_ratio").get<double>();
   o.self_collision = v.at("self_collision").get<bool>();
+  o.constraint_passes = v.at("constraint_passes").get<int>();
   o.newton_iterations = v.at("newton_iterations").get<int>();
   o.newton_tolerance = v.at("newton_tolerance").get<double>();
   o.linear_solver = choice_index(v.at("linear_solver"), kLinearSolverNames) == 1
@@ -395,6 +401,14 @@ std::vector<std::string_view> solver_names() {
   std::vector<std::string_view> names;
   for (const SolverEntry& entry : solver_registry()) names.push_back(entry.name);
   return names;
+}
+
+std::vector<RunSpec> default_runs(const std::string& origin) {
+  std::vector<RunSpec> specs;
+  for (const std::string_view name : solver_names()) {
+    specs.push_back(parse_run_spec(std::string(name), origin));
+  }
+  return specs;
 }
 
 json PreparedRun::options_json() const {

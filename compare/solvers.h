@@ -57,6 +57,10 @@ struct SolverEntry {
 const std::vector<SolverEntry>& solver_registry();
 // The names in registry order: "mycloth", "bullet-classic", "bullet-deformable".
 std::vector<std::string_view> solver_names();
+// The runs of a comparison or baseline whose scene and command name none: every solver
+// once, in registry order, with its defaults; `origin` is where a message would say they
+// came from.
+std::vector<RunSpec> default_runs(const std::string& origin);
 
 // A RunSpec checked against the registry: label given or automatic, the scene with the
 // spec's overrides applied, its own model, and every option's value.

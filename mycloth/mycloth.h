@@ -62,6 +62,12 @@ struct Options {
 
   bool deformation_cap = true;
   double deformation_cap_ratio = 1.1;
+  // Passes of the colliders and the cap per step, at most. CS184 makes one, and then the
+  // cap may pull a point back inside a collider or leave a spring long. With more, the
+  // passes go on until the cap finds every spring within its limit (the colliders' pass
+  // before it then holds too), else a last collider pass ends the step: a large step
+  // (implicit_euler at one per frame) keeps its contacts and its cap.
+  int constraint_passes = 1;
   bool self_collision = true;
   Vec3 self_collision_box = Vec3::Ones();  // m, hash box size: 3 width/nw, 3 height/nh, max of both
 };

@@ -138,7 +138,8 @@ class MyClothSolver final : public clothcmp::Solver {
                         {"velocity_keep_per_step", setup_.velocity_keep},
                         {"deformation_cap", o.deformation_cap},
                         {"deformation_cap_ratio", o.deformation_cap_ratio},
-                        {"self_collision", o.self_collision}};
+                        {"self_collision", o.self_collision},
+                        {"constraint_passes", o.constraint_passes}};
     if (o.damping_model == StepLaw::per_step) {
       j["damping_percent"] = o.damping_percent;
     } else {

@@ -1,9 +1,37 @@
 // One step of mycloth, top down: the integrator moves the cloth, then the stages CS184
 // runs after it. The `verlet` integrator is CS184's order exactly: forces, Verlet,
-// self-collision, colliders, deformation cap.
+// self-collision, colliders, deformation cap (constraint_passes repeats the last two).
+#include <algorithm>
+#include <cstdint>
+
 #include "mycloth/mycloth.h"
 
 namespace mycloth {
+
+namespace {
+
+// CS184's colliders, then its cap; with Options::constraint_passes > 1, again until a pass
+// of the cap shortens nothing (the colliders' pass before it then holds too), at most that
+// many times, the colliders last when the cap did not settle.
+void colliders_and_cap(const Model& model, const Setup& setup, State& state) {
+  const Options& options = setup.options;
+  const bool colliders = !model.spheres.empty() || !model.planes.empty();
+  const std::int64_t cap_steps = state.counters.cap_steps;
+  bool settled = false;
+  for (int pass = 0; pass < options.constraint_passes && !settled; ++pass) {
+    if (colliders) collide(model, setup, state);
+    const std::int64_t corrections = state.counters.cap_corrections;
+    if (options.deformation_cap) limit_deformation(model, setup, state);
+    settled = state.counters.cap_corrections == corrections;
+  }
+  if (options.constraint_passes > 1) {
+    if (!settled && colliders) collide(model, setup, state);
+    // A step counts once however many of its passes shortened a spring.
+    state.counters.cap_steps = std::min(state.counters.cap_steps, cap_steps + 1);
+  }
+}
+
+}  // namespace
 
 void step(const Model& model, const Setup& setup, State& state) {
   if (state.failure.failed) return;
@@ -27,8 +55,7 @@ void step(const Model& model, const Setup& setup, State& state) {
   }
   if (options.self_collision && !state.failure.failed) self_collide(model, options, state);
   if (!state.failure.failed) {
-    if (!model.spheres.empty() || !model.planes.empty()) collide(model, setup, state);
-    if (options.deformation_cap) limit_deformation(model, setup, state);
+    colliders_and_cap(model, setup, state);
     if (has_velocity_state(options.integrator)) update_velocities(model, setup, state);
   }
 

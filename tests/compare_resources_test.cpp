@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -91,6 +92,43 @@ TEST(Resources, EstimatesSaturateInsteadOfWrapping) {
   const ResourceNeed need = runs_need({huge, huge}, 2, true, true, 0, 0);
   EXPECT_EQ(need.memory, UINT64_MAX);
   EXPECT_EQ(need.scratch, UINT64_MAX);
+  // A suite's lead-ups: each fits in 64 bits, their sum does not.
+  RunFootprint long_ring{"mycloth", "", std::int64_t{1} << 31, 100, 1 << 26};
+  EXPECT_EQ(suite_need({long_ring, long_ring, long_ring, long_ring}, 1).output, UINT64_MAX);
+  // One ring of 10 states of 1000 vertices: at least its 480 000 bytes of positions and
+  // velocities beside the tables.
+  const RunFootprint small{"mycloth", "", 1000, 100, 10};
+  EXPECT_GE(suite_need({small}, 1).output - suite_need({}, 1).output, 480000u);
+}
+
+// Scratch frames and outputs on one file system are held to its free space together, on
+// two file systems each to its own.
+TEST(Resources, ScratchAndOutputsShareTheFreeSpaceOfOneFileSystem) {
+  const fs::path dir = scratch("disks");
+  const char* old_tmpdir = std::getenv("TMPDIR");
+  const std::string kept = old_tmpdir ? old_tmpdir : "";
+  setenv("TMPDIR", dir.c_str(), 1);
+  const ResourceLimits same = resource_limits(0, 0, dir / "out");
+  // /proc is a file system of its own on Linux.
+  const ResourceLimits apart = resource_limits(0, 0, "/proc/clothcmp-out");
+  if (old_tmpdir) {
+    setenv("TMPDIR", kept.c_str(), 1);
+  } else {
+    unsetenv("TMPDIR");
+  }
+  EXPECT_TRUE(same.one_disk);
+  EXPECT_FALSE(apart.one_disk);
+  EXPECT_TRUE(resource_limits(0, 1 << 30, "/proc/clothcmp-out").one_disk);  // one --max-disk
+
+  ResourceLimits limits;
+  limits.scratch_disk = limits.output_disk = 100;
+  ResourceNeed need;
+  need.scratch = need.output = 60;
+  limits.one_disk = false;
+  EXPECT_NO_THROW(check_resources(need, limits, "this"));
+  limits.one_disk = true;
+  EXPECT_THROW(check_resources(need, limits, "this"), BadInput);
+  fs::remove_all(dir);
 }
 
 // Each solver's estimate against the peak resident set of `clothcmp run` on the same

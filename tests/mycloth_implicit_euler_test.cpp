@@ -281,6 +281,48 @@ TEST(ImplicitEulerStability, StiffSpringsAtOneStepPerFrame) {
   EXPECT_LT(lowest, 0.3);  // it did fall past the sphere's top (0.4 m) and drape
 }
 
+// At one step per frame CS184's single pass of colliders and cap per step is what fails
+// on the hard cases, not the integrator: the cap pulls a point back inside the sphere, or
+// a fast impact leaves springs past twice their length (the stability rules' bounds).
+// constraint_passes repeats the pass until the cap settles, ending on the colliders.
+TEST(ImplicitEulerStability, ConstraintPassesKeepContactAndCapAtOneStepPerFrame) {
+  struct Case {
+    const char* file;
+    double seconds;
+  };
+  for (const Case c :
+       {Case{"hard/cs184_step_1_90.json", 0.5}, Case{"hard/thrown_20ms.json", 0.1}}) {
+    const clothcmp::SceneDef scene = scene_file(c.file);
+    const double spacing = scene.cloth.width / (scene.cloth.num_width_points - 1);
+    // Per setting, over the run: the largest strain and the deepest point.
+    double strain[2] = {}, depth[2] = {};
+    for (const int passes : {1, 100}) {
+      mycloth::Options options = implicit_options(scene, 1);
+      options.damping_model = StepLaw::per_second;
+      options.constraint_passes = passes;
+      Simulation run(scene, options);
+      const int k = passes == 1 ? 0 : 1;
+      for (long s = run.steps_in(c.seconds); s > 0; --s) {
+        mycloth::step(run.model, run.setup, run.state);
+        ASSERT_FALSE(run.state.failure.failed) << run.state.failure.reason;
+        const clothcmp::StateFigures f = clothcmp::state_figures(run.model, run.state.position);
+        strain[k] = std::max(strain[k], f.max_strain);
+        depth[k] = std::max(depth[k], f.max_penetration);
+      }
+    }
+    RecordProperty(std::string(c.file) + " one pass",
+                   clothcmp::format_double(strain[0]) + " " + clothcmp::format_double(depth[0]));
+    RecordProperty(std::string(c.file) + " 100 passes",
+                   clothcmp::format_double(strain[1]) + " " + clothcmp::format_double(depth[1]));
+    // One pass breaks a rule: a spring past twice its length or a point a grid spacing deep.
+    EXPECT_TRUE(strain[0] > 1.0 || depth[0] > spacing) << c.file;
+    // Passes: within both (measured 0.65 strain at the throw's impact, where the cap
+    // has not settled after 100 passes).
+    EXPECT_LT(strain[1], 0.8) << c.file;
+    EXPECT_LT(depth[1], 0.1 * spacing) << c.file;
+  }
+}
+
 // Pinned vertices never move, bit for bit, and have zero velocity: CS184's pinned4 scene
 // as it loads (self-collision on), at 1 and 3 steps per frame for 0.5 s.
 TEST(ImplicitEulerPins, PinnedVerticesNeverMove) {

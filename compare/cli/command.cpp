@@ -64,13 +64,10 @@ std::vector<RunSpec> solvers_flag_runs(const std::vector<std::string>& solvers_f
 }
 
 std::vector<RunSpec> requested_runs(const std::vector<std::string>& solvers_flag,
-                                    const SceneDef& scene,
-                                    const std::vector<std::string>& fallback) {
+                                    const SceneDef& scene) {
   if (!solvers_flag.empty()) return solvers_flag_runs(solvers_flag);
   if (!scene.compare.runs.empty()) return scene.compare.runs;
-  std::vector<RunSpec> specs;
-  for (const std::string& text : fallback) specs.push_back(parse_run_spec(text, "default runs"));
-  return specs;
+  return default_runs("default runs");
 }
 
 std::filesystem::path default_output_dir(const std::string& scene_path, const std::string& name) {

@@ -53,10 +53,9 @@ int bad_input(const std::string& message);
 std::vector<RunSpec> solvers_flag_runs(const std::vector<std::string>& solvers_flag);
 
 // The runs a command was asked for: the --solvers texts when given, else the scene's
-// compare.runs, else `fallback`. Throws BadInput.
+// compare.runs, else every solver once (default_runs). Throws BadInput.
 std::vector<RunSpec> requested_runs(const std::vector<std::string>& solvers_flag,
-                                    const SceneDef& scene,
-                                    const std::vector<std::string>& fallback);
+                                    const SceneDef& scene);
 
 // out/<scene stem>/<name>.
 std::filesystem::path default_output_dir(const std::string& scene_path, const std::string& name);

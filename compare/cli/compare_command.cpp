@@ -17,8 +17,6 @@
 namespace clothcmp::cli {
 namespace {
 
-const std::vector<std::string> kDefaultRuns = {"mycloth", "bullet-classic", "bullet-deformable"};
-
 // What compare writes beside metrics.csv: pictures, report, summaries (a generous bound).
 constexpr std::uint64_t kCompareOutputBytes = 64ull << 20;
 
@@ -82,7 +80,7 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
   std::optional<OutputLock> lock;           // taken once the input has been checked
   const ResourceLimits limits = flags.limits(output_dir);
   if (args.runs.empty()) {
-    const std::vector<RunSpec> requested = requested_runs(args.solvers, scene, kDefaultRuns);
+    const std::vector<RunSpec> requested = requested_runs(args.solvers, scene);
     const int levels = args.no_refine ? 0 : args.refine >= 0 ? args.refine : scene.compare.refine;
     check_resources(compare_need(scene, requested, levels, args.no_refine, args.matched, threads),
                     limits, "this comparison");
@@ -127,9 +125,7 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
     runs = std::move(all);
   } else {
     if (args.runs.size() < 2) throw BadInput("--runs: expected at least two run directories");
-    std::vector<RunFootprint> saved(args.runs.size(), footprints(scene, {RunSpec{}}).front());
-    for (RunFootprint& run : saved) run.solver = "saved";
-    check_resources(runs_need(saved, threads, false, true, 0, kCompareOutputBytes), limits,
+    check_resources(saved_runs_need(scene, args.runs.size(), threads, kCompareOutputBytes), limits,
                     "this comparison");
     model = std::make_shared<const Model>(build_model(scene));
     for (const std::string& dir : args.runs) runs.push_back(load_run(dir, *model));

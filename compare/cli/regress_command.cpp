@@ -114,10 +114,7 @@ int regress(const RegressArguments& args, const GlobalFlags& flags) {
   for (std::size_t i = 0; i < files.size(); ++i) {
     const SceneDef scene = load_scene(files[i]);
     std::vector<RunSpec> specs = scene.compare.runs;
-    if (specs.empty()) {
-      for (const char* solver : {"mycloth", "bullet-classic", "bullet-deformable"})
-        specs.push_back(parse_run_spec(solver, "regress's default runs"));
-    }
+    if (specs.empty()) specs = default_runs("regress's default runs");
     check_resources(runs_need(footprints(scene, specs), threads, true, true, 0, 64ull << 20),
                     limits, files[i] + ": checking it");
     const fs::path dir = baseline_dir(baselines, names[i]);

@@ -55,11 +55,12 @@ int max_step(const StabilityArguments& args, const std::vector<SuiteCase>& cases
   MaxStepSettings settings;
   settings.runs = suite_runs(args);
   if (args.solvers.empty()) {  // the step is what is searched: one run per integrator
-    settings.runs.erase(std::remove_if(settings.runs.begin(), settings.runs.end(),
-                                       [](const RunSpec& spec) {
-                                         return spec.label == "implicit_euler-1_per_frame";
-                                       }),
-                        settings.runs.end());
+    settings.runs.erase(
+        std::remove_if(settings.runs.begin(), settings.runs.end(),
+                       [](const RunSpec& spec) {
+                         return spec.label.starts_with("implicit_euler-1_per_frame");
+                       }),
+        settings.runs.end());
   }
   settings.ks = args.ks;
   settings.search.relative_tolerance = args.tolerance;
@@ -108,12 +109,7 @@ int stability(const StabilityArguments& args, const GlobalFlags& flags) {
     for (const SuiteCase& c : cases) {
       for (const RunFootprint& run : footprints(c.scene, suite_runs(args))) runs.push_back(run);
     }
-    std::uint64_t lead_ups = 0;
-    for (const RunFootprint& run : runs) {
-      lead_ups += static_cast<std::uint64_t>(run.vertices) * 48 * (run.forensic_states + 1);
-    }
-    check_resources(runs_need(runs, options.threads, false, false, 0, lead_ups + (16ull << 20)),
-                    flags.limits(output_dir), "this suite");
+    check_resources(suite_need(runs, options.threads), flags.limits(output_dir), "this suite");
   }
   options.progress = flags.progress();
   options.output_dir = std::filesystem::absolute(output_dir);  // printed in render hints

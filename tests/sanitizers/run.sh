@@ -2,32 +2,40 @@
 # The sanitizer stage of .ci/run (issue 11): the whole test suite under ASan and UBSan,
 # the fuzz targets from the same build, then the tests that use threads under TSan.
 #   tests/sanitizers/run.sh [FUZZ_SECONDS]    # default 60 per fuzz target
-# Builds with Clang 14 in build-asan/ and build-tsan/ (-O1, line tables for the reports);
-# any sanitizer report, leak or failing test fails the stage. Nothing is suppressed but
-# what Mesa allocates inside OSMesaCreateContextAttribs and OSMesaMakeCurrent and keeps
-# (compare/render.cpp): Debian's libOSMesa cannot be unwound, so a suppressions file could
-# not name those calls.
+# Builds with Clang 14 in build-asan/ and build-tsan/; any sanitizer report, leak or
+# failing test fails the stage.
+# - The code under test at -O2, with line tables for the reports: under ASan at -O1
+#   mycloth's Eigen loops ran 25 to 85 times slower than in the release build, and at -O2
+#   the suite took a third less time for the same compile time.
+# - The test programs' own files at -O0 (CLOTHCMP_TEST_CXX_FLAGS): a third less of their
+#   compile time, which is half the build's, and little of the run time.
+# - Linked by lld when it is installed (.ci/run installs it).
+# Nothing is suppressed but what Mesa allocates inside OSMesaCreateContextAttribs and
+# OSMesaMakeCurrent and keeps (compare/render.cpp): Debian's libOSMesa cannot be unwound,
+# so a suppressions file could not name those calls.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 fuzz_seconds="${1:-60}"
+lld=""
+if command -v ld.lld >/dev/null; then lld=" -fuse-ld=lld"; fi
 
 # ASan + UBSan, every test but three (below). With CLOTHCMP_FUZZ the libraries the fuzz
 # targets reach get libFuzzer's coverage, so the targets link from the same objects.
 if [[ ! -f build-asan/build.ninja ]]; then
   CC=clang CXX=clang++ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Release \
-    -DCMAKE_CXX_FLAGS_RELEASE="-O1 -gline-tables-only" \
+    -DCMAKE_CXX_FLAGS_RELEASE="-O2 -gline-tables-only" -DCLOTHCMP_TEST_CXX_FLAGS=-O0 \
     -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
-    -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
+    -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined$lld" \
     -DCLOTHCMP_FUZZ=ON -DCLOTHCMP_BUILD_TESTS=ON -DCLOTHCMP_BUILD_BENCH=OFF \
     -DCLOTHCMP_FLOAT_TWIN=OFF >/dev/null
 fi
 cmake --build build-asan
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-# Three tests are left out, each a full 3 s drape taking 3 to 8 minutes under ASan (the
-# stability suite's no-false-alarm check of six solvers on both canonical scenes, and the
-# CS184 reference at 3 s); the shorter tests run the same code.
-long_tests='StabilityCli\.The(Plane|Sphere)DrapeStaysStableForEverySolver|Cs184Reference\.SpherePositionsAgreeAfterThreeSeconds'
+# Two tests are left out, the stability suite's no-false-alarm check of six solvers on each
+# canonical scene: 3 s drapes that take 3 and 4 minutes under ASan. The shorter tests run
+# the same code.
+long_tests='StabilityCli\.The(Plane|Sphere)DrapeStaysStableForEverySolver'
 ctest --test-dir build-asan --output-on-failure -j2 -E "$long_tests"
 echo "ASan+UBSan: every test passed with no sanitizer report"
 
@@ -47,8 +55,8 @@ tsan_tests=(
 )
 if [[ ! -f build-tsan/build.ninja ]]; then
   CC=clang CXX=clang++ cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=Release \
-    -DCMAKE_CXX_FLAGS_RELEASE="-O1 -gline-tables-only" -DCMAKE_CXX_FLAGS="-fsanitize=thread" \
-    -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" \
+    -DCMAKE_CXX_FLAGS_RELEASE="-O2 -gline-tables-only" -DCLOTHCMP_TEST_CXX_FLAGS=-O0 \
+    -DCMAKE_CXX_FLAGS="-fsanitize=thread" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread$lld" \
     -DCLOTHCMP_BUILD_TESTS=ON -DCLOTHCMP_BUILD_BENCH=OFF -DCLOTHCMP_FLOAT_TWIN=OFF >/dev/null
 fi
 cmake --build build-tsan --target clothcmp "${tsan_tests[@]%%:*}"
