@@ -106,7 +106,6 @@ struct FailureMemo {
   }
 };
 
-std::string number(double value) { return std::isfinite(value) ? format_double(value) : ""; }
 json json_number(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
 // found / bound, NaN when the bound is not a finite positive number.
 double over(double found, double bound) {
@@ -320,16 +319,17 @@ std::string max_step_csv(const MaxStepStudy& study) {
                "stable_over_bound", "evaluations", "bracketed", "rule", "failure"});
   for (const MaxStepPoint& p : study.steps) {
     const MaxStepRun& run = study.runs[p.run];
-    csv += csv_row({"step", run.label, run.solver, run.spec, number(p.ks), "", number(p.bound),
-                    number(p.search.stable_dt), number(p.search.unstable_dt),
-                    number(over(p.search.stable_dt, p.bound)), std::to_string(p.search.evaluations),
-                    p.search.bracketed ? "1" : "0", p.failure.rule, failure_text(p.failure)});
+    csv += csv_row({"step", run.label, run.solver, run.spec, csv_number(p.ks), "",
+                    csv_number(p.bound), csv_number(p.search.stable_dt),
+                    csv_number(p.search.unstable_dt), csv_number(over(p.search.stable_dt, p.bound)),
+                    std::to_string(p.search.evaluations), p.search.bracketed ? "1" : "0",
+                    p.failure.rule, failure_text(p.failure)});
   }
   for (const MaxKsPoint& p : study.stiffness) {
     const MaxStepRun& run = study.runs[p.run];
-    csv += csv_row({"ks", run.label, run.solver, run.spec, "", number(p.dt), number(p.bound_ks),
-                    number(p.stable_ks), number(p.unstable_ks),
-                    number(over(p.stable_ks, p.bound_ks)), std::to_string(p.evaluations),
+    csv += csv_row({"ks", run.label, run.solver, run.spec, "", csv_number(p.dt),
+                    csv_number(p.bound_ks), csv_number(p.stable_ks), csv_number(p.unstable_ks),
+                    csv_number(over(p.stable_ks, p.bound_ks)), std::to_string(p.evaluations),
                     p.bracketed ? "1" : "0", p.failure.rule, failure_text(p.failure)});
   }
   return csv;

@@ -1165,8 +1165,6 @@ std::string plan_text(const std::string& binary, const std::filesystem::path& sc
 
 namespace {
 
-std::string number(double value) { return std::isfinite(value) ? format_double(value) : ""; }
-
 nlohmann::json json_number(double value) {
   return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr);
 }
@@ -1257,10 +1255,11 @@ std::string sweep_csv(const SweepResult& result) {
                                     format_double(1.0 / (result.frames_per_second * p.steps)),
                                     p.failed ? "failed" : "ok",
                                     p.failure};
-    for (ErrorMeasure m : kAllMeasures) row.push_back(number(p.errors.value(m)));
-    for (ErrorMeasure m : kAllMeasures) row.push_back(number(p.order.value(m)));
-    for (const std::string& v : {std::to_string(p.repeats), number(p.cost), number(p.us_per_step),
-                                 number(p.ns_per_vertex_step), std::string(p.pareto ? "1" : "0")})
+    for (ErrorMeasure m : kAllMeasures) row.push_back(csv_number(p.errors.value(m)));
+    for (ErrorMeasure m : kAllMeasures) row.push_back(csv_number(p.order.value(m)));
+    for (const std::string& v :
+         {std::to_string(p.repeats), csv_number(p.cost), csv_number(p.us_per_step),
+          csv_number(p.ns_per_vertex_step), std::string(p.pareto ? "1" : "0")})
       row.push_back(v);
     csv += csv_row(row);
   }

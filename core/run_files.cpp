@@ -13,6 +13,7 @@
 #include <cassert>
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <csignal>
 #include <cstring>
 #include <functional>
@@ -467,6 +468,8 @@ std::vector<StoredFrame> read_states(const std::filesystem::path& path) {
   for_each_state(path, [&frames](const StoredFrame& frame) { frames.push_back(frame); });
   return frames;
 }
+
+std::string csv_number(double value) { return std::isfinite(value) ? format_double(value) : ""; }
 
 std::string format_double(double value) {
   char buffer[32];

@@ -175,5 +175,7 @@ std::string mesh_obj(const Model& model, std::span<const Vec3> positions);
 
 // Shortest decimal text that reads back to exactly `value` (std::to_chars).
 std::string format_double(double value);
+// A CSV cell: format_double, or empty where the value is not finite (no figure).
+std::string csv_number(double value);
 
 }  // namespace clothcmp

@@ -27,12 +27,6 @@ set(test_links
   "stability_test:clothcmp_compare,clothcmp"
 )
 
-# Flags for the test programs' own files only, after the build's (the sanitizer builds
-# give -O0: the test files are half of their compile time and little of their run time,
-# and the code under test keeps the build's optimisation).
-set(CLOTHCMP_TEST_CXX_FLAGS "" CACHE STRING "Extra compile flags for the files of tests/")
-separate_arguments(test_cxx_flags UNIX_COMMAND "${CLOTHCMP_TEST_CXX_FLAGS}")
-
 # One test program per stage or component: tests/<name>_test.cpp.
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(source ${test_sources})
@@ -56,7 +50,6 @@ foreach(source ${test_sources})
 
   add_executable(${name} ${source})
   target_compile_definitions(${name} PRIVATE CLOTHCMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_compile_options(${name} PRIVATE ${test_cxx_flags})
   if("clothcmp" IN_LIST libraries)
     list(REMOVE_ITEM libraries clothcmp)
     target_compile_definitions(${name} PRIVATE CLOTHCMP_BINARY="$<TARGET_FILE:clothcmp>")

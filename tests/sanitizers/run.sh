@@ -4,11 +4,9 @@
 #   tests/sanitizers/run.sh [FUZZ_SECONDS]    # default 60 per fuzz target
 # Builds with Clang 14 in build-asan/ and build-tsan/; any sanitizer report, leak or
 # failing test fails the stage.
-# - The code under test at -O2, with line tables for the reports: under ASan at -O1
-#   mycloth's Eigen loops ran 25 to 85 times slower than in the release build, and at -O2
-#   the suite took a third less time for the same compile time.
-# - The test programs' own files at -O0 (CLOTHCMP_TEST_CXX_FLAGS): a third less of their
-#   compile time, which is half the build's, and little of the run time.
+# - ASan at -O2, with line tables for the reports: at -O1 mycloth's Eigen loops ran 25 to
+#   85 times slower than in the release build, and at -O2 the suite took a third less
+#   time (docs/hardening.md). TSan at -O1: its few tests are short, its build is the cost.
 # - Linked by lld when it is installed (.ci/run installs it).
 # Nothing is suppressed but what Mesa allocates inside OSMesaCreateContextAttribs and
 # OSMesaMakeCurrent and keeps (compare/render.cpp): Debian's libOSMesa cannot be unwound,
@@ -19,11 +17,11 @@ fuzz_seconds="${1:-60}"
 lld=""
 if command -v ld.lld >/dev/null; then lld=" -fuse-ld=lld"; fi
 
-# ASan + UBSan, every test but three (below). With CLOTHCMP_FUZZ the libraries the fuzz
+# ASan + UBSan, every test but two (below). With CLOTHCMP_FUZZ the libraries the fuzz
 # targets reach get libFuzzer's coverage, so the targets link from the same objects.
 if [[ ! -f build-asan/build.ninja ]]; then
   CC=clang CXX=clang++ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Release \
-    -DCMAKE_CXX_FLAGS_RELEASE="-O2 -gline-tables-only" -DCLOTHCMP_TEST_CXX_FLAGS=-O0 \
+    -DCMAKE_CXX_FLAGS_RELEASE="-O2 -gline-tables-only" \
     -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
     -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined$lld" \
     -DCLOTHCMP_FUZZ=ON -DCLOTHCMP_BUILD_TESTS=ON -DCLOTHCMP_BUILD_BENCH=OFF \
@@ -55,7 +53,7 @@ tsan_tests=(
 )
 if [[ ! -f build-tsan/build.ninja ]]; then
   CC=clang CXX=clang++ cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=Release \
-    -DCMAKE_CXX_FLAGS_RELEASE="-O2 -gline-tables-only" -DCLOTHCMP_TEST_CXX_FLAGS=-O0 \
+    -DCMAKE_CXX_FLAGS_RELEASE="-O1 -gline-tables-only" \
     -DCMAKE_CXX_FLAGS="-fsanitize=thread" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread$lld" \
     -DCLOTHCMP_BUILD_TESTS=ON -DCLOTHCMP_BUILD_BENCH=OFF -DCLOTHCMP_FLOAT_TWIN=OFF >/dev/null
 fi
