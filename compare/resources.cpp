@@ -125,8 +125,8 @@ std::filesystem::path nearest_existing(const std::filesystem::path& path) {
 
 // Whether `a` and `b` (or their nearest existing parents) are on one file system.
 bool same_file_system(const std::filesystem::path& a, const std::filesystem::path& b) {
-  struct stat sa {
-  }, sb{};
+  struct stat sa {};
+  struct stat sb {};
   const std::filesystem::path at_a = nearest_existing(a), at_b = nearest_existing(b);
   return !at_a.empty() && !at_b.empty() && stat(at_a.c_str(), &sa) == 0 &&
          stat(at_b.c_str(), &sb) == 0 && sa.st_dev == sb.st_dev;

@@ -27,23 +27,27 @@ mkdir -p "$scratch/scene" "$scratch/run_dir"
 fuzz() {
   local target="$1"
   shift
-  "./$build/tests/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=3072 \
+  "$build/tests/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=3072 \
     -print_final_stats=1 "$@" >"$scratch/$target.log" 2>&1
 }
 fuzz scene_fuzzer "$scratch/scene" tests/fuzz/scene_corpus scenes scenes/hard scenes/cs184 &
 scene_pid=$!
 fuzz run_dir_fuzzer "$scratch/run_dir" tests/fuzz/run_dir_corpus &
 run_dir_pid=$!
-status=0
-wait "$scene_pid" || status=1
-wait "$run_dir_pid" || status=1
+failed=()
+wait "$scene_pid" || failed+=(scene_fuzzer)
+wait "$run_dir_pid" || failed+=(run_dir_fuzzer)
 for target in scene_fuzzer run_dir_fuzzer; do
   echo "== $target"
   # The whole log of a target that failed; the final statistics of one that did not.
-  if ((status)); then cat "$scratch/$target.log"; else grep -E '^(stat::|Done |INFO: Loaded)' "$scratch/$target.log" || true; fi
+  if [[ " ${failed[*]} " == *" $target "* ]]; then
+    cat "$scratch/$target.log"
+  else
+    grep -E '^(stat::|Done |INFO: Loaded)' "$scratch/$target.log" || true
+  fi
 done
-if ((status)); then
-  echo "fuzzing: a target failed (its log above)" >&2
+if ((${#failed[@]})); then
+  echo "fuzzing: ${failed[*]} failed (the log above)" >&2
   exit 1
 fi
 echo "fuzzing: no crash, sanitizer report or leak in ${seconds} s per target"
