@@ -11,6 +11,8 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace clothcmp {
 
@@ -36,9 +38,13 @@ struct FrameStore::File {
   std::atomic<const Vec3*> base{nullptr};  // the mapping of the first `mapped` frames
   std::atomic<std::size_t> mapped{0};
   std::size_t mapped_bytes = 0;
+  // Mappings a remap replaced, unmapped only with the file: a frame handed out from one
+  // stays readable while another thread maps the frames appended since.
+  std::vector<std::pair<void*, std::size_t>> retired;
 
   ~File() {
     if (mapped_bytes > 0) munmap(const_cast<Vec3*>(base.load()), mapped_bytes);
+    for (const auto& [map, bytes] : retired) munmap(map, bytes);
     if (fd >= 0) close(fd);
   }
 
@@ -109,7 +115,8 @@ std::span<const Vec3> FrameStore::operator[](std::size_t k) const {
   if (k >= f.mapped.load(std::memory_order_acquire)) {
     const std::lock_guard<std::mutex> lock(f.mapping);
     if (k >= f.mapped.load(std::memory_order_relaxed)) {
-      if (f.mapped_bytes > 0) munmap(const_cast<Vec3*>(f.base.load()), f.mapped_bytes);
+      if (f.mapped_bytes > 0)
+        f.retired.emplace_back(const_cast<Vec3*>(f.base.load()), f.mapped_bytes);
       f.mapped_bytes = 0;
       const std::size_t bytes = f.frames * f.frame_bytes;  // checked in push_back
       void* map = mmap(nullptr, bytes, PROT_READ, MAP_SHARED, f.fd, 0);

@@ -15,6 +15,7 @@
 #include "cli_process.h"
 #include "compare/report.h"
 #include "core/run_files.h"
+#include "scratch_dir.h"
 #include "tests/csv_reader.h"
 
 namespace {
@@ -54,17 +55,8 @@ bool is_png(const fs::path& path) {
   return bytes.size() > 8 && bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0;
 }
 
-class CliStability : public ::testing::Test {
+class CliStability : public ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("clothcmp_cli_stability_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   Result clothcmp(const std::vector<std::string>& arguments) const {
     return cli_process::run(CLOTHCMP_BINARY, arguments, dir_);
   }
@@ -92,8 +84,6 @@ class CliStability : public ::testing::Test {
     scene["stability"] = section;
     return write_scene(name, scene);
   }
-
-  fs::path dir_;
 };
 
 TEST_F(CliStability, TwoCasesGiveOneRowPerCaseAndRunAndTheLeadUpOfEachBlowUp) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cli_process.h"
+#include "scratch_dir.h"
 
 namespace {
 
@@ -44,17 +45,8 @@ std::vector<std::string> fields_of(const std::string& line) {
   return fields;
 }
 
-class CliSweep : public ::testing::Test {
+class CliSweep : public ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("clothcmp_cli_sweep_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   // Runs `program` with an argument vector (no shell).
   Result spawn(std::vector<std::string> args) const {
     const std::string program = args.front();
@@ -64,8 +56,6 @@ class CliSweep : public ::testing::Test {
   Result clothcmp(const std::vector<std::string>& arguments) const {
     return cli_process::run(CLOTHCMP_BINARY, arguments, dir_);
   }
-
-  fs::path dir_;
 };
 
 TEST_F(CliSweep, SmallSweepWritesItsFilesAndAVerdictNamingAConfiguration) {

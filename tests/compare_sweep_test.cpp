@@ -14,6 +14,7 @@
 
 #include "compare/sweep.h"
 #include "core/text.h"
+#include "scratch_dir.h"
 
 namespace {
 
@@ -440,16 +441,8 @@ TEST(SweepPhases, PhaseColumnsAreNaNForAMissingPhase) {
   EXPECT_TRUE(sweep_json(r)["points"][0]["error"]["rms_rest"].is_null());
 }
 
-class SweepBadInput : public ::testing::Test {
+class SweepBadInput : public ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("clothcmp_sweep_bad_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   // The small scene with its sweep section replaced.
   std::string scene_with(const std::string& sweep) {
     const fs::path path = dir_ / "scene.json";
@@ -477,7 +470,6 @@ class SweepBadInput : public ::testing::Test {
       make_grid(s.scene, settings_from_section(s));
     });
   }
-  fs::path dir_;
 };
 
 TEST_F(SweepBadInput, SectionAndLadders) {

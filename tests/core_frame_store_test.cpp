@@ -36,6 +36,11 @@ TEST(FrameStore, ReadsBackEveryFrameBitForBitAfterMoreAreAppended) {
   }
   ASSERT_EQ(store.size(), 40u);
   EXPECT_EQ(store.vertices(), n);
+  // A frame read before a remap still reads after it (another thread may hold it).
+  const std::span<const Vec3> held = store[0];
+  store.push_back(frame_of(40, n));
+  EXPECT_EQ(store[40][n - 1], frame_of(40, n)[n - 1]);  // remaps
+  EXPECT_EQ(held[n - 1], frame_of(0, n)[n - 1]);
   for (std::size_t k = 0; k < store.size(); ++k) {
     const std::vector<Vec3> expected = frame_of(k, n);
     const std::span<const Vec3> got = store[k];

@@ -18,6 +18,7 @@
 
 #include "cli_process.h"
 #include "core/run_files.h"
+#include "scratch_dir.h"
 
 namespace {
 
@@ -83,18 +84,8 @@ std::string describe(int status) {
   return "status " + std::to_string(status);
 }
 
-class RunFilesSignal : public ::testing::Test {
+class RunFilesSignal : public ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("clothcmp_run_files_signal_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  fs::path dir_;
 };
 
 TEST_F(RunFilesSignal, EachSignalRemovesTheTemporaryAndKeepsTheOlderFile) {

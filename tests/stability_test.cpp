@@ -27,6 +27,7 @@
 #include "core/model.h"
 #include "core/run_files.h"
 #include "core/scene.h"
+#include "scratch_dir.h"
 
 namespace {
 
@@ -448,17 +449,8 @@ struct RunResult {
   json summary;
 };
 
-class StabilityCli : public ::testing::Test {
+class StabilityCli : public ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("clothcmp_stability_test_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   // `scene` with `change` applied, written into the test's directory.
   fs::path changed_scene(const std::string& relative, const std::string& name,
                          const std::function<void(json&)>& change) const {
@@ -496,8 +488,6 @@ class StabilityCli : public ::testing::Test {
     second.join();
     return results;
   }
-
-  fs::path dir_;
 };
 
 // The values of one column of a run's frames.csv, frame 0 first.
