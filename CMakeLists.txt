@@ -14,6 +14,12 @@ option(CLOTHCMP_BUILD_BENCH "Build the Google Benchmark programs" ON)
 # regression baseline's "measured" bands can be measured across builds (docs/regress.md).
 option(CLOTHCMP_FUZZ "Build the libFuzzer targets of tests/fuzz (needs Clang)" OFF)
 option(CLOTHCMP_FLOAT_TWIN "Also build clothcmp-float, against single-precision Bullet" ON)
+# Extra flags for the numerical kernels alone: mycloth, bullet_ref and core's metrics, the
+# code whose small Eigen and Bullet vector functions run millions of times per test. The
+# sanitizer build (tests/sanitizers/run.sh) turns off there the five UBSan checks that keep
+# those functions from being inlined; everything that reads input keeps them all.
+set(CLOTHCMP_KERNEL_CXX_FLAGS "" CACHE STRING "Extra compile flags for the numerical kernels")
+separate_arguments(kernel_cxx_flags UNIX_COMMAND "${CLOTHCMP_KERNEL_CXX_FLAGS}")
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -36,6 +42,25 @@ endif()
 if(CLOTHCMP_WERROR)
   add_compile_options(-Werror)
 endif()
+
+# Precompiled third-party and standard headers for the targets with the most files. With
+# Clang (the sanitizer builds) a file compiled 10 to 20 % faster; with GCC 12 not at all
+# (docs/hardening.md), so it is off there.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  set(pch_default ON)
+else()
+  set(pch_default OFF)
+endif()
+option(CLOTHCMP_PCH "Precompile the third-party headers (compile time only)" ${pch_default})
+set(clothcmp_pch_headers <nlohmann/json.hpp> <Eigen/Core> <algorithm> <cmath> <filesystem>
+  <functional> <map> <memory> <string> <vector>)
+# clothcmp_precompile(TARGET [HEADER...]): TARGET's files start from those headers and
+# the common ones.
+function(clothcmp_precompile target)
+  if(CLOTHCMP_PCH)
+    target_precompile_headers(${target} PRIVATE ${clothcmp_pch_headers} ${ARGN})
+  endif()
+endfunction()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)

@@ -2,10 +2,12 @@
 set(bullet_ref_sources mapping.cpp klst_fit.cpp body.cpp classic.cpp deformable.cpp solver.cpp)
 add_library(bullet_ref STATIC ${bullet_ref_sources})
 target_link_libraries(bullet_ref PUBLIC clothcmp_core PRIVATE PkgConfig::BULLET)
+target_compile_options(bullet_ref PRIVATE ${kernel_cxx_flags})
 # The same sources against single-precision Bullet, for build/clothcmp-float.
 if(TARGET PkgConfig::BULLET_FLOAT)
   add_library(bullet_ref_float STATIC ${bullet_ref_sources})
   target_link_libraries(bullet_ref_float PUBLIC clothcmp_core PRIVATE PkgConfig::BULLET_FLOAT)
+  target_compile_options(bullet_ref_float PRIVATE ${kernel_cxx_flags})
 endif()
 # GCC 12 reports a false -Wmaybe-uninitialized inside Bullet's own btAlignedObjectArray
 # copy (btModifiedGramSchmidt in the deformable headers), depending on what it inlines.

@@ -34,6 +34,7 @@ find_package(OpenSSL REQUIRED)  # SHA-256 of a baseline's final states
 set(compare_dependencies clothcmp_core mycloth Threads::Threads PkgConfig::OSMESA
   PkgConfig::FREETYPE PkgConfig::LIBPNG OpenSSL::Crypto)
 target_link_libraries(clothcmp_compare_objects PUBLIC ${compare_dependencies})
+clothcmp_precompile(clothcmp_compare_objects)
 # What a baseline's provenance records of the build: the flags that change results.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type)
 set_property(SOURCE baseline.cpp APPEND PROPERTY COMPILE_DEFINITIONS
@@ -53,6 +54,7 @@ add_library(clothcmp_cli_objects OBJECT
   cli/regress_command.cpp
 )
 target_link_libraries(clothcmp_cli_objects PUBLIC ${compare_dependencies} CLI11::CLI11)
+clothcmp_precompile(clothcmp_cli_objects <CLI/CLI.hpp>)
 
 # clothcmp_compare (with bullet_ref) and build/clothcmp, where the README says it is; the
 # same for single-precision Bullet when the twin is built.

@@ -19,3 +19,5 @@ add_library(clothcmp_core STATIC
 target_include_directories(clothcmp_core PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(ZLIB REQUIRED)
 target_link_libraries(clothcmp_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ZLIB::ZLIB)
+# The distances between clouds (Chamfer, Hausdorff): numerical, and reads no input.
+set_property(SOURCE metrics.cpp APPEND PROPERTY COMPILE_OPTIONS ${kernel_cxx_flags})

@@ -13,7 +13,7 @@ add_library(mycloth STATIC
 )
 target_link_libraries(mycloth PUBLIC clothcmp_core)
 # sqrt without errno lets the spring loops vectorise; no value changes (no negative roots).
-target_compile_options(mycloth PRIVATE -fno-math-errno)
+target_compile_options(mycloth PRIVATE -fno-math-errno ${kernel_cxx_flags})
 # Wider vectors change no result: each lane rounds as the scalar code does, and with
 # -ffp-contract=off and no -ffast-math the compiler neither fuses nor reorders sums.
 if(CLOTHCMP_NATIVE)

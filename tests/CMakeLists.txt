@@ -27,6 +27,18 @@ set(test_links
   "stability_test:clothcmp_compare,clothcmp"
 )
 
+# The test programs' own files check what the libraries compute; the libraries are built as
+# users get them. With GCC the tests compile at -O1: the build of the tests took 3 min 22 s
+# instead of 5 min 29 s, and the suite ran no slower (docs/hardening.md).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_BUILD_TYPE STREQUAL "Release")
+  set(default_test_flags -O1)
+else()
+  set(default_test_flags "")
+endif()
+set(CLOTHCMP_TEST_CXX_FLAGS "${default_test_flags}" CACHE STRING
+    "Extra compile flags for the test programs' own files")
+separate_arguments(test_cxx_flags UNIX_COMMAND "${CLOTHCMP_TEST_CXX_FLAGS}")
+
 # One test program per stage or component: tests/<name>_test.cpp.
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(source ${test_sources})
@@ -49,6 +61,16 @@ foreach(source ${test_sources})
   endif()
 
   add_executable(${name} ${source})
+  target_compile_options(${name} PRIVATE ${test_cxx_flags})
+  # One precompiled header for every test program (their flags are the same).
+  if(CLOTHCMP_PCH)
+    if(NOT pch_donor)
+      clothcmp_precompile(${name} <gtest/gtest.h>)
+      set(pch_donor ${name})
+    else()
+      target_precompile_headers(${name} REUSE_FROM ${pch_donor})
+    endif()
+  endif()
   target_compile_definitions(${name} PRIVATE CLOTHCMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if("clothcmp" IN_LIST libraries)
     list(REMOVE_ITEM libraries clothcmp)

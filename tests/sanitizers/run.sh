@@ -19,11 +19,18 @@ if command -v ld.lld >/dev/null; then lld=" -fuse-ld=lld"; fi
 
 # ASan + UBSan, every test but two (below). With CLOTHCMP_FUZZ the libraries the fuzz
 # targets reach get libFuzzer's coverage, so the targets link from the same objects.
+# The numerical kernels (mycloth, bullet_ref, core's metrics) and the test programs' own
+# files go without five UBSan checks: each kept their small Eigen and Bullet vector
+# functions out of line, and together they made the CS184 reference test 6.5 times slower
+# (3.8 s against 25 s). ASan still checks every access there. The code that reads scenes,
+# runs, baselines, textures and flags, which the fuzz targets reach, keeps every check.
+kernel_checks="-fno-sanitize=alignment,null,object-size,pointer-overflow,vptr"
 if [[ ! -f build-asan/build.ninja ]]; then
   CC=clang CXX=clang++ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Release \
     -DCMAKE_CXX_FLAGS_RELEASE="-O2 -gline-tables-only" \
     -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
     -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined$lld" \
+    -DCLOTHCMP_KERNEL_CXX_FLAGS="$kernel_checks" -DCLOTHCMP_TEST_CXX_FLAGS="$kernel_checks" \
     -DCLOTHCMP_FUZZ=ON -DCLOTHCMP_BUILD_TESTS=ON -DCLOTHCMP_BUILD_BENCH=OFF \
     -DCLOTHCMP_FLOAT_TWIN=OFF >/dev/null
 fi
