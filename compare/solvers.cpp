@@ -164,6 +164,10 @@ std::vector<OptionSpec> mycloth_options() {
       [](const SceneDef& s) {
         return options_from(s).linear_solver == mycloth::LinearSolver::cholesky ? "cholesky" : "cg";
       }));
+  o.push_back(boolean("contact_in_solve",
+                      "implicit_euler: sphere and plane contacts held inside the solve "
+                      "(Baraff-Witkin's filter), not only by the colliders after it",
+                      [](const SceneDef& s) { return options_from(s).contact_in_solve; }));
   o.push_back(integer("cg_iterations", 1, 1e6,
                       "implicit_euler: conjugate gradient iterations per solve, at most",
                       [](const SceneDef& s) { return options_from(s).cg_iterations; }));
@@ -194,6 +198,7 @@ std::unique_ptr<Solver> make_mycloth(const PreparedRun& run) {
   o.linear_solver = choice_index(v.at("linear_solver"), kLinearSolverNames) == 1
                         ? mycloth::LinearSolver::cholesky
                         : mycloth::LinearSolver::conjugate_gradient;
+  o.contact_in_solve = v.at("contact_in_solve").get<bool>();
   o.cg_iterations = v.at("cg_iterations").get<int>();
   o.cg_tolerance = v.at("cg_tolerance").get<double>();
   o.xpbd_iterations = v.at("xpbd_iterations").get<int>();

@@ -97,10 +97,11 @@ std::vector<RunSpec> default_suite_runs() {
        "mycloth:integrator=xpbd:label=xpbd",
        "mycloth:integrator=implicit_euler:steps_per_frame=1:damping_model=per_second:"
        "label=implicit_euler-1_per_frame",
-       // The same with the colliders and the cap repeated until the cap settles: at one
-       // step per frame CS184's single pass of them is what fails (mycloth.h).
+       // The same with the contacts held inside the solve and the colliders and the cap
+       // repeated until the cap settles: at one step per frame CS184's single pass of them
+       // after the solve is what fails (mycloth.h).
        "mycloth:integrator=implicit_euler:steps_per_frame=1:damping_model=per_second:"
-       "constraint_passes=100:label=implicit_euler-1_per_frame-100_passes",
+       "constraint_passes=100:contact_in_solve=true:label=implicit_euler-1_per_frame-contacts",
        "bullet-classic", "bullet-deformable"},
       "the default suite");
 }

@@ -12,6 +12,13 @@
 // one linearised step (eq. 6); further iterations converge to the backward Euler step.
 // Pinned vertices have no degrees of freedom: u = 0 there and their rows hold only the
 // mass (Baraff and Witkin's filter, section 5.3, with S = 0).
+// With Options::contact_in_solve a vertex touching a sphere or a plane at the start of the
+// step, or about to pass into one, keeps its tangential freedom only (the filter with
+// S = I - n n^T): its normal velocity is held at the one that ends the step on the
+// surface, so the solve's springs see the contact instead of the colliders undoing the
+// solve afterwards. A contact that could only be held by pulling the vertex onto the
+// surface (the residual's normal component, the constraint force, negative) is released
+// and the solve goes on.
 //
 // Linear solver. Measured on the 3 s sphere drape (50 x 50, dt = 1/90 s, ks = 5000 N/m,
 // one thread), median CPU time per step with the conjugate gradient solved to a relative
@@ -103,6 +110,15 @@ struct ImplicitEulerWorkspace {
   Blocks diagonal_inverse;                     // per vertex: the inverse of J's diagonal block
   Blocks chunk_diagonal;                       // one chunk's diagonal blocks less their mass term
   std::vector<double> cg_r, cg_z, cg_p, cg_q;  // conjugate gradient vectors
+  // contact_in_solve: this step's contacts.
+  struct Contact {
+    int vertex = 0;
+    Vec3 normal = Vec3::Zero();  // unit, out of the collider
+    double normal_velocity = 0;  // m/s, u . normal held by the solve
+    double keep = 1;             // the collider's friction rule, as collide.cpp
+    double normal_residual = 0;  // kg m/s, r . normal at the last evaluation
+  };
+  std::vector<Contact> contacts;
   // Cholesky only.
   SparseMatrix matrix;
   Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> cholesky;
@@ -189,6 +205,30 @@ void advance(const double* __restrict x, const double* __restrict u, double dt, 
   for (int t = 0; t < n; ++t) y[t] = x[t] + dt * u[t];
 }
 
+// The component of planar v at the contact's vertex along its normal.
+double normal_part(const ImplicitEulerSetup& ie, const ImplicitEulerWorkspace::Contact& contact,
+                   const double* v) {
+  const double* a = v + ie.padding + contact.vertex;
+  return contact.normal.x() * a[0] + contact.normal.y() * a[ie.stride] +
+         contact.normal.z() * a[2 * ie.stride];
+}
+
+// Adds `amount` times the contact's normal to planar v at its vertex.
+void add_along_normal(const ImplicitEulerSetup& ie, const ImplicitEulerWorkspace::Contact& contact,
+                      double amount, double* v) {
+  for (int c = 0; c < 3; ++c) {
+    v[ie.padding + c * ie.stride + contact.vertex] += amount * contact.normal[c];
+  }
+}
+
+// Removes from planar v its component along each contact's normal (S v).
+void filter_contacts(const ImplicitEulerSetup& ie,
+                     const std::vector<ImplicitEulerWorkspace::Contact>& contacts, double* v) {
+  for (const ImplicitEulerWorkspace::Contact& contact : contacts) {
+    add_along_normal(ie, contact, -normal_part(ie, contact, v), v);
+  }
+}
+
 struct Evaluation {
   double potential = 0.0;       // J, Phi(u) less its constant
   double residual_norm2 = 0.0;  // (kg m/s)^2, |r(u)|^2 over the free degrees of freedom
@@ -231,7 +271,61 @@ Evaluation evaluate(const ImplicitEulerSetup& ie, ImplicitEulerWorkspace& w,
   });
   e.potential +=
       lane_sum(ie.size, [&](int t) { return m[t] * pu[t] * (0.5 * inertia * pu[t] - target[t]); });
+  if (w.contacts.empty()) return e;
+  // The residual in the filter's range, after keeping each contact's normal part.
+  for (ImplicitEulerWorkspace::Contact& contact : w.contacts) {
+    contact.normal_residual = normal_part(ie, contact, r);
+  }
+  filter_contacts(ie, w.contacts, r);
+  e.residual_norm2 = dot(residual, residual);
   return e;
+}
+
+// CS184's surface offset for planes (collide.cpp): a plane contact ends the step there.
+constexpr double kPlaneOffset = 0.0001;  // m
+
+// contact_in_solve: the free vertices that touch or are inside a sphere, or whose step at
+// their current velocity would take them into it or across a plane (to within the plane's
+// offset); one contact per vertex, the first collider in CS184's order. The held normal
+// velocity ends the step on the surface (its offset from a plane).
+void find_contacts(const Model& model, const Setup& setup, const State& state,
+                   std::vector<ImplicitEulerWorkspace::Contact>& contacts) {
+  contacts.clear();
+  const double dt = setup.dt;
+  for (int i = 0; i < model.vertex_count(); ++i) {
+    if (model.pinned[i]) continue;
+    const Vec3& x = state.position[i];
+    const Vec3 ahead = x + dt * state.velocity[i];
+    bool found = false;
+    for (std::size_t s = 0; s < model.spheres.size() && !found; ++s) {
+      const clothcmp::SphereDef& sphere = model.spheres[s];
+      const Vec3 offset = x - sphere.origin;
+      const double distance = offset.norm();
+      if (!(distance > 0.0)) continue;
+      if (distance > sphere.radius && (ahead - sphere.origin).norm() >= sphere.radius) continue;
+      contacts.push_back(
+          {i, offset / distance, (sphere.radius - distance) / dt, setup.sphere_keep[s], 0.0});
+      found = true;
+    }
+    for (std::size_t p = 0; p < model.planes.size() && !found; ++p) {
+      const clothcmp::PlaneDef& plane = model.planes[p];
+      const double height = plane.normal.dot(x - plane.point);
+      const Vec3 normal = height < 0.0 ? Vec3(-plane.normal) : Vec3(plane.normal);
+      const double gap = normal.dot(x - plane.point);
+      if (gap > kPlaneOffset && normal.dot(ahead - plane.point) >= kPlaneOffset) continue;
+      contacts.push_back({i, normal, (kPlaneOffset - gap) / dt, setup.plane_keep[p], 0.0});
+      found = true;
+    }
+  }
+}
+
+// Drops the contacts whose constraint force pulls (normal residual < 0); true if any.
+bool release_pulling_contacts(std::vector<ImplicitEulerWorkspace::Contact>& contacts) {
+  const std::size_t before = contacts.size();
+  std::erase_if(contacts, [](const ImplicitEulerWorkspace::Contact& contact) {
+    return contact.normal_residual < 0.0;
+  });
+  return contacts.size() != before;
 }
 
 // d += K_j + K_{j+offset} for j < count (blocks of the springs (j, j - offset) and
@@ -354,6 +448,7 @@ void apply(const ImplicitEulerSetup& ie, ImplicitEulerWorkspace& w, const double
   for (const int i : ie.pinned) {
     for (int c = 0; c < 3; ++c) q[ie.padding + c * stride + i] = 0.0;
   }
+  filter_contacts(ie, w.contacts, q);
 }
 
 // z = D r for planar r, z (x, y, z arrays `stride` apart), D symmetric 3x3 blocks.
@@ -380,6 +475,8 @@ double precondition(const ImplicitEulerSetup& ie, ImplicitEulerWorkspace& w,
   const Blocks& D = w.diagonal_inverse;
   block_products(D[0].data(), D[1].data(), D[2].data(), D[3].data(), D[4].data(), D[5].data(),
                  r.data() + ie.padding, ie.stride, ie.n, z.data() + ie.padding);
+  // r is filtered, so r . S z = r . z: the conjugate gradient stays in the filter's range.
+  filter_contacts(ie, w.contacts, z.data());
   return dot(r, z);
 }
 
@@ -627,8 +724,19 @@ void integrate_implicit_euler(const Model& model, const Setup& setup, State& sta
       w.target[t] = state.velocity[i][c] + ie.dt * model.gravity[c];
     }
   }
+  // A contact's normal velocity is the held one from the start; Newton's steps, filtered,
+  // do not change it.
+  w.contacts.clear();
+  if (options.contact_in_solve) find_contacts(model, setup, state, w.contacts);
+  for (const ImplicitEulerWorkspace::Contact& contact : w.contacts) {
+    const double along = normal_part(ie, contact, w.u.data());
+    add_along_normal(ie, contact, contact.normal_velocity - along, w.u.data());
+  }
   Evaluation now = evaluate(ie, w, w.u, w.y, w.residual, w.blocks);
   const double target2 = ie.newton_target * ie.newton_target;
+  // Rounds of Newton iterations after releasing contacts that pull, at most.
+  constexpr int kReleaseRounds = 2;
+  int release_round = 0;
   for (int iteration = 0;; ++iteration) {
     if (!std::isfinite(now.residual_norm2) || !std::isfinite(now.potential)) {
       // The first vertex whose position went non-finite, else whose residual did.
@@ -644,7 +752,13 @@ void integrate_implicit_euler(const Model& model, const Setup& setup, State& sta
                                             "implicit_euler: non-finite residual", "non_finite");
       return;
     }
-    if (now.residual_norm2 <= target2 || iteration == options.newton_iterations) break;
+    if (now.residual_norm2 <= target2 || iteration == options.newton_iterations) {
+      if (release_round == kReleaseRounds || !release_pulling_contacts(w.contacts)) break;
+      ++release_round;
+      now = evaluate(ie, w, w.u, w.y, w.residual, w.blocks);
+      iteration = -1;
+      continue;
+    }
     // Newton's system J delta = -r.
     int linear = 0;
     if (options.linear_solver == LinearSolver::cholesky) {
@@ -660,6 +774,8 @@ void integrate_implicit_euler(const Model& model, const Setup& setup, State& sta
       for (int i = 0; i < n; ++i) {
         for (int c = 0; c < 3; ++c) w.delta[planar(ie, i, c)] = w.solution[3 * i + c];
       }
+      // The assembled J is not filtered: its step is projected instead (not exact there).
+      filter_contacts(ie, w.contacts, w.delta.data());
     } else {
       invert_diagonal(ie, w);
       for (int t = 0; t < ie.size; ++t) w.cg_r[t] = -w.residual[t];
@@ -696,6 +812,16 @@ void integrate_implicit_euler(const Model& model, const Setup& setup, State& sta
     now = trial;
   }
 
+  state.counters.held_contacts += static_cast<std::int64_t>(w.contacts.size());
+  // A vertex the solve held on a collider gets that collider's friction rule, as the
+  // colliders would have given it: x + keep (y - x).
+  for (const ImplicitEulerWorkspace::Contact& contact : w.contacts) {
+    for (int c = 0; c < 3; ++c) {
+      const int t = planar(ie, contact.vertex, c);
+      w.u[t] *= contact.keep;
+      w.y[t] = w.x[t] + contact.keep * (w.y[t] - w.x[t]);
+    }
+  }
   for (int i = 0; i < n; ++i) {
     state.previous_position[i] = state.position[i];
     for (int c = 0; c < 3; ++c) {

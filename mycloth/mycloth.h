@@ -56,6 +56,10 @@ struct Options {
   // 50x50, dt 1/90 the 1 s drape moves 21 mm from a converged solve at 0.1 against 19 mm
   // at 1e-6, while halving dt moves it 54 mm; 0.1 costs 1.45 ms a step, 1e-6 7.5 ms.
   double cg_tolerance = 0.1;
+  // Sphere and plane contacts as constraints of the solve (Baraff and Witkin's filter,
+  // section 5.3), not only the colliders after it: a stiff cloth at a large step is not
+  // pushed out of the sphere against its own springs.
+  bool contact_in_solve = false;
 
   // xpbd: constraint passes per step (each step is one XPBD substep).
   int xpbd_iterations = 1;
@@ -134,6 +138,7 @@ struct StepCounters {
   std::int64_t linear_iterations = 0;  // implicit_euler: CG iterations (cholesky: 1 per solve)
   std::int64_t cap_corrections = 0;    // springs the deformation cap shortened
   std::int64_t cap_steps = 0;          // steps in which it shortened at least one
+  std::int64_t held_contacts = 0;      // implicit_euler, contact_in_solve: vertex-steps held
 };
 
 // Reusable buffers of the spatial hash; sized once, never reallocated in a step.

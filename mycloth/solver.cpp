@@ -147,6 +147,7 @@ class MyClothSolver final : public clothcmp::Solver {
     }
     if (o.integrator == Integrator::implicit_euler) {
       j["newton_iterations"] = o.newton_iterations;
+      j["contact_in_solve"] = o.contact_in_solve;
       j["newton_tolerance"] = o.newton_tolerance;
       j["linear_solver"] = o.linear_solver == LinearSolver::cholesky ? "cholesky" : "cg";
       j["cg_iterations"] = o.cg_iterations;
@@ -166,7 +167,8 @@ class MyClothSolver final : public clothcmp::Solver {
     return {{"newton_iterations", state_.counters.newton_iterations},
             {"linear_iterations", state_.counters.linear_iterations},
             {"cap_corrections", state_.counters.cap_corrections},
-            {"cap_steps", state_.counters.cap_steps}};
+            {"cap_steps", state_.counters.cap_steps},
+            {"held_contacts", state_.counters.held_contacts}};
   }
 
  private:

@@ -15,6 +15,7 @@
 #include "core/model.h"
 #include "core/run_files.h"
 #include "core/scene.h"
+#include "core/stability.h"
 #include "core/step_bound.h"
 #include "mycloth/mycloth.h"
 #include "oscillating_cloth.h"
@@ -320,6 +321,41 @@ TEST(ImplicitEulerStability, ConstraintPassesKeepContactAndCapAtOneStepPerFrame)
     // has not settled after 100 passes).
     EXPECT_LT(strain[1], 0.8) << c.file;
     EXPECT_LT(depth[1], 0.1 * spacing) << c.file;
+  }
+}
+
+// ks 500 000 at one step per frame. With the contacts left to the colliders after the
+// solve, they push the stiff cloth out of the sphere against its own springs at every
+// step and the cap holds those springs 10 % long, until the energy rule stops the run
+// (0.878 s in the stability suite). Held inside the solve (contact_in_solve), the contacts
+// are part of what the springs balance and every rule holds.
+TEST(ImplicitEulerStability, ContactsInsideTheSolveKeepTheStiffClothWithinTheRules) {
+  const clothcmp::SceneDef scene = scene_file("hard/ks_500000.json");
+  for (const bool in_solve : {false, true}) {
+    mycloth::Options options = implicit_options(scene, 1);
+    options.damping_model = StepLaw::per_second;
+    options.constraint_passes = 100;
+    options.contact_in_solve = in_solve;
+    Simulation run(scene, options);
+    clothcmp::StabilityMonitor monitor(run.model, scene.stability);
+    std::vector<Vec3> velocity(run.model.vertex_count());
+    mycloth::velocities(run.setup, run.state, velocity);
+    monitor.start(run.state.position, velocity);
+    clothcmp::Failure failure;
+    for (long s = run.steps_in(1.2); s > 0 && !failure.failed; --s) {
+      mycloth::step(run.model, run.setup, run.state);
+      ASSERT_FALSE(run.state.failure.failed) << run.state.failure.reason;
+      mycloth::velocities(run.setup, run.state, velocity);
+      failure = monitor.check(run.state.time, run.state.step_count, run.state.position, velocity);
+    }
+    if (in_solve) {
+      EXPECT_FALSE(failure.failed) << failure.reason;
+      EXPECT_GT(run.state.counters.held_contacts, 0);
+    } else {
+      EXPECT_TRUE(failure.failed);
+      EXPECT_EQ(failure.rule, "energy") << failure.reason;
+      EXPECT_EQ(run.state.counters.held_contacts, 0);
+    }
   }
 }
 
