@@ -44,8 +44,8 @@ if(CLOTHCMP_WERROR)
 endif()
 
 # Precompiled third-party and standard headers for the targets with the most files. With
-# Clang (the sanitizer builds) a file compiled 10 to 20 % faster; with GCC 12 not at all
-# (docs/hardening.md), so it is off there.
+# Clang (the sanitizer builds) the four files measured compiled 6 to 28 % faster; with
+# GCC 12 not faster (docs/hardening.md), so it is off there.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   set(pch_default ON)
 else()
