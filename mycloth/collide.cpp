@@ -11,9 +11,6 @@
 namespace mycloth {
 namespace {
 
-// CS184's SURFACE_OFFSET: a plane target sits this far on the side the point came from.
-constexpr double kSurfaceOffset = 0.0001;  // m
-
 #if !defined(__AVX512F__)
 // Inside the sphere: target is the surface point in the direction of x from the centre.
 void collide_sphere(const clothcmp::SphereDef& sphere, double keep, const Vec3& previous, Vec3& x) {
@@ -32,7 +29,7 @@ void collide_plane(const clothcmp::PlaneDef& plane, double keep, const Vec3& pre
   const double before = plane.normal.dot(previous - plane.point);
   if ((now < 0.0) == (before < 0.0)) return;
   const double side = before < 0.0 ? -1.0 : 1.0;
-  const Vec3 target = x - (now - side * kSurfaceOffset) * plane.normal;
+  const Vec3 target = x - (now - side * kPlaneSurfaceOffset) * plane.normal;
   x = previous + keep * (target - previous);
 }
 

@@ -281,9 +281,6 @@ Evaluation evaluate(const ImplicitEulerSetup& ie, ImplicitEulerWorkspace& w,
   return e;
 }
 
-// CS184's surface offset for planes (collide.cpp): a plane contact ends the step there.
-constexpr double kPlaneOffset = 0.0001;  // m
-
 // contact_in_solve: the free vertices that touch or are inside a sphere, or whose step at
 // their current velocity would take them into it or across a plane (to within the plane's
 // offset); one contact per vertex, the first collider in CS184's order. The held normal
@@ -312,8 +309,9 @@ void find_contacts(const Model& model, const Setup& setup, const State& state,
       const double height = plane.normal.dot(x - plane.point);
       const Vec3 normal = height < 0.0 ? Vec3(-plane.normal) : Vec3(plane.normal);
       const double gap = normal.dot(x - plane.point);
-      if (gap > kPlaneOffset && normal.dot(ahead - plane.point) >= kPlaneOffset) continue;
-      contacts.push_back({i, normal, (kPlaneOffset - gap) / dt, setup.plane_keep[p], 0.0});
+      if (gap > kPlaneSurfaceOffset && normal.dot(ahead - plane.point) >= kPlaneSurfaceOffset)
+        continue;
+      contacts.push_back({i, normal, (kPlaneSurfaceOffset - gap) / dt, setup.plane_keep[p], 0.0});
       found = true;
     }
   }
