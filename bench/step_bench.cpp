@@ -42,6 +42,10 @@ constexpr double kFallFrom = 0.3;  // s
 constexpr double kCapFrom = 2.5;   // s
 constexpr int kWholeRuns = 5;
 
+constexpr const char* kMatchedSpec =
+    "mycloth:integrator=symplectic_euler:deformation_cap=false:self_collision=false:"
+    "damping_model=per_second:friction_model=per_second:contact_rule=bullet_deformable";
+
 // One solver as a run spec (command-line form), with its label in the tables.
 struct Solver {
   std::string label;
@@ -57,6 +61,9 @@ const std::vector<Solver> kSolvers = {
     {"xpbd", "mycloth:integrator=xpbd:self_collision=false", false},
     {"bullet-classic", "bullet-classic", false},
     {"bullet-deformable", "bullet-deformable", false},
+    // Bullet's deformable model in mycloth (what compare --matched runs): it follows
+    // bullet-deformable's trajectory to rounding, so the two costs compare equal work.
+    {"matched", kMatchedSpec, true},
 };
 const Solver& solver_named(const std::string& label) {
   return *std::find_if(kSolvers.begin(), kSolvers.end(),
@@ -323,6 +330,18 @@ void print_tables(const TableReporter& r, const clothcmp_bench::Throughput& thro
       }
     }
     std::printf(" %8.0f\n", cap != nullptr ? cap->corrections : 0.0);
+  }
+
+  const Result* bullet_fall = r.find(case_name("fall", "bullet-deformable", 50));
+  const Result* bullet_cap = r.find(case_name("cap", "bullet-deformable", 50));
+  const Result* matched_fall = r.find(case_name("fall", "matched", 50));
+  const Result* matched_cap = r.find(case_name("cap", "matched", 50));
+  if (bullet_fall && bullet_cap && matched_fall && matched_cap) {
+    std::printf(
+        "\nThe same model and step, the same trajectory (compare --matched): bullet-deformable "
+        "costs %.1fx matched in the fall window, %.1fx in the cap window.\n",
+        bullet_fall->seconds_per_step / matched_fall->seconds_per_step,
+        bullet_cap->seconds_per_step / matched_cap->seconds_per_step);
   }
 
   std::printf(

@@ -37,18 +37,41 @@ std::string shown(const FigureUnit& unit, double value) {
 
 }  // namespace
 
+double base_gap(const MatchedFigure& figure, std::size_t t, std::size_t i) {
+  const std::vector<ModelTerm>& terms = cs184_terms();
+  if (t < terms.size() && !terms[t].base.empty()) {
+    for (std::size_t b = 0; b < t && b < figure.term_gap.size(); ++b) {
+      if (terms[b].name == terms[t].base && i < figure.term_gap[b].size()) {
+        return figure.term_gap[b][i];
+      }
+    }
+  }
+  return i < figure.matched_gap.size() ? figure.matched_gap[i] : std::nan("");
+}
+
 const std::vector<ModelTerm>& cs184_terms() {
   static const std::vector<ModelTerm> terms = {
-      {"cap", "CS184's deformation cap (Provot's 10 % stretch limit)", {{"deformation_cap", true}}},
+      {"cap",
+       "CS184's deformation cap (Provot's 10 % stretch limit)",
+       {{"deformation_cap", true}},
+       ""},
       {"per_step_damping",
        "CS184's per-step damping law (equal to per-second at the scene's step)",
-       {{"damping_model", "per_step"}}},
+       {{"damping_model", "per_step"}},
+       ""},
+      {"cs184_contact",
+       "CS184's collision rule (projection to the surface, (1 - friction) of the tangential "
+       "step) instead of Bullet's velocity contacts",
+       {{"contact_rule", "cs184"}},
+       ""},
       {"per_step_friction",
-       "CS184's per-step friction law (equal at the scene's step)",
-       {{"friction_model", "per_step"}}},
+       "CS184's per-step friction law, with its collision rule (equal at the scene's step)",
+       {{"contact_rule", "cs184"}, {"friction_model", "per_step"}},
+       "cs184_contact"},
       {"verlet",
-       "CS184's Verlet integrator instead of symplectic Euler",
-       {{"integrator", "verlet"}}},
+       "CS184's Verlet integrator instead of symplectic Euler, with its collision rule",
+       {{"integrator", "verlet"}},
+       "cs184_contact"},
   };
   return terms;
 }
@@ -59,10 +82,9 @@ std::vector<RunSpec> matched_specs(int refine) {
     spec.solver = "mycloth";
     spec.label = std::move(label);
     spec.origin = "--matched";
-    spec.options = {{"integrator", "symplectic_euler"},
-                    {"deformation_cap", false},
-                    {"damping_model", "per_second"},
-                    {"friction_model", "per_second"}};
+    spec.options = {{"integrator", "symplectic_euler"}, {"deformation_cap", false},
+                    {"self_collision", false},          {"damping_model", "per_second"},
+                    {"friction_model", "per_second"},   {"contact_rule", "bullet_deformable"}};
     spec.refine = 0;
     return spec;
   };
@@ -74,6 +96,14 @@ std::vector<RunSpec> matched_specs(int refine) {
       std::erase_if(spec.options,
                     [&option](const auto& given) { return given.first == option.first; });
       spec.options.push_back(option);
+    }
+    // Bullet's rule acts on velocities, which only symplectic Euler here carries as Bullet
+    // does: another integrator runs CS184's rule.
+    const bool symplectic = std::any_of(
+        spec.options.begin(), spec.options.end(),
+        [](const auto& o) { return o.first == "integrator" && o.second == "symplectic_euler"; });
+    if (!symplectic) {
+      std::erase_if(spec.options, [](const auto& o) { return o.first == "contact_rule"; });
     }
     specs.push_back(std::move(spec));
   }
@@ -146,13 +176,29 @@ MatchedReport matched_report(const std::vector<PairSeries>& pairs,
   if (fall_end >= 0.0 && !report.figures.empty() && report.figures.front().name == "rms") {
     const MatchedFigure& rms = report.figures.front();
     report.summary += format_text(
-        " Before contact (the end of the fall, t = %.3f s) they are %s mm apart (RMS), %s mm at "
-        "the last frame: the integrator, springs and drag match, and what our code does not "
-        "match is the contact rule (CS184 projects a vertex to the surface and keeps (1 - "
-        "friction) of its tangential step; Bullet corrects velocities at a margin against a "
-        "signed distance field and sticks inside the friction cone).",
+        " Before contact (the end of the fall, t = %.3f s) they are %s mm "
+        "apart (RMS), %s mm at the last frame",
         fall_end, shown(rms.unit, rms.matched_gap.front()).c_str(),
         shown(rms.unit, rms.matched_gap.back()).c_str());
+    // Against the step error: the runs' own self-differences at the last frame.
+    for (const FigureVerdict& v : last) {
+      if (v.column->name != "rms") continue;
+      const double smaller = std::min(v.a.self_difference, v.b.self_difference);
+      if (!(smaller > 0.0)) break;
+      const double gap = rms.matched_gap.back();
+      report.summary += format_text(
+          "; halving the step moves %s by %s mm and %s by %s mm, %s", matched.a.c_str(),
+          shown(rms.unit, v.a.self_difference).c_str(), matched.b.c_str(),
+          shown(rms.unit, v.b.self_difference).c_str(),
+          gap < kSameModelFraction * smaller
+              ? format_text("so the matched run follows Bullet's own discrete motion (a gap %.2g "
+                            "times the smaller, below %g)",
+                            gap / smaller, kSameModelFraction)
+                    .c_str()
+              : format_text("%.2g times the gap", smaller / gap).c_str());
+      break;
+    }
+    report.summary += ".";
   }
   return report;
 }
@@ -177,7 +223,7 @@ json matched_json(const MatchedReport& report) {
     for (std::size_t t = 0; t < figure.term_gap.size() && t < cs184_terms().size(); ++t) {
       std::vector<double> contribution;
       for (std::size_t i = 0; i < figure.term_gap[t].size(); ++i) {
-        contribution.push_back(figure.term_gap[t][i] - figure.matched_gap[i]);
+        contribution.push_back(figure.term_gap[t][i] - base_gap(figure, t, i));
       }
       f["terms"][std::string(cs184_terms()[t].name)] = {{"gap", numbers(figure.term_gap[t])},
                                                         {"contribution", numbers(contribution)}};
@@ -195,7 +241,7 @@ std::string matched_table(const MatchedReport& report) {
   std::string text = "matched model: " + report.bullet +
                      " against mycloth-matched and one CS184 "
                      "term switched on at a time (gap; the term's contribution in brackets)\n";
-  text += format_text("  %-22s", "run");
+  text += format_text("  %-38s", "run");
   for (const MatchedFigure& figure : report.figures) {
     for (const double t : report.times) {
       text += format_text(" %20s", format_text("%s %s @%.2gs", figure.name.c_str(),
@@ -203,7 +249,7 @@ std::string matched_table(const MatchedReport& report) {
                                        .c_str());
     }
   }
-  text += "\n" + format_text("  %-22s", "mycloth-matched");
+  text += "\n" + format_text("  %-38s", "mycloth-matched");
   for (const MatchedFigure& figure : report.figures) {
     for (const double gap : figure.matched_gap) {
       text += format_text(" %20s", shown(figure.unit, gap).c_str());
@@ -211,13 +257,17 @@ std::string matched_table(const MatchedReport& report) {
   }
   text += "\n";
   for (std::size_t t = 0; t < cs184_terms().size(); ++t) {
-    text += format_text("  %-22s", ("+" + std::string(cs184_terms()[t].name)).c_str());
+    const ModelTerm& term = cs184_terms()[t];
+    text +=
+        format_text("  %-38s", ("+" + std::string(term.name) +
+                                (term.base.empty() ? "" : " (on " + std::string(term.base) + ")"))
+                                   .c_str());
     for (const MatchedFigure& figure : report.figures) {
       if (t >= figure.term_gap.size()) continue;
       for (std::size_t i = 0; i < figure.term_gap[t].size(); ++i) {
         const double gap = figure.term_gap[t][i];
         text += format_text(" %20s", (shown(figure.unit, gap) + " (" +
-                                      shown(figure.unit, gap - figure.matched_gap[i]) + ")")
+                                      shown(figure.unit, gap - base_gap(figure, t, i)) + ")")
                                          .c_str());
       }
     }
@@ -232,11 +282,13 @@ std::string matched_html(const MatchedReport& report) {
   std::string html =
       "<section id=\"matched\"><h2>Matched model and decomposition</h2>\n<p>mycloth-matched runs "
       "the model of Bullet's deformable path: symplectic Euler with the same drag recurrence, "
-      "the same springs, no deformation cap, per-second damping and friction. Not matched: the "
-      "contact rule (CS184 projects to the surface and keeps (1 - friction) of the tangential "
-      "step; Bullet corrects velocities at a margin against a signed distance field and sticks "
-      "inside the friction cone). Each further row switches one CS184 term back on; its "
-      "contribution is its gap minus the matched gap.</p>\n";
+      "the same springs, no deformation cap, no self-collision, per-second damping, and "
+      "Bullet's node contacts (velocities corrected at the margin, a position-only push for a "
+      "node inside, Coulomb friction that sticks inside the cone, the sphere's distance and "
+      "normal from the same sparse signed distance field). Each further row switches one "
+      "CS184 term back on; its contribution (in brackets) is its gap minus the gap of the run "
+      "it adds to: the matched run, or for the per-step friction law and Verlet, which need "
+      "CS184's collision rule, that rule's run.</p>\n";
   if (!report.summary.empty()) html += "<p><b>" + html_escape(report.summary) + "</b></p>\n";
   html += "<table class=\"data\">\n<tr><th>run</th>";
   for (const MatchedFigure& figure : report.figures) {
@@ -257,7 +309,7 @@ std::string matched_html(const MatchedReport& report) {
       for (std::size_t i = 0; i < figure.term_gap[t].size(); ++i) {
         const double gap = figure.term_gap[t][i];
         html += "<td>" + shown(figure.unit, gap) + " (" +
-                shown(figure.unit, gap - figure.matched_gap[i]) + ")</td>";
+                shown(figure.unit, gap - base_gap(figure, t, i)) + ")</td>";
       }
     }
     html += "</tr>\n";

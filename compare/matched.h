@@ -5,14 +5,14 @@
 // from the matched model, one CS184 term at a time switched back on.
 //
 // The deformable path is symplectic Euler with an absolute drag v' = (1 - drag)(v + a h)
-// (docs/bullet-mapping.md), Hooke springs with the Model's ks, no stretch limit and node
-// contacts against a signed distance field with Coulomb friction. mycloth matches it with
-// integrator=symplectic_euler (the same recurrence, keep = 1 - drag), deformation_cap=false
-// and the per-second damping and friction laws (Bullet's meaning of them). What it cannot
-// match is the contact rule: CS184 projects a vertex inside a collider to the surface and
-// keeps (1 - friction) of its tangential step; Bullet corrects velocities at a margin and
-// sticks inside the friction cone. The classic path is position-based (kLST per pass), which
-// no mycloth integrator is, so it has no matched model.
+// (docs/bullet-mapping.md), Hooke springs with the Model's ks, no stretch limit, no
+// self-collision and node contacts on velocities with Coulomb friction. mycloth matches it
+// with integrator=symplectic_euler (the same recurrence, keep = 1 - drag),
+// deformation_cap=false, self_collision=false, the per-second damping law and
+// contact_rule=bullet_deformable (mycloth/collide_bullet.cpp: Bullet's rule on the exact
+// sphere and plane; Bullet reads them from its sparse SDF, which the matched run does not
+// reproduce). The classic path is position-based (kLST per pass), which no mycloth
+// integrator is, so it has no matched model.
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
@@ -24,14 +24,26 @@
 
 namespace clothcmp {
 
+// A gap below this fraction of both runs' step errors (self-differences, or a sweep's
+// smallest ladder errors): the two follow one discrete motion (the same model and step,
+// apart from rounding and a solver's tolerance).
+inline constexpr double kSameModelFraction = 0.01;
+
 // A CS184 term the matched model switches off, and the mycloth options that switch it on.
 struct ModelTerm {
   std::string_view name;         // "cap", e.g. in labels: mycloth-matched+cap
   std::string_view description;  // for the report
   std::vector<std::pair<std::string, nlohmann::json>> options;
+  // The run this term is added to, whose gap its contribution is measured from: "" for
+  // mycloth-matched, else an earlier term's name (the per-step friction law and Verlet
+  // need CS184's collision rule, so they add to that term's run).
+  std::string_view base;
 };
-// The deformation cap, the per-step damping law, the per-step friction law and CS184's
-// Verlet integrator, in that order.
+// The gap of the run term `t`'s contribution is measured from, at time index i.
+double base_gap(const struct MatchedFigure& figure, std::size_t t, std::size_t i);
+// The deformation cap, the per-step damping law, CS184's collision rule, that rule with its
+// per-step friction law, and CS184's Verlet integrator (with CS184's rule, the one Verlet
+// can run), in that order.
 const std::vector<ModelTerm>& cs184_terms();
 
 // The runs --matched adds: "mycloth-matched" (the deformable path's model), then

@@ -22,6 +22,7 @@ constexpr std::string_view kIntegratorNames[] = {"verlet", "symplectic_euler", "
                                                  "xpbd"};
 constexpr std::string_view kStepLawNames[] = {"per_step", "per_second"};
 constexpr std::string_view kLinearSolverNames[] = {"cg", "cholesky"};
+constexpr std::string_view kContactRuleNames[] = {"cs184", "bullet_deformable"};
 constexpr std::string_view kDeformableModeNames[] = {"explicit", "implicit"};
 
 std::size_t choice_index(const json& value, std::span<const std::string_view> choices) {
@@ -116,6 +117,13 @@ int resolve_steps(const PreparedRun& run, const std::string& steps_name) {
   return dt_steps;
 }
 
+// `spec`, which acts only when `option` is `value`.
+OptionSpec only_with(OptionSpec spec, std::string option, std::string value) {
+  spec.applies_with_option = std::move(option);
+  spec.applies_with_value = std::move(value);
+  return spec;
+}
+
 std::vector<OptionSpec> mycloth_options() {
   using mycloth::options_from;
   std::vector<OptionSpec> o;
@@ -152,30 +160,52 @@ std::vector<OptionSpec> mycloth_options() {
                       "(CS184: 1); more go on until the cap has nothing left to shorten, "
                       "for large steps",
                       [](const SceneDef& s) { return options_from(s).constraint_passes; }));
-  o.push_back(integer("newton_iterations", 1, 100,
-                      "implicit_euler: Newton iterations per step, at most",
-                      [](const SceneDef& s) { return options_from(s).newton_iterations; }));
-  o.push_back(number("newton_tolerance", "", 0.0, true, 1.0,
-                     "implicit_euler: Newton stops when the residual is this small, relative "
-                     "to the weight of the cloth over one step",
-                     [](const SceneDef& s) { return options_from(s).newton_tolerance; }));
-  o.push_back(choice(
-      "linear_solver", kLinearSolverNames, "implicit_euler: conjugate gradient or sparse Cholesky",
-      [](const SceneDef& s) {
-        return options_from(s).linear_solver == mycloth::LinearSolver::cholesky ? "cholesky" : "cg";
-      }));
-  o.push_back(boolean("contact_in_solve",
-                      "implicit_euler: sphere and plane contacts held inside the solve "
-                      "(Baraff-Witkin's filter), not only by the colliders after it",
-                      [](const SceneDef& s) { return options_from(s).contact_in_solve; }));
-  o.push_back(integer("cg_iterations", 1, 1e6,
-                      "implicit_euler: conjugate gradient iterations per solve, at most",
-                      [](const SceneDef& s) { return options_from(s).cg_iterations; }));
-  o.push_back(number("cg_tolerance", "", 0.0, true, 1.0,
-                     "implicit_euler: relative residual of each linear solve",
-                     [](const SceneDef& s) { return options_from(s).cg_tolerance; }));
-  o.push_back(integer("xpbd_iterations", 1, 1000, "xpbd: constraint passes per step",
-                      [](const SceneDef& s) { return options_from(s).xpbd_iterations; }));
+  o.push_back(only_with(
+      integer("newton_iterations", 1, 100, "implicit_euler: Newton iterations per step, at most",
+              [](const SceneDef& s) { return options_from(s).newton_iterations; }),
+      "integrator", "implicit_euler"));
+  o.push_back(
+      only_with(number("newton_tolerance", "", 0.0, true, 1.0,
+                       "implicit_euler: Newton stops when the residual is this small, relative "
+                       "to the weight of the cloth over one step",
+                       [](const SceneDef& s) { return options_from(s).newton_tolerance; }),
+                "integrator", "implicit_euler"));
+  o.push_back(only_with(choice("linear_solver", kLinearSolverNames,
+                               "implicit_euler: conjugate gradient or sparse Cholesky",
+                               [](const SceneDef& s) {
+                                 return options_from(s).linear_solver ==
+                                                mycloth::LinearSolver::cholesky
+                                            ? "cholesky"
+                                            : "cg";
+                               }),
+                        "integrator", "implicit_euler"));
+  o.push_back(only_with(boolean("contact_in_solve",
+                                "implicit_euler: sphere and plane contacts held inside the solve "
+                                "(Baraff-Witkin's filter), not only by the colliders after it",
+                                [](const SceneDef& s) { return options_from(s).contact_in_solve; }),
+                        "integrator", "implicit_euler"));
+  o.push_back(only_with(integer("cg_iterations", 1, 1e6,
+                                "implicit_euler: conjugate gradient iterations per solve, at most",
+                                [](const SceneDef& s) { return options_from(s).cg_iterations; }),
+                        "integrator", "implicit_euler"));
+  o.push_back(only_with(number("cg_tolerance", "", 0.0, true, 1.0,
+                               "implicit_euler: relative residual of each linear solve",
+                               [](const SceneDef& s) { return options_from(s).cg_tolerance; }),
+                        "integrator", "implicit_euler"));
+  o.push_back(only_with(choice("contact_rule", kContactRuleNames,
+                               "cs184: the write-up's projection to the surface; "
+                               "bullet_deformable: Bullet's deformable node contacts on "
+                               "velocities (for --matched)",
+                               [](const SceneDef&) { return "cs184"; }),
+                        "integrator", "symplectic_euler"));
+  o.push_back(only_with(number("contact_sdf_voxel", "m", 0.0, false, 1.0,
+                               "bullet_deformable: spheres as Bullet's sparse signed distance "
+                               "field of this voxel gives them (0: the exact sphere)",
+                               [](const SceneDef& s) { return s.bullet.sdf_voxel; }),
+                        "contact_rule", "bullet_deformable"));
+  o.push_back(only_with(integer("xpbd_iterations", 1, 1000, "xpbd: constraint passes per step",
+                                [](const SceneDef& s) { return options_from(s).xpbd_iterations; }),
+                        "integrator", "xpbd"));
   return o;
 }
 
@@ -199,6 +229,10 @@ std::unique_ptr<Solver> make_mycloth(const PreparedRun& run) {
                         ? mycloth::LinearSolver::cholesky
                         : mycloth::LinearSolver::conjugate_gradient;
   o.contact_in_solve = v.at("contact_in_solve").get<bool>();
+  o.contact_rule = choice_index(v.at("contact_rule"), kContactRuleNames) == 1
+                       ? mycloth::ContactRule::bullet_deformable
+                       : mycloth::ContactRule::cs184;
+  o.contact_sdf_voxel = v.at("contact_sdf_voxel").get<double>();
   o.cg_iterations = v.at("cg_iterations").get<int>();
   o.cg_tolerance = v.at("cg_tolerance").get<double>();
   o.xpbd_iterations = v.at("xpbd_iterations").get<int>();
@@ -461,6 +495,19 @@ PreparedRun prepare_run(const RunSpec& spec, const SceneDef& scene) {
   run.scene = scene_with_overrides(scene, spec, run.spec.label);
   for (const OptionSpec& o : run.entry->options) {
     if (!run.options.contains(o.name)) run.options[o.name] = o.default_of(run.scene);
+  }
+  // An option given where it does nothing (newton_iterations with verlet) would be
+  // silently ignored: say so instead.
+  for (const OptionSpec& o : run.entry->options) {
+    if (o.applies_with_option.empty() ||
+        std::find(run.given.begin(), run.given.end(), o.name) == run.given.end()) {
+      continue;
+    }
+    const json& other = run.options.at(o.applies_with_option);
+    if (other.is_string() && other.get<std::string>() == o.applies_with_value) continue;
+    throw BadInput(where + ": option \"" + o.name + "\" acts only with " + o.applies_with_option +
+                   "=" + o.applies_with_value + "; this run's " + o.applies_with_option + " is " +
+                   (other.is_string() ? other.get<std::string>() : other.dump()));
   }
   if (!run.entry->steps_option.empty()) {
     const int steps = resolve_steps(run, run.entry->steps_option);

@@ -29,6 +29,10 @@ struct OptionSpec {
   bool min_open = false;                                      // min itself not allowed
   std::vector<std::string_view> choices;                      // choice options
   std::function<nlohmann::json(const SceneDef&)> default_of;  // from the scene
+  // The option has an effect only when another option has this value ({"integrator",
+  // "implicit_euler"}); giving it otherwise is bad input. Empty: always.
+  std::string applies_with_option;
+  std::string applies_with_value;
 };
 
 // Every option of one solver, resolved: the given value or the scene's default.

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "compare/figures.h"
+#include "compare/matched.h"
 #include "compare/parallel.h"
 #include "compare/progress.h"
 #include "compare/refinement.h"
@@ -128,6 +129,8 @@ const char* measure_name(ErrorMeasure measure) {
       return "chamfer_last";
     case ErrorMeasure::centre_height:
       return "centre_height";
+    case ErrorMeasure::drape_last:
+      return "drape_last";
     case ErrorMeasure::rms_fall:
       return "rms_fall";
     case ErrorMeasure::rms_impact:
@@ -150,6 +153,8 @@ const char* measure_description(ErrorMeasure measure) {
       return "Chamfer distance at the last frame";
     case ErrorMeasure::centre_height:
       return "time-averaged centre-of-mass height difference";
+    case ErrorMeasure::drape_last:
+      return "drape coefficient difference at the last frame";
     case ErrorMeasure::rms_fall:
       return "RMS vertex distance at the end of the fall";
     case ErrorMeasure::rms_impact:
@@ -163,7 +168,16 @@ const char* measure_description(ErrorMeasure measure) {
 }
 
 bool fold_insensitive(ErrorMeasure measure) {
-  return measure == ErrorMeasure::chamfer_last || measure == ErrorMeasure::centre_height;
+  return measure == ErrorMeasure::chamfer_last || measure == ErrorMeasure::centre_height ||
+         measure == ErrorMeasure::drape_last;
+}
+
+const char* measure_unit(ErrorMeasure measure) {
+  return measure == ErrorMeasure::drape_last ? "%" : "mm";
+}
+
+double measure_scale(ErrorMeasure measure) {
+  return measure == ErrorMeasure::drape_last ? 100.0 : 1e3;
 }
 
 ErrorMeasure parse_measure(const std::string& name, const std::string& origin) {
@@ -196,7 +210,9 @@ SweepSettings settings_from_section(const SweepScene& scene) {
   const std::string& origin = scene.section_origin;
   if (!scene.section.is_object()) throw BadInput(origin + ": expected an object");
   static const std::vector<std::string_view> kKeys = {"runs",    "steps",    "reference_factor",
-                                                      "repeats", "error_mm", "measure"};
+                                                      "repeats", "error_mm", "error_percent",
+                                                      "measure", "matched"};
+  std::string error_key;  // the threshold's key, checked against the measure's unit below
   for (const auto& [key, value] : scene.section.items()) {
     const std::string where = origin + "/" + key;
     if (std::find(kKeys.begin(), kKeys.end(), key) == kKeys.end()) {
@@ -219,16 +235,31 @@ SweepSettings settings_from_section(const SweepScene& scene) {
                        ", 1000], got " + value.dump());
       }
       (key == "repeats" ? settings.repeats : settings.reference_factor) = value.get<int>();
-    } else if (key == "error_mm") {
+    } else if (key == "error_mm" || key == "error_percent") {
       if (!value.is_number() || !(value.get<double>() > 0)) {
-        throw BadInput(where + ": expected a number > 0 (mm), got " + value.dump());
+        throw BadInput(where + ": expected a number > 0 (" +
+                       (key == "error_mm" ? "mm" : "percentage points") + "), got " + value.dump());
       }
-      settings.error = value.get<double>() * 1e-3;
+      if (!error_key.empty()) {
+        throw BadInput(where + ": give one of error_mm and error_percent, not both");
+      }
+      error_key = key;
+      settings.error = value.get<double>();
+    } else if (key == "matched") {
+      if (!value.is_boolean())
+        throw BadInput(where + ": expected true or false, got " + value.dump());
+      settings.matched = value.get<bool>();
     } else if (key == "measure") {
       if (!value.is_string()) throw BadInput(where + ": expected a string, got " + value.dump());
       settings.measure = parse_measure(value.get<std::string>(), where);
       settings.measure_given = true;
     }
+  }
+  const bool percent = std::string(measure_unit(settings.measure)) == "%";
+  if (!error_key.empty() && (error_key == "error_percent") != percent) {
+    throw BadInput(origin + "/" + error_key + ": the measure " + measure_name(settings.measure) +
+                   " is in " +
+                   (percent ? "percentage points: give error_percent" : "mm: give error_mm"));
   }
   return settings;
 }
@@ -242,6 +273,42 @@ int SweepGrid::find(int family, int steps) const {
   return -1;
 }
 
+namespace {
+
+// --matched: after each bullet-deformable family, mycloth with its model over its ladder.
+void add_matched_families(std::vector<RunSpec>& specs, const SweepSettings& settings) {
+  std::vector<RunSpec> out;
+  int count = 0;
+  for (const RunSpec& given : specs) {
+    out.push_back(given);
+    if (given.solver != "bullet-deformable") continue;
+    RunSpec matched = matched_specs(0).front();
+    matched.origin = "--matched";
+    matched.label = count++ == 0 ? "mycloth-matched" : "mycloth-matched-" + std::to_string(count);
+    nlohmann::json ladder = nlohmann::json::array();
+    for (int steps : settings.steps.empty() ? default_ladder(given.solver) : settings.steps) {
+      ladder.push_back(steps);
+    }
+    for (const auto& [key, value] : given.options) {
+      if (key == "substeps_per_frame") {
+        ladder = value;
+      } else if (key == "sdf_voxel") {
+        matched.options.emplace_back("contact_sdf_voxel", value);
+      } else {
+        throw BadInput("--matched: " + to_text(given) + ": option \"" + key +
+                       "\" has no counterpart in the matched model; set it in the scene's "
+                       "bullet section instead");
+      }
+    }
+    matched.options.emplace_back("steps_per_frame", ladder);
+    out.push_back(std::move(matched));
+  }
+  if (count == 0) throw BadInput("--matched: expected a bullet-deformable family to match");
+  specs = std::move(out);
+}
+
+}  // namespace
+
 SweepGrid make_grid(const SceneDef& scene, const SweepSettings& settings) {
   if (settings.reference_factor < 2) throw BadInput("--reference-factor: expected at least 2");
   if (settings.repeats < 1) throw BadInput("--repeats: expected at least 1");
@@ -251,6 +318,7 @@ SweepGrid make_grid(const SceneDef& scene, const SweepSettings& settings) {
       specs.push_back(parse_run_spec(text, "default sweep"));
     }
   }
+  if (settings.matched) add_matched_families(specs, settings);
   SweepGrid grid;
   std::set<std::string> names;
   for (const RunSpec& given : specs) {
@@ -357,6 +425,8 @@ double& ErrorFigures::at(ErrorMeasure measure) {
       return chamfer_last;
     case ErrorMeasure::centre_height:
       return centre_height;
+    case ErrorMeasure::drape_last:
+      return drape_last;
     case ErrorMeasure::rms_fall:
       return rms_fall;
     case ErrorMeasure::rms_impact:
@@ -409,8 +479,11 @@ ErrorFigures ErrorAccumulator::finish() const {
     return std::all_of(x.begin(), x.end(), [](const Vec3& p) { return p.allFinite(); });
   };
   const std::span<const Vec3> ref = (*reference_)[n];
-  out.chamfer_last =
-      finite(ref) && finite(last_) ? surface_distance(model_, ref, last_).chamfer : kNaN;
+  const bool comparable = finite(ref) && finite(last_);
+  out.chamfer_last = comparable ? surface_distance(model_, ref, last_).chamfer : kNaN;
+  out.drape_last = comparable ? std::abs(drape_figures(model_, last_).coefficient -
+                                         drape_figures(model_, ref).coefficient)
+                              : kNaN;
   return out;
 }
 
@@ -473,7 +546,10 @@ std::string step_text(const SweepResult& result, int steps) {
   return format("dt 1/%g s (%d steps per frame)", result.frames_per_second * steps, steps);
 }
 
-std::string mm(double metres) { return format("%.3g mm", metres * 1e3); }
+// A value of `measure` with its unit: "3.2 mm", "0.41 %".
+std::string with_unit(ErrorMeasure measure, double value) {
+  return format("%.3g %s", value * measure_scale(measure), measure_unit(measure));
+}
 
 std::string order_text(double order) {
   return std::isfinite(order) ? format("%.2f", order) : std::string("none");
@@ -602,8 +678,8 @@ std::string left_out_reason(const SweepResult& result, const std::vector<FamilyO
     return format(
         "its reference did not converge on the %s (halving its step moves it %s, more "
         "than %g x the family's smallest error %s)",
-        measure_name(measure), mm(c).c_str(), kConvergedFraction,
-        mm(ref->smallest.value(measure)).c_str());
+        measure_name(measure), with_unit(measure, c).c_str(), kConvergedFraction,
+        with_unit(measure, ref->smallest.value(measure)).c_str());
   }
   for (const FamilyOrders& fo : orders) {
     if (fo.family != family) continue;
@@ -616,6 +692,23 @@ std::string left_out_reason(const SweepResult& result, const std::vector<FamilyO
   }
   return "it has no observed order";
 }
+
+namespace {
+// The verdict's note of each same-model pair: equal error by construction, so their cost
+// ratio holds whatever converged.
+std::string same_model_brief(const SweepResult& result) {
+  std::string text;
+  for (const SameModel& same : result.same) {
+    const auto [low, high] = std::minmax_element(same.ratio.begin(), same.ratio.end());
+    text += format(
+        "; at every step of its ladder %s costs %.3gx to %.3gx %s, which follows "
+        "its discrete motion (same error; \"same model\" above)",
+        result.families[same.bullet].name.c_str(), *low, *high,
+        result.families[same.mycloth].name.c_str());
+  }
+  return text;
+}
+}  // namespace
 
 SweepVerdict sweep_verdict(const SweepResult& result) {
   SweepVerdict verdict;
@@ -634,21 +727,48 @@ SweepVerdict sweep_verdict(const SweepResult& result) {
   };
   const bool any_mycloth = std::any_of(result.families.begin(), result.families.end(),
                                        [](const SweepFamily& f) { return !f.bullet; });
+  const auto has_bullet = [&](const std::vector<int>& families) {
+    return std::any_of(families.begin(), families.end(),
+                       [&](int f) { return result.families[f].bullet; });
+  };
+  const bool any_bullet = std::any_of(result.families.begin(), result.families.end(),
+                                      [](const SweepFamily& f) { return f.bullet; });
   ErrorMeasure measure = result.settings.measure;
   std::vector<int> used = qualifying(measure);
   std::string switched;
+  // The verdict compares mycloth with Bullet, so without --measure it prefers a measure
+  // that qualifies both; failing that, one that qualifies mycloth at all. A threshold
+  // given in one unit keeps the measures of that unit.
+  const auto switch_to = [&](ErrorMeasure m, std::vector<int> families, const char* why) {
+    switched = format(
+        "measure chosen automatically: the %s %s, the fold-insensitive %s does "
+        "(--measure keeps one)",
+        measure_name(measure), why, measure_name(m));
+    measure = m;
+    used = std::move(families);
+    verdict.measure_automatic = true;
+  };
+  const auto allowed = [&](ErrorMeasure m) {
+    return m != measure && (!result.settings.error ||
+                            std::string(measure_unit(m)) == measure_unit(result.settings.measure));
+  };
+  if (!result.settings.measure_given && any_mycloth && any_bullet &&
+      !(has_mycloth(used) && has_bullet(used))) {
+    for (ErrorMeasure m : kFallbackMeasures) {
+      if (!allowed(m)) continue;
+      std::vector<int> other = qualifying(m);
+      if (has_mycloth(other) && has_bullet(other)) {
+        switch_to(m, std::move(other), "qualifies no mycloth and Bullet family together");
+        break;
+      }
+    }
+  }
   if (!result.settings.measure_given && any_mycloth && !has_mycloth(used)) {
-    for (ErrorMeasure m : {ErrorMeasure::centre_height, ErrorMeasure::chamfer_last}) {
-      if (m == measure) continue;
+    for (ErrorMeasure m : kFallbackMeasures) {
+      if (!allowed(m)) continue;
       std::vector<int> other = qualifying(m);
       if (!has_mycloth(other)) continue;
-      switched = format(
-          "measure chosen automatically: the %s converges for no mycloth family, "
-          "the fold-insensitive %s does (--measure keeps one)",
-          measure_name(measure), measure_name(m));
-      measure = m;
-      used = std::move(other);
-      verdict.measure_automatic = true;
+      switch_to(m, std::move(other), "converges for no mycloth family");
       break;
     }
   }
@@ -695,7 +815,7 @@ SweepVerdict sweep_verdict(const SweepResult& result) {
     if (!(best <= e)) best = e;
   }
   if (result.settings.error) {
-    verdict.threshold = *result.settings.error;
+    verdict.threshold = *result.settings.error / measure_scale(measure);
     verdict.threshold_given = true;
   } else {
     // The smallest round threshold that both mycloth and Bullet reach, else the one that
@@ -712,7 +832,7 @@ SweepVerdict sweep_verdict(const SweepResult& result) {
                        "no family qualifies for a verdict on %s (its reference and its %s "
                        "must converge), so no configuration is named",
                        result.scene_name.c_str(), measure_name(measure)) +
-                   left_text;
+                   left_text + same_model_brief(result);
     return verdict;
   }
   if (!std::isfinite(threshold)) {
@@ -732,13 +852,14 @@ SweepVerdict sweep_verdict(const SweepResult& result) {
   };
   verdict.fastest = fastest_of(-1);
   std::string text = format("for %s <= %s on %s ", measure_description(measure),
-                            mm(threshold).c_str(), result.scene_name.c_str());
+                            with_unit(measure, threshold).c_str(), result.scene_name.c_str());
   if (verdict.fastest < 0) {
     verdict.text =
         text + "no configuration qualifies (smallest error: " +
-        mm(std::isfinite(best_mine)
-               ? std::min(best_mine, std::isfinite(best_bullet) ? best_bullet : best_mine)
-               : best_bullet) +
+        with_unit(measure,
+                  std::isfinite(best_mine)
+                      ? std::min(best_mine, std::isfinite(best_bullet) ? best_bullet : best_mine)
+                      : best_bullet) +
         ")" + left_text;
     return verdict;
   }
@@ -760,10 +881,56 @@ SweepVerdict sweep_verdict(const SweepResult& result) {
   } else {
     const double best_other = fast_bullet ? best_mine : best_bullet;
     text += format("; no qualifying %s run reaches that error", other);
-    if (std::isfinite(best_other)) text += " (its smallest: " + mm(best_other) + ")";
+    if (std::isfinite(best_other))
+      text += " (its smallest: " + with_unit(measure, best_other) + ")";
   }
-  verdict.text = text + left_text;
+  verdict.text = text + left_text + same_model_brief(result);
   return verdict;
+}
+
+std::vector<SameModel> same_models(const SweepResult& result) {
+  std::vector<SameModel> out;
+  for (const SweepDiscrepancy& d : result.discrepancies) {
+    const bool a_bullet = result.families[d.a].bullet, b_bullet = result.families[d.b].bullet;
+    if (a_bullet == b_bullet) continue;
+    SameModel same;
+    same.mycloth = a_bullet ? d.b : d.a;
+    same.bullet = a_bullet ? d.a : d.b;
+    same.discrepancy = d.figures.rms_mean;
+    const SweepReference* mine = reference_of(result, same.mycloth);
+    const SweepReference* theirs = reference_of(result, same.bullet);
+    if (!mine || !theirs) continue;
+    const double smaller = std::min(mine->smallest.rms_mean, theirs->smallest.rms_mean);
+    same.fraction = same.discrepancy / smaller;
+    if (!(same.fraction <= kSameModelFraction)) continue;
+    for (const SweepPoint& p : result.points) {
+      if (p.family != same.mycloth || p.failed) continue;
+      for (const SweepPoint& q : result.points) {
+        if (q.family != same.bullet || q.failed || q.steps != p.steps) continue;
+        same.steps.push_back(p.steps);
+        same.ratio.push_back(q.cost / p.cost);
+        same.error_gap.push_back(std::abs(q.errors.rms_mean - p.errors.rms_mean));
+      }
+    }
+    if (!same.steps.empty()) out.push_back(std::move(same));
+  }
+  return out;
+}
+
+std::string same_model_text(const SweepResult& result, const SameModel& same) {
+  const auto lowest = std::min_element(same.ratio.begin(), same.ratio.end()) - same.ratio.begin();
+  const auto highest = std::max_element(same.ratio.begin(), same.ratio.end()) - same.ratio.begin();
+  const double worst_gap = *std::max_element(same.error_gap.begin(), same.error_gap.end());
+  return format(
+      "%s follows %s's discrete motion (their references %s apart, time-averaged RMS: %.2g "
+      "of the smaller ladder error, at most %g): at the same step, so at the same error on "
+      "every measure (their rms_mean errors differ by at most %s), %s costs %.3gx (%d steps "
+      "per frame) to %.3gx (%d) what %s costs",
+      result.families[same.mycloth].name.c_str(), result.families[same.bullet].name.c_str(),
+      with_unit(ErrorMeasure::rms_mean, same.discrepancy).c_str(), same.fraction,
+      kSameModelFraction, with_unit(ErrorMeasure::rms_mean, worst_gap).c_str(),
+      result.families[same.bullet].name.c_str(), same.ratio[lowest], same.steps[lowest],
+      same.ratio[highest], same.steps[highest], result.families[same.mycloth].name.c_str());
 }
 
 bool SweepReference::converged(ErrorMeasure measure) const {
@@ -881,6 +1048,7 @@ SweepResult assemble_sweep(const SweepScene& scene, const SweepGrid& grid,
     }
   }
   result.orders = family_orders(result);
+  result.same = same_models(result);
   result.verdict = sweep_verdict(result);
   // The front on the verdict's measure (the default, or the one it chose).
   std::vector<double> cost, error;
@@ -1175,9 +1343,20 @@ nlohmann::json figures_json(const ErrorFigures& f) {
   return out;
 }
 
-std::string shown_mm(double metres) {
-  return std::isfinite(metres) ? format("%.4g", metres * 1e3) : "-";
+// A value of `measure` in its unit, without the unit (tables).
+std::string shown(ErrorMeasure measure, double value) {
+  return std::isfinite(value) ? format("%.4g", value * measure_scale(measure)) : "-";
 }
+
+// A table heading: "rms_mean (mm)", "drape_last (%)".
+std::string heading(ErrorMeasure measure, const char* suffix = "") {
+  return std::string(measure_name(measure)) + suffix + " (" + measure_unit(measure) + ")";
+}
+
+// The discrepancy columns of the printed table (the HTML page shows every measure).
+constexpr ErrorMeasure kDiscrepancyColumns[] = {
+    ErrorMeasure::rms_mean, ErrorMeasure::rms_last, ErrorMeasure::chamfer_last,
+    ErrorMeasure::centre_height, ErrorMeasure::drape_last};
 
 std::string shown_order(double order) { return std::isfinite(order) ? format("%.2f", order) : "-"; }
 
@@ -1192,9 +1371,11 @@ std::string order_rule_text() {
       "(2) the measure converges along its ladder: the observed order p (%s) is within %g of "
       "the integrator's expected order, or, over at least %d rungs, p >= %g and the error falls "
       "at every rung (positive and consistent). Families that fail either are left out, and "
-      "the verdict line says which and why. Without --measure, when the default measure "
-      "qualifies no mycloth family, the verdict takes the first fold-insensitive measure "
-      "(centre_height, then chamfer_last) that qualifies one, and says so.",
+      "the verdict line says which and why. Without --measure, when the default measure does "
+      "not qualify both a mycloth and a Bullet family, the verdict takes the first "
+      "fold-insensitive measure (centre_height, drape_last, chamfer_last) that does, or, when "
+      "the default qualifies no mycloth family, the first that qualifies one; it says so. A "
+      "threshold given with --error keeps the measures of its unit.",
       kConvergedFraction, kOrderMethod, kOrderTolerance, kConsistentRungs, kPositiveOrder);
 }
 
@@ -1216,7 +1397,7 @@ WorkPrecisionPlot plot_of(const SweepResult& result) {
   plot.title = "Work-precision on " + result.scene_name + ": " + measure_description(measure) +
                " to the own converged run";
   plot.x_label = "cost: wall seconds per simulated second (one thread)";
-  plot.y_label = "error (mm)";
+  plot.y_label = std::string("error (") + measure_unit(measure) + ")";
   for (std::size_t f = 0; f < result.families.size(); ++f) {
     WorkPrecisionCurve curve;
     curve.name = result.families[f].name;
@@ -1225,7 +1406,7 @@ WorkPrecisionPlot plot_of(const SweepResult& result) {
       if (p.family != static_cast<int>(f)) continue;
       curve.points.push_back(
           {p.cost, p.errors.value(measure), p.failed, p.pareto,
-           p.label + format(": %.3g s/s, ", p.cost) + shown_mm(p.errors.value(measure)) + " mm"});
+           p.label + format(": %.3g s/s, ", p.cost) + with_unit(measure, p.errors.value(measure))});
     }
     plot.curves.push_back(std::move(curve));
   }
@@ -1344,6 +1525,22 @@ nlohmann::json sweep_json(const SweepResult& result) {
   }
   nlohmann::json used = nlohmann::json::array();
   for (int f : result.verdict.families_used) used.push_back(result.families[f].name);
+  nlohmann::json same = nlohmann::json::array();
+  for (const SameModel& s : result.same) {
+    nlohmann::json ratios = nlohmann::json::array();
+    for (std::size_t i = 0; i < s.steps.size(); ++i) {
+      ratios.push_back({{"steps_per_frame", s.steps[i]},
+                        {"bullet_cost_over_mycloth_cost", json_number(s.ratio[i])},
+                        {"rms_mean_difference", json_number(s.error_gap[i])}});
+    }
+    same.push_back({{"mycloth", result.families[s.mycloth].name},
+                    {"bullet", result.families[s.bullet].name},
+                    {"reference_discrepancy_rms_mean", json_number(s.discrepancy)},
+                    {"fraction_of_smaller_error", json_number(s.fraction)},
+                    {"rule_fraction", kSameModelFraction},
+                    {"rungs", ratios},
+                    {"text", same_model_text(result, s)}});
+  }
   return {
       {"scene", result.scene_name},
       {"collected", result.collected},
@@ -1364,11 +1561,15 @@ nlohmann::json sweep_json(const SweepResult& result) {
       {"references", references},
       {"observed_orders", orders},
       {"discrepancies", discrepancies},
+      {"same_model", same},
       {"verdict",
        {{"text", result.verdict.text},
         {"measure", measure_name(result.verdict.measure)},
         {"measure_automatic", result.verdict.measure_automatic},
         {"threshold", json_number(result.verdict.threshold)},
+        {"threshold_shown",
+         json_number(result.verdict.threshold * measure_scale(result.verdict.measure))},
+        {"unit_shown", measure_unit(result.verdict.measure)},
         {"threshold_given", result.verdict.threshold_given},
         {"families_used", used},
         {"left_out", result.verdict.left_out},
@@ -1389,12 +1590,13 @@ std::string sweep_table(const SweepResult& result) {
   text += format(" %6s %9s\n", "order", "s/sim s");
   for (const SweepPoint& p : result.points) {
     text += format("%-36s %5d", p.label.c_str(), p.steps);
-    for (ErrorMeasure m : kAllMeasures) text += format(" %9s", shown_mm(p.errors.value(m)).c_str());
+    for (ErrorMeasure m : kAllMeasures) text += format(" %9s", shown(m, p.errors.value(m)).c_str());
     text += format(" %6s %9.4g %s%s\n", shown_order(p.order.value(vm)).c_str(), p.cost,
                    p.pareto ? "front" : "", p.failed ? ("FAILED: " + p.failure).c_str() : "");
   }
   text += std::string(
-              "errors in mm against each family's own reference; order: from the "
+              "errors in mm (drape_last in percentage points) against each family's own "
+              "reference; order: from the "
               "previous rung, on the ") +
           measure_name(vm) + "\n";
   text += std::string("observed order per family (") + kOrderMethod +
@@ -1410,23 +1612,29 @@ std::string sweep_table(const SweepResult& result) {
     }
     text += "\n";
   }
-  text += "references (change in mm when the step is doubled) and the phases of their runs:\n";
+  text += "references (change when the step is doubled) and the phases of their runs:\n";
   for (const SweepReference& r : result.references) {
     text += format("  %-34s %5d", r.label.c_str(), r.steps);
-    for (ErrorMeasure m : kAllMeasures) text += format(" %9s", shown_mm(r.change.value(m)).c_str());
+    for (ErrorMeasure m : kAllMeasures) text += format(" %9s", shown(m, r.change.value(m)).c_str());
     text += format(" %s\n", r.failed          ? ("FAILED: " + r.failure).c_str()
                             : r.converged(vm) ? "converged"
                                               : "NOT converged");
     if (!r.failed) text += "    phases: " + phase_text(r.phases, result.frames_per_second) + "\n";
   }
-  text += "model discrepancy between references (mm; a floor under any cross-solver gap):\n";
+  text += "model discrepancy between references (a floor under any cross-solver gap):\n";
+  text += format("  %-30s %-30s", "a", "b");
+  for (ErrorMeasure m : kDiscrepancyColumns) text += format(" %10s", heading(m).c_str());
+  text += "\n";
   for (const SweepDiscrepancy& d : result.discrepancies) {
-    text += format("  %-30s %-30s %10s %10s %10s %10s\n", result.families[d.a].name.c_str(),
-                   result.families[d.b].name.c_str(), shown_mm(d.figures.rms_mean).c_str(),
-                   shown_mm(d.figures.rms_last).c_str(), shown_mm(d.figures.chamfer_last).c_str(),
-                   shown_mm(d.figures.centre_height).c_str());
+    text += format("  %-30s %-30s", result.families[d.a].name.c_str(),
+                   result.families[d.b].name.c_str());
+    for (ErrorMeasure m : kDiscrepancyColumns)
+      text += format(" %10s", shown(m, d.figures.value(m)).c_str());
+    text += "\n";
   }
   for (const std::string& note : result.verdict.notes) text += "note: " + note + "\n";
+  for (const SameModel& same : result.same)
+    text += "same model: " + same_model_text(result, same) + "\n";
   text += result.verdict.text + "\n";
   return text;
 }
@@ -1444,6 +1652,8 @@ std::string sweep_html(const SweepResult& result) {
   html += "<p><b>" + html_escape(result.verdict.text) + "</b></p>\n";
   for (const std::string& note : result.verdict.notes)
     html += "<p>Note: " + html_escape(note) + "</p>\n";
+  for (const SameModel& same : result.same)
+    html += "<p><b>Same model:</b> " + html_escape(same_model_text(result, same)) + "</p>\n";
   html += "<p>Verdict rule: " + html_escape(order_rule_text()) + "</p>\n";
   html +=
       "<p>Error: distance of each run to its own family's converged reference (the same run "
@@ -1452,7 +1662,9 @@ std::string sweep_html(const SweepResult& result) {
       "x its finest ladder step count per frame). Measures: rms_mean (RMS vertex distance "
       "averaged over frames), rms_last (at the last frame), chamfer_last (Chamfer distance at "
       "the last frame, fold-insensitive), centre_height (|centre-of-mass height difference| "
-      "averaged over frames, fold-insensitive), rms_fall, rms_impact, rms_settling, rms_rest "
+      "averaged over frames, fold-insensitive), drape_last (|drape coefficient difference| at "
+      "the last frame, in percentage points, fold-insensitive), rms_fall, rms_impact, "
+      "rms_settling, rms_rest "
       "(RMS vertex distance at the last frame of each phase of the reference run, from its "
       "kinetic energy and contact; - where the phase does not exist). The plot and the front "
       "use the verdict's measure, " +
@@ -1465,14 +1677,14 @@ std::string sweep_html(const SweepResult& result) {
       "</p>\n";
   html += work_precision_svg(plot_of(result));
   html += "<h2>Configurations</h2>\n<table><tr><th>configuration</th><th>steps/frame</th>";
-  for (ErrorMeasure m : kAllMeasures) html += std::string("<th>") + measure_name(m) + " (mm)</th>";
+  for (ErrorMeasure m : kAllMeasures) html += "<th>" + heading(m) + "</th>";
   html += std::string("<th>order (") + measure_name(vm) +
           ", from the previous rung)</th><th>s per sim s</th><th>ns/vertex/step</th>"
           "<th>status</th></tr>\n";
   for (const SweepPoint& p : result.points) {
     html += std::string("<tr") + (p.pareto ? " class=\"front\"" : "") + "><td class=\"l\">" +
             html_escape(p.label) + "</td><td>" + std::to_string(p.steps) + "</td>";
-    for (ErrorMeasure m : kAllMeasures) html += "<td>" + shown_mm(p.errors.value(m)) + "</td>";
+    for (ErrorMeasure m : kAllMeasures) html += "<td>" + shown(m, p.errors.value(m)) + "</td>";
     html += "<td>" + shown_order(p.order.value(vm)) + "</td><td>" + format("%.4g", p.cost) +
             "</td><td>" + format("%.4g", p.ns_per_vertex_step) + "</td><td class=\"l" +
             (p.failed ? " failed" : "") + "\">" +
@@ -1509,13 +1721,12 @@ std::string sweep_html(const SweepResult& result) {
       " x the family's smallest error shown. Phases: of the reference run, from its kinetic "
       "energy and contact.</p>\n<table><tr><th>reference</th><th>steps/frame</th><th>check "
       "steps</th>";
-  for (ErrorMeasure m : kAllMeasures)
-    html += std::string("<th>") + measure_name(m) + " change (mm)</th>";
+  for (ErrorMeasure m : kAllMeasures) html += "<th>" + heading(m, " change") + "</th>";
   html += std::string("<th>converged (") + measure_name(vm) + ")</th><th>phases</th></tr>\n";
   for (const SweepReference& r : result.references) {
     html += "<tr><td class=\"l\">" + html_escape(r.label) + "</td><td>" + std::to_string(r.steps) +
             "</td><td>" + std::to_string(r.check_steps) + "</td>";
-    for (ErrorMeasure m : kAllMeasures) html += "<td>" + shown_mm(r.change.value(m)) + "</td>";
+    for (ErrorMeasure m : kAllMeasures) html += "<td>" + shown(m, r.change.value(m)) + "</td>";
     html += std::string("<td class=\"l\">") +
             (r.failed          ? "failed: " + html_escape(r.failure)
              : r.converged(vm) ? "yes"
@@ -1528,12 +1739,12 @@ std::string sweep_html(const SweepResult& result) {
       "</table>\n<h2>Model discrepancy</h2>\n<p>Distance between the families' converged "
       "references: the model difference, a floor under the cross-solver difference at any "
       "step.</p>\n<table><tr><th>a</th><th>b</th>";
-  for (ErrorMeasure m : kAllMeasures) html += std::string("<th>") + measure_name(m) + " (mm)</th>";
+  for (ErrorMeasure m : kAllMeasures) html += "<th>" + heading(m) + "</th>";
   html += "</tr>\n";
   for (const SweepDiscrepancy& d : result.discrepancies) {
     html += "<tr><td class=\"l\">" + html_escape(result.families[d.a].name) +
             "</td><td class=\"l\">" + html_escape(result.families[d.b].name) + "</td>";
-    for (ErrorMeasure m : kAllMeasures) html += "<td>" + shown_mm(d.figures.value(m)) + "</td>";
+    for (ErrorMeasure m : kAllMeasures) html += "<td>" + shown(m, d.figures.value(m)) + "</td>";
     html += "</tr>\n";
   }
   html += "</table>\n</body></html>\n";

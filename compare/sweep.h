@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "compare/matched.h"
 #include "compare/render.h"
 #include "compare/solvers.h"
 #include "core/frame_store.h"
@@ -39,8 +40,10 @@ struct SweepScene {
 SweepScene load_sweep_scene(const std::string& path);
 
 // The error figures a sweep measures and can rank configurations by. Vertex RMS over the
-// whole run and at the last frame, the fold-insensitive Chamfer distance at the last frame
-// and centre-of-mass height (time-averaged), and the RMS at the end of each phase of the
+// whole run and at the last frame, the fold-insensitive Chamfer distance at the last frame,
+// centre-of-mass height (time-averaged) and drape coefficient at the last frame (a
+// fraction, shown in percentage points; every other measure is a length in metres, shown
+// in mm), and the RMS at the end of each phase of the
 // reference run (fall, impact, settling, rest: core/shape_figures.h's run_phases on the
 // reference's kinetic energy and contact).
 enum class ErrorMeasure {
@@ -48,20 +51,30 @@ enum class ErrorMeasure {
   rms_last,
   chamfer_last,
   centre_height,
+  drape_last,
   rms_fall,
   rms_impact,
   rms_settling,
   rms_rest
 };
-inline constexpr std::size_t kMeasureCount = 8;
+inline constexpr std::size_t kMeasureCount = 9;
 inline constexpr std::array<ErrorMeasure, kMeasureCount> kAllMeasures = {
-    ErrorMeasure::rms_mean,      ErrorMeasure::rms_last, ErrorMeasure::chamfer_last,
-    ErrorMeasure::centre_height, ErrorMeasure::rms_fall, ErrorMeasure::rms_impact,
-    ErrorMeasure::rms_settling,  ErrorMeasure::rms_rest};
+    ErrorMeasure::rms_mean,      ErrorMeasure::rms_last,     ErrorMeasure::chamfer_last,
+    ErrorMeasure::centre_height, ErrorMeasure::drape_last,   ErrorMeasure::rms_fall,
+    ErrorMeasure::rms_impact,    ErrorMeasure::rms_settling, ErrorMeasure::rms_rest};
 const char* measure_name(ErrorMeasure measure);
 const char* measure_description(ErrorMeasure measure);
-// Chamfer and centre height: they do not depend on which vertex lies in which fold.
+// Chamfer, centre height and drape coefficient: they do not depend on which vertex lies
+// in which fold.
 bool fold_insensitive(ErrorMeasure measure);
+// The unit a measure is shown in ("mm", or "%" for the drape coefficient's percentage
+// points) and the factor from its stored value (m, or a fraction) to that unit.
+const char* measure_unit(ErrorMeasure measure);
+double measure_scale(ErrorMeasure measure);
+// The fold-insensitive measures in the order the verdict tries them when the default
+// measure does not qualify (sweep_verdict).
+inline constexpr std::array<ErrorMeasure, 3> kFallbackMeasures = {
+    ErrorMeasure::centre_height, ErrorMeasure::drape_last, ErrorMeasure::chamfer_last};
 ErrorMeasure parse_measure(const std::string& name, const std::string& origin);  // BadInput
 
 // What the sweep was asked for: from flags, else the scene's `sweep` section, else defaults.
@@ -69,14 +82,19 @@ struct SweepSettings {
   // One family each, SOLVER[:KEY=VALUE]...; a step option given as a list
   // (steps_per_frame=[1,2,4] or substeps_per_frame=[10,20]) is that family's ladder.
   std::vector<RunSpec> families;
-  std::vector<int> steps;       // the ladder of families that give none; empty: per-solver default
-  int reference_factor = 8;     // reference steps = factor x the finest of the ladder
-  int repeats = 3;              // timed runs per configuration (median)
-  std::optional<double> error;  // m, the verdict's threshold; none: from the data
+  std::vector<int> steps;    // the ladder of families that give none; empty: per-solver default
+  int reference_factor = 8;  // reference steps = factor x the finest of the ladder
+  int repeats = 3;           // timed runs per configuration (median)
+  // The verdict's threshold in its measure's unit (mm, or % for drape_last); none: from
+  // the data.
+  std::optional<double> error;
   ErrorMeasure measure = ErrorMeasure::rms_mean;
   // --measure or the section's `measure` given: the verdict keeps it even when it does not
   // converge; otherwise it may switch to a fold-insensitive measure (sweep_verdict).
   bool measure_given = false;
+  // --matched: beside each bullet-deformable family, mycloth running its model
+  // (compare/matched.h) over the same ladder, "mycloth-matched".
+  bool matched = false;
 };
 // The families run when none are given: every mycloth integrator, bullet-classic at two
 // iteration counts, bullet-deformable.
@@ -132,6 +150,8 @@ struct ErrorFigures {
   double chamfer_last = kUnknown;   // m, Chamfer distance at the last frame (fold-insensitive)
   double centre_height = kUnknown;  // m, mean over frames 1..N of |centre-of-mass height
                                     // difference| (fold-insensitive)
+  double drape_last = kUnknown;     // |drape coefficient difference| at the last frame
+                                    // (a fraction; fold-insensitive)
   double rms_fall = kUnknown;       // m, RMS vertex distance at the last frame of each phase
   double rms_impact = kUnknown;     //    of the reference run (set_phase_errors)
   double rms_settling = kUnknown;
@@ -233,6 +253,22 @@ struct SweepDiscrepancy {
   ErrorFigures figures;
 };
 
+// A mycloth family that follows a Bullet family's discrete motion: their references are
+// at most kSameModelFraction (compare/matched.h) of the smaller ladder error apart
+// (time-averaged RMS), so at one step the two have the same error on every measure, and
+// their costs at equal steps compare equal work whether or not either converged.
+struct SweepResult;
+struct SameModel {
+  int mycloth = -1, bullet = -1;                // families
+  double discrepancy = ErrorFigures::kUnknown;  // m, rms_mean between the references
+  double fraction = ErrorFigures::kUnknown;     // of the smaller ladder error
+  std::vector<int> steps;                       // rungs both ran
+  std::vector<double> ratio;                    // Bullet's cost / mycloth's, per rung
+  std::vector<double> error_gap;                // m, |rms_mean difference| per rung
+};
+std::vector<SameModel> same_models(const SweepResult& result);
+std::string same_model_text(const SweepResult& result, const SameModel& same);
+
 // The observed order of convergence of one measure along a family's ladder.
 // Method: the least-squares slope of ln(error) against ln(dt) (dt = 1 / (fps x steps))
 // over the rungs with a finite positive error; also the range of the rung-to-rung orders
@@ -265,7 +301,7 @@ struct FamilyOrders {
 };
 
 struct SweepVerdict {
-  double threshold = 0.0;  // m
+  double threshold = 0.0;  // in the measure's stored unit (m, or a fraction)
   bool threshold_given = false;
   ErrorMeasure measure = ErrorMeasure::rms_mean;  // the measure the verdict (and front) use
   bool measure_automatic = false;                 // switched from the default (see text)
@@ -287,6 +323,7 @@ struct SweepResult {
   std::vector<SweepReference> references;
   std::vector<FamilyOrders> orders;  // one per family (family_orders)
   std::vector<SweepDiscrepancy> discrepancies;
+  std::vector<SameModel> same;  // same_models(): pairs that follow one discrete motion
   SweepVerdict verdict;
   bool collected = false;  // from run directories (costs from one run each)
   int vertices = 0;
@@ -315,11 +352,12 @@ SweepResult assemble_sweep(const SweepScene& scene, const SweepGrid& grid,
                            const Model& model, bool collected);
 
 // The verdict (pure), built only on the families that qualify on the measure
-// (left_out_reason). The measure is settings.measure; when that was not given and no
-// mycloth family qualifies on it, the first fold-insensitive measure (centre_height, then
-// chamfer_last) on which one does, and the text says so. No qualifying family: the text
-// says so and names no configuration. The threshold, when not given, comes from the
-// qualifying families' points.
+// (left_out_reason). The measure is settings.measure; when that was not given and it does
+// not qualify both a mycloth and a Bullet family, the first of kFallbackMeasures that does
+// (else the first that qualifies a mycloth family, when the measure qualifies none), and
+// the text says so; with a threshold given, only measures of the threshold's unit. No
+// qualifying family: the text says so and names no configuration. The threshold, when not
+// given, comes from the qualifying families' points.
 SweepVerdict sweep_verdict(const SweepResult& result);
 
 // Runs the grid in process: references and checks first, then every configuration

@@ -6,6 +6,7 @@ add_library(mycloth STATIC
   xpbd.cpp
   self_collision.cpp
   collide.cpp
+  collide_bullet.cpp
   constraints.cpp
   check.cpp
   step.cpp

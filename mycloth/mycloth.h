@@ -25,6 +25,11 @@ using clothcmp::StepLaw;
 // How implicit_euler solves its linear systems.
 enum class LinearSolver { conjugate_gradient, cholesky };
 
+// How sphere and plane contacts are resolved. cs184: the seed write-up's projection to
+// the surface (collide.cpp), every integrator. bullet_deformable: Bullet 3.24's deformable
+// node contacts on velocities (collide_bullet.cpp), symplectic_euler only, for --matched.
+enum class ContactRule { cs184, bullet_deformable };
+
 // The options of one mycloth run (read-only during it). options_from() takes every default
 // from the scene: its step, its damping and friction laws, its `mycloth` section.
 // CS184's SURFACE_OFFSET: a point that meets a plane ends this far on the side it came
@@ -64,6 +69,13 @@ struct Options {
   // section 5.3), not only the colliders after it: a stiff cloth at a large step is not
   // pushed out of the sphere against its own springs.
   bool contact_in_solve = false;
+
+  ContactRule contact_rule = ContactRule::cs184;
+  // bullet_deformable: distance and normal of a sphere as Bullet's sparse signed distance
+  // field gives them (trilinear over a lattice of this spacing, m), 0 for the exact sphere;
+  // and Bullet's margin, which the sphere shape is shrunk by (m, from the scene).
+  double contact_sdf_voxel = 0.0;
+  double contact_margin = 0.005;
 
   // xpbd: constraint passes per step (each step is one XPBD substep).
   int xpbd_iterations = 1;
@@ -182,10 +194,13 @@ void integrate_verlet(const Model& model, const Setup& setup, State& state);  //
 void integrate_symplectic_euler(const Model& model, const Setup& setup,
                                 State& state);  // symplectic_euler.cpp
 void integrate_implicit_euler(const Model& model, const Setup& setup,
-                              State& state);                                   // implicit_euler.cpp
-void integrate_xpbd(const Model& model, const Setup& setup, State& state);     // xpbd.cpp
-void self_collide(const Model& model, const Options& options, State& state);   // self_collision.cpp
-void collide(const Model& model, const Setup& setup, State& state);            // collide.cpp
+                              State& state);                                  // implicit_euler.cpp
+void integrate_xpbd(const Model& model, const Setup& setup, State& state);    // xpbd.cpp
+void self_collide(const Model& model, const Options& options, State& state);  // self_collision.cpp
+void collide(const Model& model, const Setup& setup, State& state);           // collide.cpp
+// symplectic_euler with ContactRule::bullet_deformable, right after the integrator
+// (collide_bullet.cpp): sets the velocities and positions of the vertices in contact.
+void collide_bullet_deformable(const Model& model, const Setup& setup, State& state);
 void limit_deformation(const Model& model, const Setup& setup, State& state);  // constraints.cpp
 // Velocity integrators: velocities of the vertices that collisions or the cap moved
 // (xpbd: of every vertex) from their positions, v = (x - x_prev) / dt (integrate.cpp).

@@ -20,6 +20,8 @@ Options options_from(const clothcmp::SceneDef& scene) {
   options.damping_rate = -std::log1p(-scene.cloth.damping / 100.0) / scene.step_dt();
   options.friction_model = scene.mycloth.friction_model;
   options.friction_reference_dt = scene.step_dt();
+  options.contact_sdf_voxel = scene.bullet.sdf_voxel;
+  options.contact_margin = scene.bullet.margin;
   options.deformation_cap = scene.mycloth.deformation_cap;
   options.deformation_cap_ratio = scene.mycloth.deformation_cap_ratio;
   options.self_collision = scene.mycloth.self_collision;
@@ -130,16 +132,23 @@ class MyClothSolver final : public clothcmp::Solver {
   std::string name() const override { return "mycloth"; }
   nlohmann::json settings() const override {
     const Options& o = setup_.options;
-    nlohmann::json j = {{"integrator", clothcmp::integrator_name(o.integrator)},
-                        {"steps_per_frame", o.steps_per_frame},
-                        {"dt", o.dt},
-                        {"damping_model", clothcmp::step_law_name(o.damping_model)},
-                        {"friction_model", clothcmp::step_law_name(o.friction_model)},
-                        {"velocity_keep_per_step", setup_.velocity_keep},
-                        {"deformation_cap", o.deformation_cap},
-                        {"deformation_cap_ratio", o.deformation_cap_ratio},
-                        {"self_collision", o.self_collision},
-                        {"constraint_passes", o.constraint_passes}};
+    nlohmann::json j = {
+        {"integrator", clothcmp::integrator_name(o.integrator)},
+        {"steps_per_frame", o.steps_per_frame},
+        {"dt", o.dt},
+        {"damping_model", clothcmp::step_law_name(o.damping_model)},
+        {"friction_model", clothcmp::step_law_name(o.friction_model)},
+        {"velocity_keep_per_step", setup_.velocity_keep},
+        {"deformation_cap", o.deformation_cap},
+        {"deformation_cap_ratio", o.deformation_cap_ratio},
+        {"self_collision", o.self_collision},
+        {"constraint_passes", o.constraint_passes},
+        {"contact_rule",
+         o.contact_rule == ContactRule::bullet_deformable ? "bullet_deformable" : "cs184"}};
+    if (o.contact_rule == ContactRule::bullet_deformable) {
+      j["contact_sdf_voxel"] = o.contact_sdf_voxel;
+      j["contact_margin"] = o.contact_margin;
+    }
     if (o.damping_model == StepLaw::per_step) {
       j["damping_percent"] = o.damping_percent;
     } else {

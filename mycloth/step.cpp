@@ -15,7 +15,9 @@ namespace {
 // many times, the colliders last when the cap did not settle.
 void colliders_and_cap(const Model& model, const Setup& setup, State& state) {
   const Options& options = setup.options;
-  const bool colliders = !model.spheres.empty() || !model.planes.empty();
+  // Bullet's contact rule ran with the integrator (it acts on velocities).
+  const bool colliders = (!model.spheres.empty() || !model.planes.empty()) &&
+                         options.contact_rule == ContactRule::cs184;
   const std::int64_t cap_steps = state.counters.cap_steps;
   bool settled = false;
   for (int pass = 0; pass < options.constraint_passes && !settled; ++pass) {
@@ -45,6 +47,9 @@ void step(const Model& model, const Setup& setup, State& state) {
     case Integrator::symplectic_euler:
       accumulate_forces(model, setup, state);
       integrate_symplectic_euler(model, setup, state);
+      if (options.contact_rule == ContactRule::bullet_deformable) {
+        collide_bullet_deformable(model, setup, state);
+      }
       break;
     case Integrator::implicit_euler:
       integrate_implicit_euler(model, setup, state);

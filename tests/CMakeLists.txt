@@ -78,8 +78,15 @@ foreach(source ${test_sources})
     add_dependencies(${name} clothcmp)
   endif()
   target_link_libraries(${name} PRIVATE ${libraries} GTest::gtest_main)
+  # The stability suite holds the two longest tests (six solvers through each canonical
+  # 3 s drape, about 40 s each): a higher COST makes ctest start its tests first, so they
+  # do not run alone at the end of a parallel run.
+  set(cost 0)
+  if(name STREQUAL "stability_test")
+    set(cost 100)
+  endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-    DISCOVERY_TIMEOUT 30)
+    DISCOVERY_TIMEOUT 30 PROPERTIES COST ${cost})
 endforeach()
 
 # The single-precision Bullet build, for the test that holds it to the double baselines.

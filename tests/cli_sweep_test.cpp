@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -16,6 +17,7 @@
 namespace {
 
 namespace fs = std::filesystem;
+using json = nlohmann::json;
 
 const std::string kSmallScene = std::string(CLOTHCMP_SOURCE_DIR) + "/tests/data/sweep_small.json";
 
@@ -88,6 +90,38 @@ TEST_F(CliSweep, SmallSweepWritesItsFilesAndAVerdictNamingAConfiguration) {
     if (at != std::string::npos && verdict.find(steps, at) == verdict.find('(', at)) named = true;
   }
   EXPECT_TRUE(named) << verdict;
+}
+
+// --matched adds mycloth running bullet-deformable's model over the same ladder: the two
+// families follow one discrete motion, so the sweep says so and gives their cost ratio at
+// equal steps (equal work, whatever converged).
+TEST_F(CliSweep, MatchedFamilyFollowsBulletAndItsCostRatioIsReported) {
+  const fs::path out = dir_ / "matched";
+  const Result r = clothcmp({"sweep", kSmallScene, "-o", out.string(), "-q", "--matched",
+                             "--solvers", "bullet-deformable:substeps_per_frame=[4,8]"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("same model: mycloth-matched follows bullet-deformable's discrete motion"),
+            std::string::npos)
+      << r.out;
+  const json s = json::parse(read_text(out / "sweep.json"));
+  ASSERT_EQ(s.at("families").size(), 2u);
+  EXPECT_EQ(s.at("families").at(1).at("name"), "mycloth-matched");
+  EXPECT_EQ(s.at("families").at(1).at("ladder"), s.at("families").at(0).at("ladder"));
+  ASSERT_EQ(s.at("same_model").size(), 1u);
+  const json& same = s.at("same_model").at(0);
+  EXPECT_LT(same.at("reference_discrepancy_rms_mean").get<double>(), 1e-9);
+  ASSERT_EQ(same.at("rungs").size(), 2u);
+  for (const json& rung : same.at("rungs")) {
+    EXPECT_LT(rung.at("rms_mean_difference").get<double>(), 1e-9);
+    EXPECT_GT(rung.at("bullet_cost_over_mycloth_cost").get<double>(), 0.0);
+  }
+  // Without a deformable family there is nothing to match.
+  const Result none = clothcmp({"sweep", kSmallScene, "-o", (dir_ / "none").string(), "-q",
+                                "--matched", "--solvers", "mycloth"});
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_NE(none.err.find("--matched: expected a bullet-deformable family"), std::string::npos)
+      << none.err;
+  EXPECT_FALSE(fs::exists(dir_ / "none"));
 }
 
 TEST_F(CliSweep, PlanThroughGnuParallelCollectsToTheSameErrors) {

@@ -130,13 +130,18 @@ TEST_F(CliVerdict, MatchedIsCloserAndEachTermMovesTheGapAsItShould) {
   EXPECT_LT(matched.at("times").at(0).get<double>(), 0.6);
   EXPECT_LT(rms.at("matched_gap").at(0).get<double>(), 1e-6);
   EXPECT_LT(std::abs(contribution("cap", 0)), 1e-9);
+  // With Bullet's contact rule and its sparse signed distance field the matched run stays
+  // on Bullet's discrete motion through the contact too: well under a micrometre at 1 s,
+  // where CS184's rule alone is millimetres away.
+  EXPECT_LT(matched_gap, 1e-6);
   // After contact the cap is the largest term: switched on, it moves the cloth by
-  // millimetres.
+  // millimetres; CS184's collision rule moves it by millimetres too.
   EXPECT_GT(std::abs(contribution("cap", 1)), 1e-3);
-  // Verlet against symplectic Euler differs only in whether the drag takes its share of
-  // the step's gravity: a small term.
+  EXPECT_GT(std::abs(contribution("cs184_contact", 1)), 1e-3);
+  // Verlet against symplectic Euler (both with CS184's rule) differs only in whether the
+  // drag takes its share of the step's gravity: a small term.
   EXPECT_LT(std::abs(contribution("verlet", 1)), std::abs(contribution("cap", 1)));
-  EXPECT_NE(matched.at("summary").get<std::string>().find("contact rule"), std::string::npos);
+  EXPECT_NE(matched.at("summary").get<std::string>().find("Before contact"), std::string::npos);
   EXPECT_NE(r.out.find("matched model:"), std::string::npos);
   EXPECT_NE(read_text(out / "report.html").find("id=\"matched\""), std::string::npos);
 

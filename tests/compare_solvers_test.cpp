@@ -136,6 +136,28 @@ TEST(SolverRegistry, BadSpecificationsAreBadInput) {
         "mycloth:/mycloth/self_collision=true", "bullet-deformable:/bullet/margin=0.01"}) {
     EXPECT_NO_THROW(prepared(text, scene)) << text;
   }
+  // An integrator's own option given to another integrator would do nothing: bad input,
+  // saying which option acts with what.
+  try {
+    prepared("mycloth:integrator=verlet:newton_iterations=5", scene);
+    ADD_FAILURE() << "expected BadInput";
+  } catch (const BadInput& e) {
+    EXPECT_NE(std::string(e.what()).find("option \"newton_iterations\" acts only with "
+                                         "integrator=implicit_euler; this run's integrator is "
+                                         "verlet"),
+              std::string::npos)
+        << e.what();
+  }
+  for (const char* text : {"mycloth:contact_in_solve=true", "mycloth:cg_tolerance=1e-6",
+                           "mycloth:integrator=xpbd:linear_solver=cholesky",
+                           "mycloth:integrator=implicit_euler:xpbd_iterations=3"}) {
+    EXPECT_THROW(prepared(text, scene), BadInput) << text;
+  }
+  for (const char* text :
+       {"mycloth:integrator=implicit_euler:contact_in_solve=true:cg_iterations=50",
+        "mycloth:integrator=xpbd:xpbd_iterations=3"}) {
+    EXPECT_NO_THROW(prepared(text, scene)) << text;
+  }
   EXPECT_THROW(clothcmp::prepare_runs({clothcmp::parse_run_spec("mycloth", "a"),
                                        clothcmp::parse_run_spec("mycloth", "b")},
                                       scene),

@@ -287,11 +287,11 @@ TEST(SweepVerdictTest, ConstructedResult) {
       << v.text;
   EXPECT_NE(v.text.find("20x faster than the fastest Bullet run"), std::string::npos) << v.text;
   EXPECT_EQ(v.text.find("left out"), std::string::npos) << v.text;
-  r.settings.error = 0.005;
+  r.settings.error = 5.0;  // mm
   v = sweep_verdict(r);
   EXPECT_EQ(v.fastest, 0);  // the failed Bullet run does not count, however cheap
   EXPECT_EQ(v.fastest_other, 3);
-  r.settings.error = 0.0001;
+  r.settings.error = 0.1;
   v = sweep_verdict(r);
   EXPECT_EQ(v.fastest, -1);
   EXPECT_NE(v.text.find("no configuration qualifies"), std::string::npos) << v.text;
@@ -300,6 +300,7 @@ TEST(SweepVerdictTest, ConstructedResult) {
 TEST(SweepVerdictTest, SkipsAFamilyWhoseReferenceDidNotConverge) {
   SweepResult r = constructed_result();
   r.references[1].change.rms_mean = 0.001;  // more than 0.2 x its smallest error (0.7 mm)
+  r.settings.measure_given = true;          // --measure rms_mean: no switch to a measure both pass
   SweepVerdict v = sweep_verdict(r);
   EXPECT_EQ(v.families_used, std::vector<int>{0});
   ASSERT_EQ(v.left_out.size(), 1u);
@@ -310,7 +311,7 @@ TEST(SweepVerdictTest, SkipsAFamilyWhoseReferenceDidNotConverge) {
             std::string::npos)
       << v.text;
   // The Bullet points, cheaper at 1.6 mm than mycloth at 4 mm, no longer count.
-  r.settings.error = 0.005;
+  r.settings.error = 5.0;
   v = sweep_verdict(r);
   EXPECT_EQ(v.fastest, 0);
   EXPECT_EQ(v.fastest_other, -1);
@@ -355,6 +356,117 @@ TEST(SweepVerdictTest, MeasureThatDoesNotConvergeIsLeftOutOrReplaced) {
   EXPECT_NE(v.text.find("mycloth-implicit_euler left out: its rms_mean does not converge"),
             std::string::npos)
       << v.text;
+}
+
+// The verdict compares mycloth with Bullet: without --measure it prefers the first
+// fold-insensitive measure on which both kinds qualify, shown in that measure's unit.
+TEST(SweepVerdictTest, PrefersAMeasureOnWhichMyclothAndBulletBothQualify) {
+  SweepResult r = constructed_result();
+  // Bullet's RMS and centre height do not converge along its ladder (order 0); its drape
+  // coefficient and mycloth's halve with the step.
+  for (int k : {3, 4}) {
+    r.points[k].errors.rms_mean = 0.002;
+    r.points[k].errors.centre_height = 0.002;
+  }
+  r.references[1].smallest.rms_mean = r.references[1].smallest.centre_height = 0.002;
+  const double drape[] = {0.04, 0.02, 0.01, 0.008, 0.004};  // fractions: 4 % ... 0.4 %
+  for (int k = 0; k < 5; ++k) r.points[k].errors.drape_last = drape[k];
+  for (SweepReference& ref : r.references) {
+    ref.change.drape_last = 1e-5;
+    ref.smallest.drape_last = ref.family == 0 ? 0.01 : 0.004;
+  }
+  SweepVerdict v = sweep_verdict(r);
+  EXPECT_EQ(v.measure, ErrorMeasure::drape_last) << v.text;
+  EXPECT_TRUE(v.measure_automatic);
+  EXPECT_EQ(v.families_used, (std::vector<int>{0, 1}));
+  EXPECT_DOUBLE_EQ(v.threshold, 0.01);  // both reach 1 percentage point
+  EXPECT_EQ(v.fastest, 2);
+  EXPECT_EQ(v.fastest_other, 3);
+  EXPECT_NE(v.text.find("drape coefficient difference at the last frame <= 1 %"), std::string::npos)
+      << v.text;
+  EXPECT_NE(v.text.find("qualifies no mycloth and Bullet family together"), std::string::npos)
+      << v.text;
+  // A threshold given in mm keeps the measures in mm: drape_last is skipped, and the
+  // Chamfer distance (converging for both: the constructed errors) is taken.
+  r.settings.error = 5.0;
+  v = sweep_verdict(r);
+  EXPECT_EQ(v.measure, ErrorMeasure::chamfer_last) << v.text;
+  EXPECT_EQ(v.families_used, (std::vector<int>{0, 1}));
+  // With no mm measure qualifying both, it keeps rms_mean, which qualifies mycloth.
+  for (int k : {3, 4}) r.points[k].errors.chamfer_last = 0.002;
+  v = sweep_verdict(r);
+  EXPECT_EQ(v.measure, ErrorMeasure::rms_mean) << v.text;
+  EXPECT_EQ(v.families_used, std::vector<int>{0});
+  // --measure drape_last with --error in percentage points.
+  r.settings.measure = ErrorMeasure::drape_last;
+  r.settings.measure_given = true;
+  r.settings.error = 2.0;
+  v = sweep_verdict(r);
+  EXPECT_DOUBLE_EQ(v.threshold, 0.02);
+  EXPECT_EQ(v.fastest, 1);
+  const nlohmann::json json = sweep_json([&] {
+    SweepResult shown = r;
+    shown.verdict = v;
+    return shown;
+  }());
+  EXPECT_EQ(json["verdict"]["unit_shown"], "%");
+  EXPECT_DOUBLE_EQ(json["verdict"]["threshold_shown"].get<double>(), 2.0);
+}
+
+// Two families whose references lie within 1 % of the smaller ladder error follow one
+// discrete motion: their cost ratio at equal steps is reported; farther apart, nothing.
+TEST(SweepSameModel, OnlyFamiliesThatFollowOneMotionArePaired) {
+  SweepResult r = constructed_result();
+  r.points[3].steps = 2;  // Bullet's rungs at 2 and 4 steps, as mycloth's second and third
+  r.points[4].steps = 4;
+  SweepDiscrepancy d;
+  d.a = 0;
+  d.b = 1;
+  d.figures.rms_mean = 0.005 * 0.0007;  // 0.5 % of the smaller smallest error (0.7 mm)
+  r.discrepancies = {d};
+  std::vector<SameModel> same = same_models(r);
+  ASSERT_EQ(same.size(), 1u);
+  EXPECT_EQ(same[0].mycloth, 0);
+  EXPECT_EQ(same[0].bullet, 1);
+  EXPECT_EQ(same[0].steps, (std::vector<int>{2, 4}));
+  EXPECT_DOUBLE_EQ(same[0].ratio[0], 2.0 / 0.1);
+  EXPECT_DOUBLE_EQ(same[0].ratio[1], 4.0 / 0.2);
+  const std::string text = same_model_text(r, same[0]);
+  EXPECT_NE(text.find("mycloth-implicit_euler follows bullet-deformable's discrete motion"),
+            std::string::npos)
+      << text;
+  r.discrepancies[0].figures.rms_mean = 0.02 * 0.0007;  // 2 %: two models
+  EXPECT_TRUE(same_models(r).empty());
+}
+
+TEST(SweepErrors, DrapeCoefficientDifferenceAtTheLastFrame) {
+  const SceneDef scene = parse_scene(
+      R"({"cloth": {"num_width_points": 9, "num_height_points": 9, "orientation": 0},
+          "simulation": {"duration": 0.0111}})",
+      "drape.json");
+  const Model model = build_model(scene);
+  ASSERT_EQ(model.frame_count, 1);
+  const std::vector<Vec3> flat = model.initial_positions;
+  std::vector<Vec3> folded = flat;  // the far half folded straight down: half the shadow
+  for (Vec3& x : folded) {
+    if (x.x() > 0.5) x = Vec3(0.5, x.y() - (x.x() - 0.5), x.z());
+  }
+  FrameStore reference;
+  reference.push_back(flat);
+  reference.push_back(flat);
+  ErrorAccumulator same(model, &reference);
+  same.add(0, flat);
+  same.add(1, flat);
+  EXPECT_EQ(same.finish().drape_last, 0.0);
+  ErrorAccumulator half(model, &reference);
+  half.add(0, flat);
+  half.add(1, folded);
+  const double expected =
+      drape_figures(model, flat).coefficient - drape_figures(model, folded).coefficient;
+  EXPECT_GT(expected, 0.3);
+  EXPECT_DOUBLE_EQ(half.finish().drape_last, expected);
+  EXPECT_STREQ(measure_unit(ErrorMeasure::drape_last), "%");
+  EXPECT_TRUE(fold_insensitive(ErrorMeasure::drape_last));
 }
 
 TEST(SweepOrder, HalvingErrorsGiveOrderOne) {
@@ -490,6 +602,19 @@ TEST_F(SweepBadInput, SectionAndLadders) {
   EXPECT_NE(grid_message(R"({"runs": ["mycloth:integrater=xpbd"]})").find("integrator"),
             std::string::npos);
   EXPECT_NE(grid_message(R"([1])").find("/sweep: expected an object"), std::string::npos);
+  // A threshold's unit must be its measure's.
+  EXPECT_NE(grid_message(R"({"measure": "drape_last", "error_mm": 2})")
+                .find("/sweep/error_mm: the measure drape_last is in percentage points"),
+            std::string::npos);
+  EXPECT_NE(grid_message(R"({"error_percent": 2})").find("/sweep/error_percent"),
+            std::string::npos);
+  EXPECT_NE(grid_message(R"({"error_mm": 1, "error_percent": 2})").find("not both"),
+            std::string::npos);
+  EXPECT_NE(grid_message(R"({"matched": 1})").find("/sweep/matched: expected true or false"),
+            std::string::npos);
+  EXPECT_NE(grid_message(R"({"matched": true, "runs": ["mycloth"]})")
+                .find("--matched: expected a bullet-deformable family"),
+            std::string::npos);
 }
 
 TEST_F(SweepBadInput, SceneErrorsStillNamedByTheLoader) {

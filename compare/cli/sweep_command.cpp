@@ -21,10 +21,11 @@ struct SweepArguments {
   int reference_factor = 0;
   int repeats = 0;
   int threads = 0;
-  double error_mm = 0.0;
+  double error = 0.0;  // in the measure's unit
   std::string measure;
   std::string plan;
   std::vector<std::string> collect;
+  bool matched = false;
 };
 
 std::filesystem::path own_binary() {
@@ -43,11 +44,12 @@ int sweep(const SweepArguments& args, const GlobalFlags& flags) {
   if (!args.steps.empty()) settings.steps = args.steps;
   if (args.reference_factor > 0) settings.reference_factor = args.reference_factor;
   if (args.repeats > 0) settings.repeats = args.repeats;
-  if (args.error_mm > 0) settings.error = args.error_mm * 1e-3;
+  if (args.error > 0) settings.error = args.error;
   if (!args.measure.empty()) {
     settings.measure = parse_measure(args.measure, "--measure");
     settings.measure_given = true;
   }
+  if (args.matched) settings.matched = true;
   if (!args.collect.empty()) settings.repeats = 1;
 
   const std::filesystem::path output_dir = args.output_dir.empty()
@@ -109,6 +111,9 @@ int sweep(const SweepArguments& args, const GlobalFlags& flags) {
   if (!flags.quiet) {
     std::printf("%swrote %s\n", sweep_table(result).c_str(), output_dir.string().c_str());
   } else {
+    for (const SameModel& same : result.same) {
+      std::printf("same model: %s\n", same_model_text(result, same).c_str());
+    }
     std::printf("%s\n", result.verdict.text.c_str());
   }
   return kDone;
@@ -139,15 +144,17 @@ Command add_sweep(CLI::App& app, GlobalFlags& flags) {
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--threads", args->threads, "Runs at once (default and at most: one per core)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--error", args->error_mm,
-                  "The verdict's error threshold in mm (default: the smallest round value both "
-                  "mycloth and Bullet reach)")
+  cmd->add_option("--error", args->error,
+                  "The verdict's error threshold in the measure's unit: mm, or percentage points "
+                  "for drape_last (default: the smallest round value both mycloth and Bullet "
+                  "reach)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--measure", args->measure,
                   "Error the verdict and front use: rms_mean (default), rms_last, chamfer_last, "
-                  "centre_height, rms_fall, rms_impact, rms_settling or rms_rest. Given, the "
-                  "verdict keeps it; otherwise, when rms_mean converges for no mycloth family, "
-                  "it may switch to a fold-insensitive one (centre_height, chamfer_last)");
+                  "centre_height, drape_last, rms_fall, rms_impact, rms_settling or rms_rest. "
+                  "Given, the verdict keeps it; otherwise, when rms_mean does not qualify both "
+                  "a mycloth and a Bullet family, it may switch to a fold-insensitive one "
+                  "(centre_height, drape_last, chamfer_last)");
   cmd->add_option("--plan", args->plan,
                   "Write the runs as shell lines to FILE (for `parallel < FILE`) instead of "
                   "running them; they write DIR/runs/LABEL");
@@ -155,6 +162,10 @@ Command add_sweep(CLI::App& app, GlobalFlags& flags) {
                   "Read the run directories of a plan (DIR/runs or single runs) instead of "
                   "simulating")
       ->delimiter(',');
+  cmd->add_flag("--matched", args->matched,
+                "Beside each bullet-deformable family, mycloth running its model over the same "
+                "ladder (mycloth-matched, as compare --matched): the same errors, and the costs "
+                "of the same work");
   cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar or tables; only the verdict");
   add_resource_flags(cmd, flags);
   return {cmd, [args, &flags] { return sweep(*args, flags); }};

@@ -37,11 +37,9 @@ fi
 cmake --build build-asan
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-# Two tests are left out, the stability suite's no-false-alarm check of six solvers on each
-# canonical scene: 3 s drapes that take 3 and 4 minutes under ASan. The shorter tests run
-# the same code.
-long_tests='StabilityCli\.The(Plane|Sphere)DrapeStaysStableForEverySolver'
-ctest --test-dir build-asan --output-on-failure -j2 -E "$long_tests"
+# The whole suite. The stability suite's tests start first (their COST, tests/CMakeLists.txt):
+# its two six-solver drapes take about 43 s each here.
+ctest --test-dir build-asan --output-on-failure -j2
 echo "ASan+UBSan: every test passed with no sanitizer report"
 
 CLOTHCMP_FUZZ_BUILD=build-asan ./tests/fuzz/run.sh "$fuzz_seconds"
