@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "bench/throughput.h"
+#include "compare/matched.h"
 #include "compare/solvers.h"
 #include "core/model.h"
 #include "core/run_spec.h"
@@ -42,9 +43,12 @@ constexpr double kFallFrom = 0.3;  // s
 constexpr double kCapFrom = 2.5;   // s
 constexpr int kWholeRuns = 5;
 
-constexpr const char* kMatchedSpec =
-    "mycloth:integrator=symplectic_euler:deformation_cap=false:self_collision=false:"
-    "damping_model=per_second:friction_model=per_second:contact_rule=bullet_deformable";
+// compare --matched's run, as a spec without its label.
+std::string matched_spec() {
+  clothcmp::RunSpec spec = clothcmp::matched_specs(0).front();
+  spec.label.clear();
+  return clothcmp::to_text(spec);
+}
 
 // One solver as a run spec (command-line form), with its label in the tables.
 struct Solver {
@@ -63,7 +67,7 @@ const std::vector<Solver> kSolvers = {
     {"bullet-deformable", "bullet-deformable", false},
     // Bullet's deformable model in mycloth (what compare --matched runs): it follows
     // bullet-deformable's trajectory to rounding, so the two costs compare equal work.
-    {"matched", kMatchedSpec, true},
+    {"matched", matched_spec(), true},
 };
 const Solver& solver_named(const std::string& label) {
   return *std::find_if(kSolvers.begin(), kSolvers.end(),

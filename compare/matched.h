@@ -39,8 +39,6 @@ struct ModelTerm {
   // need CS184's collision rule, so they add to that term's run).
   std::string_view base;
 };
-// The gap of the run term `t`'s contribution is measured from, at time index i.
-double base_gap(const struct MatchedFigure& figure, std::size_t t, std::size_t i);
 // The deformation cap, the per-step damping law, CS184's collision rule, that rule with its
 // per-step friction law, and CS184's Verlet integrator (with CS184's rule, the one Verlet
 // can run), in that order.
@@ -60,6 +58,10 @@ struct MatchedFigure {
   std::vector<double> matched_gap;            // per time
   std::vector<std::vector<double>> term_gap;  // [term][time]
 };
+// The gap of the run term `t`'s contribution is measured from, at time index i: the
+// matched run's, or that of the term named by its `base`.
+double base_gap(const MatchedFigure& figure, std::size_t t, std::size_t i);
+
 struct MatchedReport {
   std::string bullet;         // the Bullet deformable run's label
   std::vector<double> times;  // s, the frames the table shows

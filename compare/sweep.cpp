@@ -1365,6 +1365,8 @@ const char* kOrderMethod =
     "positive error; rung-to-rung orders ln(e_i/e_i+1)/ln(n_i+1/n_i) give its range";
 
 std::string order_rule_text() {
+  std::vector<std::string_view> fallback;
+  for (ErrorMeasure m : kFallbackMeasures) fallback.push_back(measure_name(m));
   return format(
       "A family enters the verdict on a measure only when (1) its reference converged on it "
       "(halving the reference's step moves it by at most %g x the family's smallest error) and "
@@ -1373,10 +1375,11 @@ std::string order_rule_text() {
       "at every rung (positive and consistent). Families that fail either are left out, and "
       "the verdict line says which and why. Without --measure, when the default measure does "
       "not qualify both a mycloth and a Bullet family, the verdict takes the first "
-      "fold-insensitive measure (centre_height, drape_last, chamfer_last) that does, or, when "
-      "the default qualifies no mycloth family, the first that qualifies one; it says so. A "
-      "threshold given with --error keeps the measures of its unit.",
-      kConvergedFraction, kOrderMethod, kOrderTolerance, kConsistentRungs, kPositiveOrder);
+      "fold-insensitive measure (%s) that does, or, when the default qualifies no mycloth "
+      "family, the first that qualifies one; it says so. A threshold given with --error keeps "
+      "the measures of its unit.",
+      kConvergedFraction, kOrderMethod, kOrderTolerance, kConsistentRungs, kPositiveOrder,
+      join(fallback).c_str());
 }
 
 std::string phase_text(const RunPhases& ph, double fps) {

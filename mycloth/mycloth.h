@@ -30,12 +30,12 @@ enum class LinearSolver { conjugate_gradient, cholesky };
 // node contacts on velocities (collide_bullet.cpp), symplectic_euler only, for --matched.
 enum class ContactRule { cs184, bullet_deformable };
 
-// The options of one mycloth run (read-only during it). options_from() takes every default
-// from the scene: its step, its damping and friction laws, its `mycloth` section.
 // CS184's SURFACE_OFFSET: a point that meets a plane ends this far on the side it came
 // from (collide.cpp; implicit_euler's contacts end their step there too).
 inline constexpr double kPlaneSurfaceOffset = 0.0001;  // m
 
+// The options of one mycloth run (read-only during it). options_from() takes every default
+// from the scene: its step, its damping and friction laws, its `mycloth` section.
 struct Options {
   Integrator integrator = Integrator::verlet;
   int steps_per_frame = 30;  // the step is the frame interval / steps_per_frame

@@ -17,7 +17,7 @@ fuzz_seconds="${1:-60}"
 lld=""
 if command -v ld.lld >/dev/null; then lld=" -fuse-ld=lld"; fi
 
-# ASan + UBSan, every test but two (below). With CLOTHCMP_FUZZ the libraries the fuzz
+# ASan + UBSan, the whole suite. With CLOTHCMP_FUZZ the libraries the fuzz
 # targets reach get libFuzzer's coverage, so the targets link from the same objects.
 # The numerical kernels (mycloth, bullet_ref, core's metrics) and the test programs' own
 # files go without five UBSan checks: each kept their small Eigen and Bullet vector
@@ -37,8 +37,9 @@ fi
 cmake --build build-asan
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-# The whole suite. The stability suite's tests start first (their COST, tests/CMakeLists.txt):
-# its two six-solver drapes take about 43 s each here.
+# The stability suite's tests start first (their COST, tests/CMakeLists.txt): its two
+# six-solver drapes took 170 s (plane) and 93 s (sphere) here in CI, most of it Bullet's
+# deformable solver allocating large blocks at every step (docs/hardening.md).
 ctest --test-dir build-asan --output-on-failure -j2
 echo "ASan+UBSan: every test passed with no sanitizer report"
 
