@@ -92,6 +92,8 @@ if(CLOTHCMP_FUZZ)
   # libFuzzer's coverage on the code the targets reach (scene loading, run files, the
   # run-directory loader), not on the solvers, whose tests it would only slow down.
   target_compile_options(clothcmp_core PRIVATE -fsanitize=fuzzer-no-link)
-  target_compile_options(clothcmp_compare_objects PRIVATE -fsanitize=fuzzer-no-link)
+  foreach(folder ${CLOTHCMP_COMPARE_FOLDERS})
+    target_compile_options(clothcmp_${folder} PRIVATE -fsanitize=fuzzer-no-link)
+  endforeach()
   add_subdirectory(tests/fuzz)
 endif()

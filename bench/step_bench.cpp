@@ -28,8 +28,8 @@
 #include <vector>
 
 #include "bench/throughput.h"
-#include "compare/matched.h"
-#include "compare/solvers.h"
+#include "compare/verdict/matched.h"
+#include "compare/run/solvers.h"
 #include "core/model.h"
 #include "core/run_spec.h"
 #include "core/scene.h"

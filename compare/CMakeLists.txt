@@ -1,67 +1,89 @@
-# clothcmp_compare: running solvers on scenes and writing run outputs; clothcmp: the CLI.
-# The sources compile once (they see no Bullet header) and link twice: with bullet_ref, and
-# for build/clothcmp-float with bullet_ref_float.
-add_library(clothcmp_compare_objects OBJECT
-  solvers.cpp
-  run.cpp
-  progress.cpp
-  compare.cpp
-  resources.cpp
-  refinement.cpp
-  matched.cpp
-  warnings.cpp
-  figures.cpp
-  render.cpp
-  font.cpp
-  report.cpp
-  pictures.cpp
-  program.cpp
-  forensics_picture.cpp
-  sweep.cpp
-  parallel.cpp
-  stability_suite.cpp
-  work_precision_plot.cpp
-  max_step.cpp
-  max_step_plot.cpp
-  image_diff.cpp
-  baseline.cpp
-  regress.cpp
-)
+# compare/: one library per concern, in sub-folders. A folder's library links only the
+# folders below it, and no file includes a header of a folder its library does not link
+# (tests/layout_test.cpp checks every include against this graph).
+#
+#   figures  draw                       the figure table; pictures, PNG, fonts, HTML, plots
+#   run                                 the solver registry, running a solver, run directories
+#   comparison                          runs compared frame by frame, the report, warnings
+#   verdict                             error bars from step refinement, the matched model
+#   sweep  stability  regress           speed against error; hard cases; baselines
+#   cli                                 one thin file per command
+#
+# The folders' sources compile once (they see no Bullet header) and link twice: with
+# bullet_ref into build/clothcmp, and with bullet_ref_float into build/clothcmp-float.
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)
 pkg_check_modules(LIBPNG REQUIRED IMPORTED_TARGET libpng)
 find_package(OpenSSL REQUIRED)  # SHA-256 of a baseline's final states
-set(compare_dependencies clothcmp_core mycloth Threads::Threads PkgConfig::OSMESA
-  PkgConfig::FREETYPE PkgConfig::LIBPNG OpenSSL::Crypto)
-target_link_libraries(clothcmp_compare_objects PUBLIC ${compare_dependencies})
-clothcmp_precompile(clothcmp_compare_objects)
+
+set(compare_folders "")
+set(compare_links "")
+# clothcmp_folder(NAME SOURCES file... DEPENDS folder... [LINKS target...]): the object
+# library clothcmp_NAME of compare/NAME/, which may use the folders it DEPENDS on (and,
+# through them, theirs) and the external LINKS.
+function(clothcmp_folder name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "SOURCES;DEPENDS;LINKS")
+  list(TRANSFORM arg_SOURCES PREPEND ${name}/)
+  add_library(clothcmp_${name} OBJECT ${arg_SOURCES})
+  set(folder_targets "")
+  foreach(dependency ${arg_DEPENDS})
+    list(APPEND folder_targets clothcmp_${dependency})
+  endforeach()
+  target_link_libraries(clothcmp_${name} PUBLIC clothcmp_core mycloth Threads::Threads
+    ${folder_targets} ${arg_LINKS})
+  clothcmp_precompile(clothcmp_${name})
+  list(JOIN arg_DEPENDS "," dependencies)
+  set_property(GLOBAL APPEND PROPERTY clothcmp_folder_graph "${name}:${dependencies}")
+  set(compare_folders ${compare_folders} ${name} PARENT_SCOPE)
+  set(compare_links ${compare_links} ${arg_LINKS} PARENT_SCOPE)
+endfunction()
+
+clothcmp_folder(figures SOURCES figures.cpp)
+clothcmp_folder(draw
+  SOURCES image.cpp html.cpp font.cpp render.cpp work_precision_plot.cpp
+  LINKS PkgConfig::OSMESA PkgConfig::FREETYPE PkgConfig::LIBPNG)
+clothcmp_folder(run
+  SOURCES solvers.cpp run.cpp progress.cpp resources.cpp program.cpp parallel.cpp
+  DEPENDS figures)
+clothcmp_folder(comparison
+  SOURCES compare.cpp report.cpp pictures.cpp warnings.cpp
+  DEPENDS run figures draw)
+clothcmp_folder(verdict SOURCES refinement.cpp matched.cpp DEPENDS comparison)
+clothcmp_folder(sweep SOURCES sweep.cpp DEPENDS verdict)
+clothcmp_folder(stability
+  SOURCES stability_suite.cpp max_step.cpp max_step_plot.cpp forensics_picture.cpp
+  DEPENDS comparison)
+clothcmp_folder(regress
+  SOURCES baseline.cpp regress.cpp image_diff.cpp
+  DEPENDS comparison
+  LINKS OpenSSL::Crypto)
 # What a baseline's provenance records of the build: the flags that change results.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type)
-set_property(SOURCE baseline.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+set_property(SOURCE regress/baseline.cpp APPEND PROPERTY COMPILE_DEFINITIONS
   "CLOTHCMP_BUILD_FLAGS=\"${CMAKE_BUILD_TYPE} ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${build_type}}, native kernels ${CLOTHCMP_NATIVE}\"")
 
-# The command line: one file per command, one shared preamble (compare/cli/command.h).
-add_library(clothcmp_cli_objects OBJECT
-  cli/main.cpp
-  cli/command.cpp
-  cli/picture_flags.cpp
-  cli/run_command.cpp
-  cli/compare_command.cpp
-  cli/render_command.cpp
-  cli/solvers_command.cpp
-  cli/sweep_command.cpp
-  cli/stability_command.cpp
-  cli/regress_command.cpp
-)
-target_link_libraries(clothcmp_cli_objects PUBLIC ${compare_dependencies} CLI11::CLI11)
-clothcmp_precompile(clothcmp_cli_objects <CLI/CLI.hpp>)
+clothcmp_folder(cli
+  SOURCES main.cpp command.cpp picture_flags.cpp run_command.cpp compare_command.cpp
+    render_command.cpp solvers_command.cpp sweep_command.cpp stability_command.cpp
+    regress_command.cpp
+  DEPENDS sweep stability regress
+  LINKS CLI11::CLI11)
+target_precompile_headers(clothcmp_cli PRIVATE <CLI/CLI.hpp>)
+list(REMOVE_ITEM compare_folders cli)
+list(REMOVE_ITEM compare_links CLI11::CLI11)
+set(CLOTHCMP_COMPARE_FOLDERS ${compare_folders} PARENT_SCOPE)
 
-# clothcmp_compare (with bullet_ref) and build/clothcmp, where the README says it is; the
-# same for single-precision Bullet when the twin is built.
+# clothcmp_compare (every folder but cli, with bullet_ref) and build/clothcmp, where the
+# README says it is; the same for single-precision Bullet when the twin is built.
 function(clothcmp_variant library bullet executable)
-  add_library(${library} STATIC $<TARGET_OBJECTS:clothcmp_compare_objects>)
-  target_link_libraries(${library} PUBLIC ${compare_dependencies} ${bullet})
-  add_executable(${executable} $<TARGET_OBJECTS:clothcmp_cli_objects>)
+  set(objects "")
+  foreach(folder ${compare_folders})
+    list(APPEND objects $<TARGET_OBJECTS:clothcmp_${folder}>)
+  endforeach()
+  add_library(${library} STATIC ${objects})
+  target_link_libraries(${library} PUBLIC clothcmp_core mycloth Threads::Threads ${compare_links}
+    ${bullet})
+  add_executable(${executable} $<TARGET_OBJECTS:clothcmp_cli>)
   target_link_libraries(${executable} PRIVATE ${library} CLI11::CLI11)
   set_target_properties(${executable} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 endfunction()

@@ -7,6 +7,7 @@ include(GoogleTest)
 # (it is built first and its path given as CLOTHCMP_BINARY). A test no row matches is a
 # configure error: give it a row.
 set(test_links
+  "layout_:clothcmp_core"  # reads the source tree and compare/'s folder graph
   "mycloth_:mycloth"
   "core_:clothcmp_core"
   "scene_:clothcmp_core"
@@ -88,6 +89,11 @@ foreach(source ${test_sources})
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
     DISCOVERY_TIMEOUT 30 PROPERTIES COST ${cost})
 endforeach()
+
+# compare/'s folder graph as its CMakeLists.txt declares it, for tests/layout_test.cpp.
+get_property(folder_graph GLOBAL PROPERTY clothcmp_folder_graph)
+list(JOIN folder_graph "|" folder_graph)
+target_compile_definitions(layout_test PRIVATE CLOTHCMP_FOLDER_GRAPH="${folder_graph}")
 
 # The single-precision Bullet build, for the test that holds it to the double baselines.
 if(TARGET clothcmp-float)

@@ -26,7 +26,7 @@
 #include <vector>
 
 #include "cli_process.h"
-#include "compare/parallel.h"
+#include "compare/run/parallel.h"
 #include "core/run_files.h"
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)

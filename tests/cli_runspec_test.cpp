@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "cli_process.h"
-#include "compare/solvers.h"
+#include "compare/run/solvers.h"
 #include "core/run_files.h"
 #include "core/scene.h"
 

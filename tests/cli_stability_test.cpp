@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "cli_process.h"
-#include "compare/report.h"
+#include "compare/comparison/report.h"
 #include "core/run_files.h"
 #include "scratch_dir.h"
 #include "tests/csv_reader.h"

@@ -18,8 +18,8 @@
 #include <typeinfo>
 #include <vector>
 
-#include "compare/baseline.h"
-#include "compare/regress.h"
+#include "compare/regress/baseline.h"
+#include "compare/regress/regress.h"
 #include "core/text.h"
 
 namespace clothcmp {

@@ -11,11 +11,11 @@
 #include <string>
 #include <vector>
 
-#include "compare/compare.h"
-#include "compare/figures.h"
-#include "compare/report.h"
-#include "compare/run.h"
-#include "compare/solvers.h"
+#include "compare/comparison/compare.h"
+#include "compare/figures/figures.h"
+#include "compare/comparison/report.h"
+#include "compare/run/run.h"
+#include "compare/run/solvers.h"
 #include "core/energy.h"
 #include "core/metrics.h"
 #include "core/model.h"

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "compare/image_diff.h"
+#include "compare/regress/image_diff.h"
 #include "core/text.h"
 
 namespace clothcmp {

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "compare/refinement.h"
+#include "compare/verdict/refinement.h"
 #include "core/text.h"
 #include "oscillating_cloth.h"
 

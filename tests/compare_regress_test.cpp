@@ -10,9 +10,9 @@
 #include <memory>
 #include <string>
 
-#include "compare/baseline.h"
-#include "compare/regress.h"
-#include "compare/solvers.h"
+#include "compare/regress/baseline.h"
+#include "compare/regress/regress.h"
+#include "compare/run/solvers.h"
 
 namespace {
 

@@ -12,7 +12,7 @@
 #include <string>
 
 #include "cli_process.h"
-#include "compare/resources.h"
+#include "compare/run/resources.h"
 #include "core/text.h"
 
 namespace clothcmp {

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <string>
 
-#include "compare/solvers.h"
+#include "compare/run/solvers.h"
 #include "core/run_spec.h"
 #include "core/scene.h"
 

@@ -1,7 +1,7 @@
 // clothcmp compare: a solver against itself gives zero differences on a real scene; a
 // solver step that does not divide the frame interval is refused; saved runs compare
 // like fresh ones.
-#include "compare/compare.h"
+#include "compare/comparison/compare.h"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -15,8 +15,8 @@
 #include <sstream>
 #include <string>
 
-#include "compare/run.h"
-#include "compare/solvers.h"
+#include "compare/run/run.h"
+#include "compare/run/solvers.h"
 #include "core/model.h"
 #include "core/run_spec.h"
 #include "core/scene.h"

@@ -3,7 +3,7 @@
 // picture has its size, its panels differ, the camera still frames the cloth, the failing
 // vertex is marked, and runs without forensics or with a broken summary are refused with
 // one line and exit 2.
-#include "compare/forensics_picture.h"
+#include "compare/stability/forensics_picture.h"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // The explicit step bound (core/step_bound.h) and the max stable step study
 // (compare/max_step.h, compare/max_step_plot.h).
-#include "compare/max_step.h"
+#include "compare/stability/max_step.h"
 
 #include <gtest/gtest.h>
 
@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "compare/max_step_plot.h"
-#include "compare/solvers.h"
+#include "compare/stability/max_step_plot.h"
+#include "compare/run/solvers.h"
 #include "core/model.h"
 #include "core/run_spec.h"
 #include "core/scene.h"

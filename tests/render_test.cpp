@@ -1,7 +1,7 @@
 // The offscreen renderer on CS184's sphere scene: pictures have the asked size, show the
 // cloth where the camera looks, change with the label and the shading, and are
 // bit-identical when drawn twice.
-#include "compare/render.h"
+#include "compare/draw/render.h"
 
 #include <gtest/gtest.h>
 

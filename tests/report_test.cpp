@@ -1,7 +1,7 @@
 // report.html: its content on small synthetic runs (one plot per figure, escaping,
 // inline pictures, no external reference, determinism, plots inside their axes), and the
 // page opened in headless Chromium: no console error, every picture and plot has a size.
-#include "compare/report.h"
+#include "compare/comparison/report.h"
 
 #include <gtest/gtest.h>
 #include <png.h>

@@ -12,7 +12,7 @@
 #include <new>
 #include <stdexcept>
 
-#include "compare/progress.h"
+#include "compare/run/progress.h"
 #include "core/text.h"
 
 namespace clothcmp::cli {

@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "compare/resources.h"
-#include "compare/solvers.h"
+#include "compare/run/resources.h"
+#include "compare/run/solvers.h"
 #include "core/scene.h"
 
 namespace clothcmp::cli {

@@ -6,12 +6,12 @@
 
 #include "compare/cli/command.h"
 #include "compare/cli/picture_flags.h"
-#include "compare/compare.h"
-#include "compare/matched.h"
-#include "compare/parallel.h"
-#include "compare/refinement.h"
-#include "compare/report.h"
-#include "compare/warnings.h"
+#include "compare/comparison/compare.h"
+#include "compare/verdict/matched.h"
+#include "compare/run/parallel.h"
+#include "compare/verdict/refinement.h"
+#include "compare/comparison/report.h"
+#include "compare/comparison/warnings.h"
 #include "core/run_files.h"
 
 namespace clothcmp::cli {

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "compare/pictures.h"
+#include "compare/comparison/pictures.h"
 
 namespace clothcmp::cli {
 

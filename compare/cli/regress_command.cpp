@@ -5,11 +5,11 @@
 #include <cstdio>
 #include <memory>
 
-#include "compare/baseline.h"
+#include "compare/regress/baseline.h"
 #include "compare/cli/command.h"
-#include "compare/parallel.h"
-#include "compare/program.h"
-#include "compare/regress.h"
+#include "compare/run/parallel.h"
+#include "compare/run/program.h"
+#include "compare/regress/regress.h"
 #include "core/run_files.h"
 
 namespace clothcmp::cli {

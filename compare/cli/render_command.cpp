@@ -6,8 +6,8 @@
 
 #include "compare/cli/command.h"
 #include "compare/cli/picture_flags.h"
-#include "compare/compare.h"
-#include "compare/forensics_picture.h"
+#include "compare/comparison/compare.h"
+#include "compare/stability/forensics_picture.h"
 
 namespace clothcmp::cli {
 namespace {

@@ -3,7 +3,7 @@
 #include <memory>
 
 #include "compare/cli/command.h"
-#include "compare/run.h"
+#include "compare/run/run.h"
 
 namespace clothcmp::cli {
 namespace {

@@ -7,12 +7,12 @@
 #include <memory>
 
 #include "compare/cli/command.h"
-#include "compare/max_step.h"
-#include "compare/max_step_plot.h"
-#include "compare/parallel.h"
-#include "compare/report.h"
-#include "compare/stability_suite.h"
-#include "compare/work_precision_plot.h"
+#include "compare/stability/max_step.h"
+#include "compare/stability/max_step_plot.h"
+#include "compare/run/parallel.h"
+#include "compare/draw/html.h"
+#include "compare/stability/stability_suite.h"
+#include "compare/draw/work_precision_plot.h"
 #include "core/run_files.h"
 
 namespace clothcmp::cli {

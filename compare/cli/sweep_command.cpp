@@ -5,9 +5,9 @@
 #include <memory>
 
 #include "compare/cli/command.h"
-#include "compare/parallel.h"
-#include "compare/render.h"
-#include "compare/sweep.h"
+#include "compare/run/parallel.h"
+#include "compare/draw/image.h"
+#include "compare/sweep/sweep.h"
 #include "core/run_files.h"
 
 namespace clothcmp::cli {

@@ -11,7 +11,7 @@
 #include <fstream>
 #include <string>
 
-#include "compare/compare.h"
+#include "compare/comparison/compare.h"
 #include "core/model.h"
 #include "core/run_files.h"
 #include "core/scene.h"

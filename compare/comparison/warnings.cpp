@@ -1,0 +1,146 @@
+#include "compare/comparison/warnings.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <type_traits>
+
+#include "compare/draw/html.h"
+#include "core/shape_figures.h"
+
+namespace clothcmp {
+namespace {
+
+// A field of a run's settings or counters, which may have been read back from an untrusted
+// summary.json: the fallback unless it is there with the expected type.
+template <class T>
+T field_or(const nlohmann::json& j, const char* key, T fallback) {
+  if (!j.is_object()) return fallback;
+  const auto it = j.find(key);
+  if (it == j.end()) return fallback;
+  if constexpr (std::is_same_v<T, bool>) {
+    return it->is_boolean() ? it->get<bool>() : fallback;
+  } else if constexpr (std::is_integral_v<T>) {
+    return it->is_number_integer() ? it->get<T>() : fallback;
+  } else {
+    return it->is_number() ? it->get<T>() : fallback;
+  }
+}
+
+bool runs_solver(const std::vector<SampledRun>& runs, const std::string& solver) {
+  return std::any_of(runs.begin(), runs.end(),
+                     [&solver](const SampledRun& run) { return run.record.solver == solver; });
+}
+
+void not_at_rest(const SampledRun& run, std::vector<std::string>& out) {
+  const RunRecord& r = run.record;
+  if (r.failure.failed || r.samples.size() < 2) return;
+  std::vector<double> times, kinetic;
+  for (const FrameSample& s : r.samples) {
+    times.push_back(s.time);
+    kinetic.push_back(s.energies.kinetic);
+  }
+  const RunPhases phases = run_phases(times, kinetic);
+  if (!phases.rest.empty() || phases.peak_kinetic <= 0.0) return;
+  out.push_back(format_text(
+      "%s is not at rest at the end: kinetic energy %.3g J at t = %.3f s, "
+      "%.2g %% of its peak (at rest: below %.2g %%); its last frame is not a "
+      "final shape",
+      r.label.c_str(), kinetic.back(), times.back(), 100.0 * kinetic.back() / phases.peak_kinetic,
+      100.0 * PhaseOptions{}.rest_fraction));
+}
+
+void deformation_cap(const SampledRun& run, std::vector<std::string>& out) {
+  const RunRecord& r = run.record;
+  if (!field_or(r.settings, "deformation_cap", false)) return;
+  const double ratio = field_or(r.settings, "deformation_cap_ratio", 1.1);
+  const std::int64_t corrections = field_or<std::int64_t>(r.counters, "cap_corrections", 0);
+  const std::int64_t cap_steps = field_or<std::int64_t>(r.counters, "cap_steps", 0);
+  if (corrections > 0 && r.steps > 0 && cap_steps == 0) {  // a run saved before cap_steps
+    out.push_back(format_text(
+        "%s: CS184's deformation cap shortened %lld springs over %lld steps; "
+        "Bullet has no cap, so this term is part of the gap (compare "
+        "--matched measures it)",
+        r.label.c_str(), static_cast<long long>(corrections), static_cast<long long>(r.steps)));
+  } else if (corrections > 0 && r.steps > 0) {
+    out.push_back(format_text(
+        "%s: CS184's deformation cap acted in %lld of %lld steps (%.1f %%), shortening %.0f "
+        "springs per step where it acted; Bullet has no cap, so this term is part of the gap "
+        "(compare --matched measures it)",
+        r.label.c_str(), static_cast<long long>(cap_steps), static_cast<long long>(r.steps),
+        100.0 * static_cast<double>(cap_steps) / static_cast<double>(r.steps),
+        cap_steps > 0 ? static_cast<double>(corrections) / static_cast<double>(cap_steps) : 0.0));
+  }
+  double max_strain = 0.0;
+  double at = 0.0;
+  for (const FrameSample& s : r.samples) {
+    if (s.figures.max_strain > max_strain) {
+      max_strain = s.figures.max_strain;
+      at = s.time;
+    }
+  }
+  if (max_strain > ratio - 1.0 + 1e-6) {
+    out.push_back(
+        format_text("%s: strain reached %.2f %% at t = %.3f s with the %.3g %% cap: the cap "
+                    "runs once per step, so springs stretch past it between corrections",
+                    r.label.c_str(), 100.0 * max_strain, at, 100.0 * (ratio - 1.0)));
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> comparison_warnings(const SceneDef& scene,
+                                             const std::vector<SampledRun>& runs) {
+  std::vector<std::string> out;
+  for (const SampledRun& run : runs) {
+    not_at_rest(run, out);
+    deformation_cap(run, out);
+    const RunRecord& r = run.record;
+    for (const std::string& line : notice_lines(r)) out.push_back(line);
+    if (r.peak_strain > r.bounds.overstretch_strain && r.bounds.overstretch_strain > 0.0) {
+      out.push_back(format_text(
+          "%s is over-stretched: strain %.3g at t = %.3f s, above the scene's "
+          "stability.overstretch_strain %.3g",
+          r.label.c_str(), r.peak_strain, r.peak_strain_time, r.bounds.overstretch_strain));
+    }
+  }
+  const BulletDef defaults;
+  const BulletDef& b = scene.bullet;
+  if (runs_solver(runs, "bullet-deformable")) {
+    if (b.contact_hardness != defaults.contact_hardness) {
+      out.push_back(
+          format_text("%s: bullet.contact_hardness = %g has no effect on bullet-deformable "
+                      "(its contact solver does not read kKHR or kCHR; bit for bit the "
+                      "same run); it sets bullet-classic's contacts only",
+                      scene.source.c_str(), b.contact_hardness));
+    }
+    if (b.position_iterations != defaults.position_iterations) {
+      out.push_back(
+          format_text("%s: bullet.position_iterations = %d has no effect on "
+                      "bullet-deformable (classic's piterations); it sets bullet-classic only",
+                      scene.source.c_str(), b.position_iterations));
+    }
+  }
+  if (runs_solver(runs, "bullet-classic") && b.deformable_mode != defaults.deformable_mode) {
+    out.push_back(scene.source +
+                  ": bullet.deformable_mode has no effect on bullet-classic; it sets "
+                  "bullet-deformable only");
+  }
+  if (runs_solver(runs, "bullet-classic")) {
+    out.push_back(
+        "bullet-classic is position-based: its links are PBD distance constraints with a "
+        "unitless stiffness kLST per pass, mapped from ks through the step and the iterations "
+        "and calibrated so that a hanging cloth sags as mycloth's springs do (the factor is in "
+        "its settings, klst_calibration; docs/bullet-mapping.md). Only the static sag is fitted: "
+        "its dynamics, and how its stiffness changes with the step, remain PBD's");
+  }
+  return out;
+}
+
+std::string warnings_html(const std::vector<std::string>& warnings) {
+  if (warnings.empty()) return {};
+  std::string html = "<section id=\"warnings\"><h2>Warnings</h2>\n<ul>\n";
+  for (const std::string& w : warnings) html += "<li>" + html_escape(w) + "</li>\n";
+  return html + "</ul>\n</section>\n";
+}
+
+}  // namespace clothcmp

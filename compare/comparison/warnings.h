@@ -1,0 +1,20 @@
+#pragma once
+// What a reader of a comparison's numbers must know about its runs: a run still moving at
+// the end, CS184's deformation cap acting (or exceeded), a scene setting that the path it
+// is meant for does not read, and what bullet-classic's stiffness is. In summary.json,
+// report.html and the terminal.
+#include <string>
+#include <vector>
+
+#include "compare/comparison/compare.h"
+#include "core/scene.h"
+
+namespace clothcmp {
+
+std::vector<std::string> comparison_warnings(const SceneDef& scene,
+                                             const std::vector<SampledRun>& runs);
+
+// The report's section (id "warnings"); "" when there is none.
+std::string warnings_html(const std::vector<std::string>& warnings);
+
+}  // namespace clothcmp

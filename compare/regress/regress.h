@@ -1,0 +1,74 @@
+#pragma once
+// `clothcmp regress`: a scene measured now (compare/baseline.h) checked figure by figure
+// against its baseline, each figure by its tolerance class (core/scene.h ToleranceClass,
+// docs/regress.md); what an update changes; the JUnit file; the picture of a failure.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "compare/regress/baseline.h"
+
+namespace clothcmp {
+
+// One check of one figure at one class.
+struct FigureCheck {
+  std::string scene;   // scene name
+  std::string owner;   // run label, "A vs B", or the scene for the picture
+  std::string figure;  // "elastic", "final_state", "status", "picture"
+  ToleranceClass tolerance = ToleranceClass::measured;
+  bool checked = true;  // false: report-only, or stricter than --tolerance allows
+  bool pass = true;
+  std::int64_t frame = -1;  // the first frame out of its band (-1: not a frame's figure)
+  double time = 0.0;        // s
+  double expected = 0.0, got = 0.0, lower = 0.0, upper = 0.0;
+  std::string unit;
+  std::string detail;  // why it failed, or what was compared
+  std::string name() const { return owner + "/" + figure; }
+  bool failed() const { return checked && !pass; }
+};
+
+struct SceneCheck {
+  std::string scene;
+  std::vector<FigureCheck> checks;
+  std::vector<std::string> notes;  // what the reader should know (other build, changed scene)
+  std::vector<std::filesystem::path> pictures;  // written for failures
+  std::size_t failures() const;
+};
+
+// The class of a figure: the scene's compare.regress.classes ("LABEL/figure" before
+// "figure"), else its default: final_state exact, picture and status measured, every other
+// figure tight.
+ToleranceClass figure_class(const RegressDef& settings, const std::string& owner,
+                            const std::string& figure);
+
+// Checks `now` against `baseline` with `now`'s settings (the scene's classes and
+// tolerances, which may have changed since the baseline). Checks of a class stricter than
+// `strictest` are reported unchecked. Pure: no file is read or written.
+SceneCheck check_against_baseline(const RegressResult& baseline, const RegressResult& now,
+                                  ToleranceClass strictest = ToleranceClass::exact);
+
+// The band of the measured class for one figure: max(2 x spread, tight level) in value,
+// time_tolerance_frames frames in time.
+double measured_band(const FigureSeries& baseline, const RegressDef& settings);
+
+// The side-by-side picture of each run whose check failed (its first failure in the
+// checks' order): baseline and now at the first frame out of band (the nearest stored
+// baseline state at or after it), the difference as a heatmap. Returns the files written.
+std::vector<std::filesystem::path> write_failure_pictures(const SceneCheck& check,
+                                                          const RegressResult& baseline,
+                                                          const MeasuredScene& now,
+                                                          const std::filesystem::path& dir);
+
+// One line per failed check: scene, owner, figure, class, frame and time, expected, got,
+// the band. Empty when nothing failed.
+std::vector<std::string> failure_lines(const SceneCheck& check);
+
+// What an update changes, one line per figure that moved (by how much, where), one per
+// changed hash, status or picture, and a line counting the unchanged ones.
+std::vector<std::string> update_changes(const RegressResult& older, const RegressResult& newer);
+
+// JUnit XML: one testsuite per scene, one testcase per figure and class.
+std::string junit_xml(const std::vector<SceneCheck>& scenes);
+
+}  // namespace clothcmp
