@@ -1,5 +1,5 @@
 #pragma once
-// Energies as ../shared/notes/comparison-method.md defines them: pure functions of a
+// Energies as docs/metrics.md defines them: pure functions of a
 // state, the same for every solver, so Bullet's numbers mean what ours mean.
 #include <span>
 

@@ -1,5 +1,5 @@
 #pragma once
-// Comparison metrics as ../shared/notes/comparison-method.md defines them: pure functions
+// Comparison metrics as docs/metrics.md defines them: pure functions
 // of states of the same Model (vertex i of one state is vertex i of the other). Energies
 // are core/energy.h's; this file adds position differences, surface distances, the
 // centre of mass, penetration per collider and strain per spring kind.

@@ -27,7 +27,7 @@ struct RunSpec {
   nlohmann::json scene_patch = nlohmann::json::object();        // merge patch on the scene
   std::string origin;  // where it was written, for messages: "--solvers" or "FILE: /compare/runs/1"
   // How many times `compare` reruns this run with its step halved for its error bars
-  // (compare/refinement.h); -1: the command's default (--refine or the scene's).
+  // (compare/verdict/refinement.h); -1: the command's default (--refine or the scene's).
   int refine = -1;
 };
 

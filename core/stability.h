@@ -1,7 +1,6 @@
 #pragma once
 // Whether a run has gone wrong, checked the same way for every solver while it runs
-// (issue 9; rules in ../shared/notes/comparison-method.md, "Stability verdict", and
-// docs/stability.md). A NaN is not the only blow-up: a run can reach 1e15 J and 1 km away
+// (docs/stability.md). A NaN is not the only blow-up: a run can reach 1e15 J and 1 km away
 // with every number finite, so energy growth, strain, distance from the scene and
 // penetration are rules too. Tunnelling (the cloth surface passing through a collider)
 // is a verdict of its own and does not stop the run unless the scene asks.

@@ -1,7 +1,7 @@
 #pragma once
-// The explicit stability bound of the spring system (../shared/notes/validation-practice.md,
-// "Stability on hard cases"): an explicit integrator of x'' = -M^-1 K x is stable only for
-// dt < 2 / omega_max, omega_max^2 the largest eigenvalue of M^-1 K. Pure functions of the Model.
+// The explicit stability bound of the spring system (docs/stability.md): an explicit integrator of
+// x'' = -M^-1 K x is stable only for dt < 2 / omega_max, omega_max^2 the largest eigenvalue of M^-1
+// K. Pure functions of the Model.
 #include "core/model.h"
 
 namespace clothcmp {

@@ -1,6 +1,6 @@
 #pragma once
 // mycloth: our hand-written mass-spring cloth solver. Its `verlet` integrator
-// reproduces CS184 ClothSim step for step (../shared/notes/cs184-clothsim.md):
+// reproduces CS184 ClothSim step for step (docs/mycloth.md):
 //   forces -> Verlet with percent damping -> self-collision -> colliders -> deformation cap.
 // Each stage is a function f(const Model&, ..., State&) in its own file.
 #include <array>

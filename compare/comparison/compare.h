@@ -1,6 +1,6 @@
 #pragma once
 // `clothcmp compare`: several solvers on one scene, sampled at the same frame times,
-// every figure of ../shared/notes/comparison-method.md per frame and pair, written as
+// every figure of docs/metrics.md per frame and pair, written as
 // metrics.csv and summary.json.
 #include <cstdint>
 #include <filesystem>

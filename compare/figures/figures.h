@@ -3,7 +3,7 @@
 // summary.json key), its label and unit for people, how the report and the terminal show
 // it, and how it is computed. metrics.csv, frames.csv, summary.json, report.html and the
 // closing table of `clothcmp compare` all iterate these tables, so adding a figure is
-// adding a row. The formulas are ../shared/notes/comparison-method.md's (core/metrics.h).
+// adding a row. The formulas are in docs/metrics.md (code: core/metrics.h).
 //
 // Two tables: pair figures, of one frame of a pair of runs (PairMetrics), and run
 // figures, of one frame of one run (energies and the state's figures). A run figure row

@@ -1,10 +1,10 @@
 #pragma once
-// Max stable step (issue 9): for each run (a solver or integrator, a RunSpec) the largest
+// Max stable step: for each run (a solver or integrator, a RunSpec) the largest
 // step at which a scene runs to its end without a failure rule firing, found by bisection on
 // the step, beside the explicit bound dt < 2 / omega_max of core/step_bound.h; the same over a
 // ladder of ks; and the largest stable ks at a fixed step. A run is unstable when simulate()
-// (compare/run.h) reports a failure: non-finite, energy growth, strain, escape, penetration.
-// Bisection against an explicit failure rule is Trixi.jl's (issue 38); MOOSE (issue 13985)
+// (compare/run/run.h) reports a failure: non-finite, energy growth, strain, escape, penetration.
+// Bisection against an explicit failure rule is what Trixi.jl does; MOOSE
 // starts from an estimate of the critical step, as the brackets here start from the bound.
 // Stability is assumed monotone in the searched value: the bisection finds one edge.
 #include <cstddef>

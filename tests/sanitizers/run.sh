@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The sanitizer stage of .ci/run (issue 11): the whole test suite under ASan and UBSan,
+# The sanitizer stage of .ci/run (docs/hardening.md): the whole test suite under ASan and UBSan,
 # the fuzz targets from the same build, then the tests that use threads under TSan.
 #   tests/sanitizers/run.sh [FUZZ_SECONDS]    # default 60 per fuzz target
 # Builds with Clang 14 in build-asan/ and build-tsan/; any sanitizer report, leak or
@@ -9,7 +9,7 @@
 #   time (docs/hardening.md). TSan at -O1: its few tests are short, its build is the cost.
 # - Linked by lld when it is installed (.ci/run installs it).
 # Nothing is suppressed but what Mesa allocates inside OSMesaCreateContextAttribs and
-# OSMesaMakeCurrent and keeps (compare/render.cpp): Debian's libOSMesa cannot be unwound,
+# OSMesaMakeCurrent and keeps (compare/draw/render.cpp): Debian's libOSMesa cannot be unwound,
 # so a suppressions file could not name those calls.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
