@@ -28,8 +28,8 @@
 #include <vector>
 
 #include "bench/throughput.h"
-#include "compare/verdict/matched.h"
 #include "compare/run/solvers.h"
+#include "compare/verdict/matched.h"
 #include "core/model.h"
 #include "core/run_spec.h"
 #include "core/scene.h"
@@ -273,7 +273,8 @@ Limit limit_of(const OpCount& ops, const clothcmp_bench::Throughput& t) {
           ops.mul / t.mul * 1e-9};
 }
 
-void print_tables(const TableReporter& r, const clothcmp_bench::Throughput& throughput) {
+// The grid sweep: verlet per grid size, the other cases as multiples of it.
+void print_grid_table(const TableReporter& r) {
   std::printf(
       "\nGrid sweep, window from %.1f s. verlet: us per step and ns per vertex; each "
       "other case:\nits time per step as a multiple of verlet's, and its ns per vertex.\n",
@@ -298,7 +299,10 @@ void print_tables(const TableReporter& r, const clothcmp_bench::Throughput& thro
     }
     std::printf("\n");
   }
+}
 
+// Every solver at 50x50 in both windows.
+void print_solver_table(const TableReporter& r) {
   std::printf(
       "\n50x50, every solver at its default settings. Per step, then per simulated "
       "second as a\nmultiple of verlet's (the solvers' steps differ), in both "
@@ -335,7 +339,10 @@ void print_tables(const TableReporter& r, const clothcmp_bench::Throughput& thro
     }
     std::printf(" %8.0f\n", cap != nullptr ? cap->corrections : 0.0);
   }
+}
 
+// bullet-deformable against the matched model, the same trajectory.
+void print_matched_line(const TableReporter& r) {
   const Result* bullet_fall = r.find(case_name("fall", "bullet-deformable", 50));
   const Result* bullet_cap = r.find(case_name("cap", "bullet-deformable", 50));
   const Result* matched_fall = r.find(case_name("fall", "matched", 50));
@@ -347,7 +354,10 @@ void print_tables(const TableReporter& r, const clothcmp_bench::Throughput& thro
         bullet_fall->seconds_per_step / matched_fall->seconds_per_step,
         bullet_cap->seconds_per_step / matched_cap->seconds_per_step);
   }
+}
 
+// The whole drape.
+void print_whole_table(const TableReporter& r) {
   std::printf(
       "\nWhole %.0f s drape at 50x50, mean over steps of each step's fastest time in "
       "%d runs:\n",
@@ -361,7 +371,10 @@ void print_tables(const TableReporter& r, const clothcmp_bench::Throughput& thro
       std::printf("  %5.2fx verlet", w->seconds_per_step / whole_base->seconds_per_step);
     std::printf("  (%.0f cap corrections per step)\n", w->corrections);
   }
+}
 
+// The arithmetic limit of a verlet step against its measured time.
+void print_limit_table(const TableReporter& r, const clothcmp_bench::Throughput& throughput) {
   std::printf(
       "\nArithmetic limit of a verlet step at 50x50 (operation count in "
       "bench/step_bench.cpp), from\nthis machine's measured throughput per ns: "
@@ -384,6 +397,14 @@ void print_tables(const TableReporter& r, const clothcmp_bench::Throughput& thro
         w->seconds_per_step * 1e6, 100.0 * limit.overlapped() / w->seconds_per_step);
   }
   std::printf("achieved = overlapped limit / measured time.\n");
+}
+
+void print_tables(const TableReporter& r, const clothcmp_bench::Throughput& throughput) {
+  print_grid_table(r);
+  print_solver_table(r);
+  print_matched_line(r);
+  print_whole_table(r);
+  print_limit_table(r, throughput);
 }
 
 }  // namespace

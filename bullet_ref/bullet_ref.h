@@ -53,7 +53,6 @@ struct KlstFit {
   std::string note;      // what was clamped, "" when inside
 };
 KlstFit klst_fit(double ks, int n);
-nlohmann::json klst_fit_table();  // the stored fit with its provenance, for reports
 
 struct SphereCollider {
   Vec3 centre = Vec3::Zero();  // m

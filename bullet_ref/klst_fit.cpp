@@ -81,28 +81,4 @@ KlstFit klst_fit(double ks, int n) {
   return fit;
 }
 
-nlohmann::json klst_fit_table() {
-  nlohmann::json j;
-  j["command"] = data::kCommand;
-  j["date"] = data::kDate;
-  j["machine"] = data::kMachine;
-  j["scene"] = data::kScene;
-  j["ks"] = data::kKs;
-  j["piterations"] = data::kIterations;
-  nlohmann::json rows = nlohmann::json::array();
-  for (std::size_t i = 0; i < std::size(data::kKs); ++i) {
-    for (std::size_t k = 0; k < std::size(data::kIterations); ++k) {
-      rows.push_back({{"ks", data::kKs[i]},
-                      {"piterations", data::kIterations[k]},
-                      {"factor", data::kFactor[i][k]},
-                      {"sag_error_formula", data::kSagErrorFormula[i][k]},
-                      {"sag_error_fit", data::kSagErrorFit[i][k]},
-                      {"rms_formula_m", data::kRmsFormula[i][k]},
-                      {"rms_fit_m", data::kRmsFit[i][k]}});
-    }
-  }
-  j["fit"] = rows;
-  return j;
-}
-
 }  // namespace bullet_ref

@@ -76,25 +76,10 @@ double klst_formula(double ks, double w, double h, int n) {
   return 1.0 - std::pow(1.0 + ks * w * h * h, -1.0 / n);
 }
 
-BulletParameters map_parameters(Path path, const Model& model, const SceneDef& scene) {
+namespace {
+
+void map_colliders(const Model& model, const SceneDef& scene, BulletParameters& p) {
   const clothcmp::BulletDef& def = scene.bullet;
-  BulletParameters p;
-  p.path = path;
-
-  // Time step: fixed, dividing the frame interval; Bullet is stepped with
-  // stepSimulation(dt, 0) so one call is exactly one internal step.
-  p.dt = bullet_dt(model, scene, p.steps_per_frame);
-
-  // Gravity: exact. Classic reads worldInfo.m_gravity (not the world's), deformable
-  // only a btDeformableGravityForce; the solvers set every place.
-  p.gravity = model.gravity;
-
-  // Masses: exact, the Model's point masses; pins become mass 0 (Bullet's pinned node).
-  p.node_mass.resize(model.vertex_count());
-  for (int i = 0; i < model.vertex_count(); ++i) {
-    p.node_mass[i] = model.pinned[i] ? 0.0 : model.mass[i];
-  }
-
   // Collisions. The margin keeps nodes that far from every shape, so each collider is
   // shrunk by it and the cloth rests where mycloth's does. Friction: Bullet's mu is
   // kDF times the body's friction; kDF = 1 and the body gets the scene's friction.
@@ -126,7 +111,9 @@ BulletParameters map_parameters(Path path, const Model& model, const SceneDef& s
     box.friction = plane.friction;
     p.boxes.push_back(box);
   }
+}
 
+void map_links(const Model& model, const clothcmp::BulletDef& def, BulletParameters& p) {
   // Links: only enabled kinds, in the Model's spring order; bending ones are flagged.
   // kLST: the single-link formula at factor * ks, the factor fitted so that a pinned
   // mesh sags as mycloth's springs do (klst_fit.h), looked up at the structural ks (the
@@ -152,16 +139,10 @@ BulletParameters map_parameters(Path path, const Model& model, const SceneDef& s
     p.link_material.push_back(
         material_for(p.materials, spring.kind, w, model.kind_stiffness[k], p.klst_factor, p.dt, n));
   }
+}
 
-  // Damping. Classic: v = (x - x_prev)/h * (1 - kDP) after the position passes, with
-  // gravity added undamped at the next step: that is CS184's Verlet damping exactly
-  // when h is the scene's dt. Deformable: m_cfg.drag scales every node velocity by
-  // (1 - drag) per step (after the explicit forces); CS184 has no spring damping, so
-  // the mass-spring force's damping is 0.
-  p.kDP = per_step_damping(scene.cloth.damping, p.dt, scene.step_dt());
-  p.drag = p.kDP;
-  p.spring_damping = 0.0;
-
+void map_stiffness(Path path, const Model& model, const SceneDef& scene, BulletParameters& p) {
+  const clothcmp::BulletDef& def = scene.bullet;
   // Deformable stiffness: exact, N/m. One elastic k for structural and shearing links
   // (Bullet has one), the bending k for flagged links.
   const int st = static_cast<int>(SpringKind::structural);
@@ -181,6 +162,42 @@ BulletParameters map_parameters(Path path, const Model& model, const SceneDef& s
   p.use_projection = p.implicit;
   p.face_contacts = false;
   p.contact_iterations = 10;  // btContactSolverInfo's default, kept
+}
+
+}  // namespace
+
+BulletParameters map_parameters(Path path, const Model& model, const SceneDef& scene) {
+  const clothcmp::BulletDef& def = scene.bullet;
+  BulletParameters p;
+  p.path = path;
+
+  // Time step: fixed, dividing the frame interval; Bullet is stepped with
+  // stepSimulation(dt, 0) so one call is exactly one internal step.
+  p.dt = bullet_dt(model, scene, p.steps_per_frame);
+
+  // Gravity: exact. Classic reads worldInfo.m_gravity (not the world's), deformable
+  // only a btDeformableGravityForce; the solvers set every place.
+  p.gravity = model.gravity;
+
+  // Masses: exact, the Model's point masses; pins become mass 0 (Bullet's pinned node).
+  p.node_mass.resize(model.vertex_count());
+  for (int i = 0; i < model.vertex_count(); ++i) {
+    p.node_mass[i] = model.pinned[i] ? 0.0 : model.mass[i];
+  }
+
+  map_colliders(model, scene, p);
+  map_links(model, def, p);
+
+  // Damping. Classic: v = (x - x_prev)/h * (1 - kDP) after the position passes, with
+  // gravity added undamped at the next step: that is CS184's Verlet damping exactly
+  // when h is the scene's dt. Deformable: m_cfg.drag scales every node velocity by
+  // (1 - drag) per step (after the explicit forces); CS184 has no spring damping, so
+  // the mass-spring force's damping is 0.
+  p.kDP = per_step_damping(scene.cloth.damping, p.dt, scene.step_dt());
+  p.drag = p.kDP;
+  p.spring_damping = 0.0;
+
+  map_stiffness(path, model, scene, p);
   return p;
 }
 

@@ -196,26 +196,17 @@ void StabilityMonitor::check_tunnelling(double time, std::int64_t step, std::spa
   }
 }
 
-Failure StabilityMonitor::check(double time, std::int64_t step, std::span<const Vec3> x,
-                                std::span<const Vec3> v, const Energies* given) {
-  std::vector<Failure> broken;
-  const auto fail = [&](const char* rule, int vertex, double value, double bound,
-                        std::string reason) {
-    broken.push_back({true, time, vertex, std::move(reason), rule, step, value, bound});
-  };
+namespace {
 
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const bool finite = x[i].allFinite() && (v.size() != x.size() || v[i].allFinite());
-    if (!finite) {
-      const int vertex = static_cast<int>(i);
-      fail("non_finite", vertex, 0.0, 0.0,
-           "non-finite " + std::string(x[i].allFinite() ? "velocity" : "position") + " at " +
-               vertex_text(vertex));
-      return broken.front();  // every other figure would be NaN
-    }
-  }
+Failure rule_broken(double time, std::int64_t step, const char* rule, int vertex, double value,
+                    double bound, std::string reason) {
+  return {true, time, vertex, std::move(reason), rule, step, value, bound};
+}
 
-  const Energies e = given != nullptr ? *given : energies(model_, x, v);
+}  // namespace
+
+void StabilityMonitor::check_energy(double time, std::int64_t step, std::span<const Vec3> v,
+                                    const Energies& e, std::vector<Failure>& broken) const {
   const double growth = e.total() - initial_energy_;
   if (growth > bounds_.energy_tolerance) {
     // The energy is the whole cloth's; the vertex named is the one with the most kinetic
@@ -232,13 +223,17 @@ Failure StabilityMonitor::check(double time, std::int64_t step, std::span<const 
     const std::string at =
         fastest >= 0 ? format_text("; fastest: vertex %d at %.4g m/s", fastest, v[fastest].norm())
                      : std::string();
-    fail("energy", fastest, growth, bounds_.energy_tolerance,
-         format_text("total energy %.4g J is %.4g J above the initial %.4g J; allowed %.4g J "
-                     "(energy_growth x scale %.4g J)%s",
-                     e.total(), growth, initial_energy_, bounds_.energy_tolerance,
-                     bounds_.energy_scale, at.c_str()));
+    broken.push_back(rule_broken(
+        time, step, "energy", fastest, growth, bounds_.energy_tolerance,
+        format_text("total energy %.4g J is %.4g J above the initial %.4g J; allowed %.4g J "
+                    "(energy_growth x scale %.4g J)%s",
+                    e.total(), growth, initial_energy_, bounds_.energy_tolerance,
+                    bounds_.energy_scale, at.c_str())));
   }
+}
 
+void StabilityMonitor::check_strain(double time, std::int64_t step, std::span<const Vec3> x,
+                                    std::vector<Failure>& broken) {
   double strain = -kInfinity;
   int strain_vertex = -1;
   for (const Spring& s : model_.springs) {
@@ -254,11 +249,15 @@ Failure StabilityMonitor::check(double time, std::int64_t step, std::span<const 
     peak_strain_time_ = time;
   }
   if (strain > bounds_.max_strain) {
-    fail("strain", strain_vertex, strain, bounds_.max_strain,
-         format_text("a spring at %s is stretched by %.4g (%.4g x its rest length); bound %.4g",
-                     vertex_text(strain_vertex).c_str(), strain, strain + 1.0, bounds_.max_strain));
+    broken.push_back(rule_broken(
+        time, step, "strain", strain_vertex, strain, bounds_.max_strain,
+        format_text("a spring at %s is stretched by %.4g (%.4g x its rest length); bound %.4g",
+                    vertex_text(strain_vertex).c_str(), strain, strain + 1.0, bounds_.max_strain)));
   }
+}
 
+void StabilityMonitor::check_escape(double time, std::int64_t step, std::span<const Vec3> x,
+                                    std::vector<Failure>& broken) const {
   const double reach = escape_distance(bounds_, time);
   double farthest = 0.0;
   int far_vertex = -1;
@@ -270,13 +269,16 @@ Failure StabilityMonitor::check(double time, std::int64_t step, std::span<const 
     }
   }
   if (farthest > reach) {
-    fail("escape", far_vertex, farthest, reach,
-         format_text("%s is %.4g m from the scene's box; a ballistic vertex reaches at most "
-                     "%.4g m by t = %.4g s",
-                     vertex_text(far_vertex).c_str(), farthest, reach, time));
+    broken.push_back(rule_broken(
+        time, step, "escape", far_vertex, farthest, reach,
+        format_text("%s is %.4g m from the scene's box; a ballistic vertex reaches at most "
+                    "%.4g m by t = %.4g s",
+                    vertex_text(far_vertex).c_str(), farthest, reach, time)));
   }
+}
 
-  check_tunnelling(time, step, x);
+void StabilityMonitor::check_penetration(double time, std::int64_t step, std::span<const Vec3> x,
+                                         std::vector<Failure>& broken) {
   double deepest = 0.0;
   int deep_vertex = -1;
   std::string deep_collider;
@@ -302,14 +304,36 @@ Failure StabilityMonitor::check(double time, std::int64_t step, std::span<const 
   }
   peak_penetration_ = std::max(peak_penetration_, deepest);
   if (deepest > bounds_.max_penetration) {
-    fail("penetration", deep_vertex, deepest, bounds_.max_penetration,
-         format_text("%s is %.4g m inside %s; bound %.4g m", vertex_text(deep_vertex).c_str(),
-                     deepest, deep_collider.c_str(), bounds_.max_penetration));
+    broken.push_back(rule_broken(
+        time, step, "penetration", deep_vertex, deepest, bounds_.max_penetration,
+        format_text("%s is %.4g m inside %s; bound %.4g m", vertex_text(deep_vertex).c_str(),
+                    deepest, deep_collider.c_str(), bounds_.max_penetration)));
+  }
+}
+
+Failure StabilityMonitor::check(double time, std::int64_t step, std::span<const Vec3> x,
+                                std::span<const Vec3> v, const Energies* given) {
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const bool finite = x[i].allFinite() && (v.size() != x.size() || v[i].allFinite());
+    if (!finite) {
+      const int vertex = static_cast<int>(i);
+      // Every other figure would be NaN.
+      return rule_broken(time, step, "non_finite", vertex, 0.0, 0.0,
+                         "non-finite " + std::string(x[i].allFinite() ? "velocity" : "position") +
+                             " at " + vertex_text(vertex));
+    }
   }
 
+  std::vector<Failure> broken;
+  check_energy(time, step, v, given != nullptr ? *given : energies(model_, x, v), broken);
+  check_strain(time, step, x, broken);
+  check_escape(time, step, x, broken);
+  check_tunnelling(time, step, x);
+  check_penetration(time, step, x, broken);
   if (bounds_.stop_on_tunnelling && tunnelling_.events > 0 && broken.empty()) {
     const TunnelEvent& first = tunnelling_.first.front();
-    fail("tunnelling", first.vertex, 0.0, 0.0, first.collider + ": " + first.how);
+    broken.push_back(rule_broken(time, step, "tunnelling", first.vertex, 0.0, 0.0,
+                                 first.collider + ": " + first.how));
   }
   if (broken.empty()) return {};
   Failure first = broken.front();

@@ -97,6 +97,15 @@ class StabilityMonitor {
     Vec3 normal = Vec3::Zero();
     bool over = false;  // the centre projects into the triangle
   };
+  // The rules after non_finite, in check()'s order; each adds what it finds broken.
+  void check_energy(double time, std::int64_t step, std::span<const Vec3> velocities,
+                    const Energies& energies, std::vector<Failure>& broken) const;
+  void check_strain(double time, std::int64_t step, std::span<const Vec3> positions,
+                    std::vector<Failure>& broken);
+  void check_escape(double time, std::int64_t step, std::span<const Vec3> positions,
+                    std::vector<Failure>& broken) const;
+  void check_penetration(double time, std::int64_t step, std::span<const Vec3> positions,
+                         std::vector<Failure>& broken);
   void check_tunnelling(double time, std::int64_t step, std::span<const Vec3> positions);
   // Counts an event and keeps it when it is its collider's first.
   void note_tunnelling(TunnelEvent event, double time, std::int64_t step, std::string collider);

@@ -3,6 +3,7 @@ add_library(mycloth STATIC
   integrate.cpp
   symplectic_euler.cpp
   implicit_euler.cpp
+  implicit_euler_linear.cpp
   xpbd.cpp
   self_collision.cpp
   collide.cpp

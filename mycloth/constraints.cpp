@@ -170,43 +170,60 @@ void limit_deformation(const Model& model, double max_ratio, State& state) {
 // from then on every later spring at that point is flagged. So every spring the plain
 // loop would shorten is visited. Vertices without a flagged spring are skipped 64 at a
 // time.
-void limit_deformation(const Model& model, const Setup& setup, State& state) {
-  const CapLayout& cap = setup.cap;
-  const double ratio = setup.options.deformation_cap_ratio;
+namespace {
+
+// The directions have distinct offsets from nw = 4 on, and the model holds CS184's
+// springs (each vertex's in direction order): the fast path applies; otherwise the plain
+// loop.
+bool cs184_grid(const Model& model, const CapLayout& cap) {
   const int n = model.vertex_count();
   const int nw = model.nw;
   const int nh = model.nh;
-  // The directions have distinct offsets from nw = 4 on, and the model holds CS184's
-  // springs (each vertex's in direction order); otherwise the plain loop.
   const std::size_t cs184_springs =
       n == 0 ? 0
              : static_cast<std::size_t>(nw - 1) * nh + static_cast<std::size_t>(nw) * (nh - 1) +
                    2 * static_cast<std::size_t>(nw - 1) * (nh - 1) +
                    static_cast<std::size_t>(std::max(nw - 2, 0)) * nh +
                    static_cast<std::size_t>(nw) * std::max(nh - 2, 0);
-  if (nw < 4 || nh < 1 || model.springs.size() != cs184_springs ||
-      cap.first_spring.size() != static_cast<std::size_t>(n) + 1) {
+  return nw >= 4 && nh >= 1 && model.springs.size() == cs184_springs &&
+         cap.first_spring.size() == static_cast<std::size_t>(n) + 1;
+}
+
+// Sizes the scratch for n vertices on an nw x nh grid, once per grid.
+void size_cap_scratch(CapScratch& scratch, int nw, int nh, int n) {
+  if (scratch.nw == nw && scratch.nh == nh) return;
+  const int words = (n + 63) / 64;
+  scratch.nw = nw;
+  scratch.nh = nh;
+  scratch.front = (2 * nw + 15) / 8 * 8;
+  scratch.position.assign(3 * static_cast<std::size_t>(scratch.front + n + 8), 0.0);
+  scratch.check.assign(64 * static_cast<std::size_t>(words) + 8, 0);
+  scratch.moved.assign(n, 0.0);
+  scratch.moved_points.clear();
+  scratch.springs.resize(n);
+  for (int v = 0; v < n; ++v) {
+    const int x = v % nw, y = v / nw;
+    scratch.springs[v] = static_cast<std::uint8_t>(
+        unsigned{x >= 1} | unsigned{y >= 1} << 1 | unsigned{x >= 1 && y >= 1} << 2 |
+        unsigned{x + 1 < nw && y >= 1} << 3 | unsigned{x >= 2} << 4 | unsigned{y >= 2} << 5);
+  }
+}
+
+}  // namespace
+
+void limit_deformation(const Model& model, const Setup& setup, State& state) {
+  const CapLayout& cap = setup.cap;
+  const double ratio = setup.options.deformation_cap_ratio;
+  const int n = model.vertex_count();
+  const int nw = model.nw;
+  const int nh = model.nh;
+  if (!cs184_grid(model, cap)) {
     limit_deformation(model, ratio, state);
     return;
   }
   const int words = (n + 63) / 64;
   CapScratch& scratch = stage_scratch(state).cap;
-  if (scratch.nw != nw || scratch.nh != nh) {
-    scratch.nw = nw;
-    scratch.nh = nh;
-    scratch.front = (2 * nw + 15) / 8 * 8;
-    scratch.position.assign(3 * static_cast<std::size_t>(scratch.front + n + 8), 0.0);
-    scratch.check.assign(64 * static_cast<std::size_t>(words) + 8, 0);
-    scratch.moved.assign(n, 0.0);
-    scratch.moved_points.clear();
-    scratch.springs.resize(n);
-    for (int v = 0; v < n; ++v) {
-      const int x = v % nw, y = v / nw;
-      scratch.springs[v] = static_cast<std::uint8_t>(
-          unsigned{x >= 1} | unsigned{y >= 1} << 1 | unsigned{x >= 1 && y >= 1} << 2 |
-          unsigned{x + 1 < nw && y >= 1} << 3 | unsigned{x >= 2} << 4 | unsigned{y >= 2} << 5);
-    }
-  }
+  size_cap_scratch(scratch, nw, nh, n);
   const std::size_t stride = static_cast<std::size_t>(scratch.front + n + 8);
   double* px = scratch.position.data() + scratch.front;
   double* py = px + stride;

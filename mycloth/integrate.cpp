@@ -54,9 +54,18 @@ void integrate_verlet(const Model& model, const Setup& setup, State& state) {
     }
   }
 #endif
+  hold_pins(model, state);
+}
+
+void hold_pins(const Model& model, State& state) {
+  const bool velocity_state = !state.velocity.empty();  // verlet has none
   for (const int i : model.pinned_indices) {
     state.position[i] = model.initial_positions[i];
     state.previous_position[i] = model.initial_positions[i];
+    if (velocity_state) {
+      state.predicted_position[i] = model.initial_positions[i];
+      state.velocity[i] = Vec3::Zero();
+    }
   }
 }
 

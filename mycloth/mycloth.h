@@ -194,8 +194,11 @@ void integrate_verlet(const Model& model, const Setup& setup, State& state);  //
 void integrate_symplectic_euler(const Model& model, const Setup& setup,
                                 State& state);  // symplectic_euler.cpp
 void integrate_implicit_euler(const Model& model, const Setup& setup,
-                              State& state);                                  // implicit_euler.cpp
-void integrate_xpbd(const Model& model, const Setup& setup, State& state);    // xpbd.cpp
+                              State& state);                                // implicit_euler.cpp
+void integrate_xpbd(const Model& model, const Setup& setup, State& state);  // xpbd.cpp
+// Every integrator ends with this: each pinned vertex back at its initial position
+// (current, previous and, with a velocity state, predicted), at rest (integrate.cpp).
+void hold_pins(const Model& model, State& state);
 void self_collide(const Model& model, const Options& options, State& state);  // self_collision.cpp
 void collide(const Model& model, const Setup& setup, State& state);           // collide.cpp
 // symplectic_euler with ContactRule::bullet_deformable, right after the integrator

@@ -176,6 +176,48 @@ bool any_close_pair(const double* x, const double* y, const double* z, int count
   return false;
 }
 
+// Groups the n points by box key, one group per box numbered by its first point: each
+// point's group and rank in it, each group's size (the scratch sized for n on first
+// use). Returns the number of groups.
+std::int32_t group_by_box(int nw, const std::uint64_t* keys, int n, HashGroupScratch& g) {
+  if (static_cast<int>(g.group.size()) != n) {
+    g.group.assign(n, 0);
+    g.group_size.assign(n, 0);
+    g.rank.assign(n, 0);
+    g.group_start.assign(n + 1, 0);
+    g.sorted.assign(3 * static_cast<std::size_t>(n), 0.0);
+    std::size_t table = 64;
+    while (table < 2 * static_cast<std::size_t>(n)) table *= 2;
+    g.table_key.assign(table, 0);
+    g.table_group.assign(table, 0);
+    g.table_stamp.assign(table, 0);
+    g.stamp = 0;
+  }
+  if (++g.stamp == 0) {  // the stamps wrapped: forget every entry
+    std::fill(g.table_stamp.begin(), g.table_stamp.end(), 0);
+    g.stamp = 1;
+  }
+  std::int32_t* group = g.group.data();
+  std::int32_t* size = g.group_size.data();
+  std::int32_t* rank = g.rank.data();
+  std::int32_t groups = 0;
+  // The group of the current run of points with one key, and its size so far.
+  std::int32_t current = group_of(g, keys[0], groups);
+  std::int32_t current_size = 0;
+  for (int i = 0; i < n; ++i) {
+    if (i > 0 && keys[i] != keys[i - 1]) {
+      size[current] = current_size;
+      current = i >= nw && nw > 0 && keys[i] == keys[i - nw] ? group[i - nw]
+                                                             : group_of(g, keys[i], groups);
+      current_size = size[current];
+    }
+    group[i] = current;
+    rank[i] = current_size++;
+  }
+  size[current] = current_size;
+  return groups;
+}
+
 }  // namespace
 
 void self_collide(const Model& model, const Options& options, State& state) {
@@ -195,44 +237,10 @@ void self_collide(const Model& model, const Options& options, State& state) {
     }
   }
 
-  // Groups: one per box, numbered by first point.
-  if (static_cast<int>(g.group.size()) != n) {
-    g.group.assign(n, 0);
-    g.group_size.assign(n, 0);
-    g.rank.assign(n, 0);
-    g.group_start.assign(n + 1, 0);
-    g.sorted.assign(3 * static_cast<std::size_t>(n), 0.0);
-    std::size_t table = 64;
-    while (table < 2 * static_cast<std::size_t>(n)) table *= 2;
-    g.table_key.assign(table, 0);
-    g.table_group.assign(table, 0);
-    g.table_stamp.assign(table, 0);
-    g.stamp = 0;
-  }
-  if (++g.stamp == 0) {  // the stamps wrapped: forget every entry
-    std::fill(g.table_stamp.begin(), g.table_stamp.end(), 0);
-    g.stamp = 1;
-  }
-  const int nw = model.nw;
-  const std::uint64_t* keys = hash.keys.data();
+  const std::int32_t groups = group_by_box(model.nw, hash.keys.data(), n, g);
   std::int32_t* group = g.group.data();
   std::int32_t* size = g.group_size.data();
   std::int32_t* rank = g.rank.data();
-  std::int32_t groups = 0;
-  // The group of the current run of points with one key, and its size so far.
-  std::int32_t current = group_of(g, keys[0], groups);
-  std::int32_t current_size = 0;
-  for (int i = 0; i < n; ++i) {
-    if (i > 0 && keys[i] != keys[i - 1]) {
-      size[current] = current_size;
-      current = i >= nw && nw > 0 && keys[i] == keys[i - nw] ? group[i - nw]
-                                                             : group_of(g, keys[i], groups);
-      current_size = size[current];
-    }
-    group[i] = current;
-    rank[i] = current_size++;
-  }
-  size[current] = current_size;
   // Slots: each group's points together, in index order.
   std::int32_t* start = g.group_start.data();
   start[0] = 0;

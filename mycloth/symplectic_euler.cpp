@@ -57,12 +57,7 @@ void integrate_symplectic_euler(const Model& model, const Setup& setup, State& s
     }
   }
 #endif
-  for (const int i : model.pinned_indices) {
-    state.position[i] = model.initial_positions[i];
-    state.previous_position[i] = model.initial_positions[i];
-    state.predicted_position[i] = model.initial_positions[i];
-    state.velocity[i] = Vec3::Zero();
-  }
+  hold_pins(model, state);
 }
 
 }  // namespace mycloth

@@ -97,11 +97,7 @@ void predict(const Model& model, const Setup& setup, State& state) {
       previous[t] = now;
     }
   }
-  for (const int i : model.pinned_indices) {
-    state.position[i] = model.initial_positions[i];
-    state.previous_position[i] = model.initial_positions[i];
-    state.velocity[i] = Vec3::Zero();
-  }
+  hold_pins(model, state);
 }
 
 // One Gauss-Seidel pass over every constraint in order. With kUseLambda the multipliers
@@ -208,7 +204,7 @@ void integrate_xpbd(const Model& model, const Setup& setup, State& state) {
     return;
   }
   // Corrections of a pinned end are zero (w = 0); putting it back keeps it exact even so.
-  for (const int i : model.pinned_indices) state.position[i] = model.initial_positions[i];
+  hold_pins(model, state);
   state.predicted_position = state.position;  // same size: copies, no allocation
 }
 

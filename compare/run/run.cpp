@@ -257,6 +257,71 @@ nlohmann::json stability_json(const RunRecord& run) {
           {"solver_warnings", run.warnings}};
 }
 
+namespace {
+
+// What a run directory holds besides the run itself: its last frame, the frames stored
+// in states.bin, whether forensics.bin was written.
+struct StoredRun {
+  std::int64_t last_frame = 0;
+  std::int64_t frames_stored = 0;
+  bool forensics = false;
+};
+
+// summary.json of a run directory (docs/run-files.md).
+nlohmann::json run_summary(const PreparedRun& prepared, const RunRecord& run,
+                           const std::filesystem::path& dir, const StoredRun& stored) {
+  namespace fs = std::filesystem;
+  const SceneDef& scene = prepared.scene;
+  const Model& model = *prepared.model;
+  const std::int64_t last_frame = stored.last_frame;
+  const bool forensics = stored.forensics;
+  const FrameSample& final_sample = run.samples.back();
+  // The scene as seen from the run directory, so that `render RUN` finds it from anywhere.
+  std::error_code error;
+  const fs::path scene_from_run =
+      scene.source.empty()
+          ? fs::path()
+          : fs::relative(fs::absolute(scene.source, error), fs::absolute(dir, error), error);
+  return {
+      {"scene", scene_from_run.empty() ? scene.source : scene_from_run.string()},
+      {"label", run.label},
+      {"solver", run.solver},
+      {"spec", run.spec},
+      {"scene_overrides", prepared.spec.scene_patch},
+      {"options", prepared.options_json()},
+      {"settings", run.settings},
+      {"counters", run.counters},
+      {"vertices", model.vertex_count()},
+      {"springs", model.springs.size()},
+      {"triangles", model.triangles.size()},
+      {"frames_per_second", 1.0 / model.frame_interval},
+      {"frames", last_frame},
+      {"frames_stored", stored.frames_stored},
+      {"steps", run.steps},
+      {"simulated_seconds", final_sample.time},
+      {"status", run.failure.failed ? "failed" : "ok"},
+      {"failure", failure_json(run.failure)},
+      {"forensics", forensics ? nlohmann::json{{"file", "forensics.bin"},
+                                               {"states", run.forensics.size()},
+                                               {"index", "step"}}
+                              : nlohmann::json(nullptr)},
+      {"stability", stability_json(run)},
+      {"final",
+       {{"kinetic", final_sample.energies.kinetic},
+        {"gravitational", final_sample.energies.gravitational},
+        {"elastic", final_sample.energies.elastic},
+        {"total", final_sample.energies.total()},
+        {"min_height", final_sample.figures.min_height},
+        {"max_strain", final_sample.figures.max_strain},
+        {"max_penetration", final_sample.figures.max_penetration}}},
+      {"wall_seconds", run.wall_seconds},
+      {"microseconds_per_step", run.steps > 0 ? 1e6 * run.wall_seconds / run.steps : 0.0},
+      {"files", {{"states", "states.bin"}, {"frames", "frames.csv"}, {"final_mesh", "final.obj"}}},
+  };
+}
+
+}  // namespace
+
 RunRecord run_command(const PreparedRun& prepared, Solver& solver,
                       const RunCommandOptions& options) {
   namespace fs = std::filesystem;
@@ -308,49 +373,7 @@ RunRecord run_command(const PreparedRun& prepared, Solver& solver,
   files.add(dir / "frames.csv", frames_csv(run));
   files.add(dir / "final.obj", mesh_obj(model, last_positions));
 
-  const FrameSample& final_sample = run.samples.back();
-  // The scene as seen from the run directory, so that `render RUN` finds it from anywhere.
-  std::error_code error;
-  const fs::path scene_from_run =
-      scene.source.empty()
-          ? fs::path()
-          : fs::relative(fs::absolute(scene.source, error), fs::absolute(dir, error), error);
-  nlohmann::json summary = {
-      {"scene", scene_from_run.empty() ? scene.source : scene_from_run.string()},
-      {"label", run.label},
-      {"solver", run.solver},
-      {"spec", run.spec},
-      {"scene_overrides", prepared.spec.scene_patch},
-      {"options", prepared.options_json()},
-      {"settings", run.settings},
-      {"counters", run.counters},
-      {"vertices", model.vertex_count()},
-      {"springs", model.springs.size()},
-      {"triangles", model.triangles.size()},
-      {"frames_per_second", 1.0 / model.frame_interval},
-      {"frames", last_frame},
-      {"frames_stored", stored},
-      {"steps", run.steps},
-      {"simulated_seconds", final_sample.time},
-      {"status", run.failure.failed ? "failed" : "ok"},
-      {"failure", failure_json(run.failure)},
-      {"forensics", forensics ? nlohmann::json{{"file", "forensics.bin"},
-                                               {"states", run.forensics.size()},
-                                               {"index", "step"}}
-                              : nlohmann::json(nullptr)},
-      {"stability", stability_json(run)},
-      {"final",
-       {{"kinetic", final_sample.energies.kinetic},
-        {"gravitational", final_sample.energies.gravitational},
-        {"elastic", final_sample.energies.elastic},
-        {"total", final_sample.energies.total()},
-        {"min_height", final_sample.figures.min_height},
-        {"max_strain", final_sample.figures.max_strain},
-        {"max_penetration", final_sample.figures.max_penetration}}},
-      {"wall_seconds", run.wall_seconds},
-      {"microseconds_per_step", run.steps > 0 ? 1e6 * run.wall_seconds / run.steps : 0.0},
-      {"files", {{"states", "states.bin"}, {"frames", "frames.csv"}, {"final_mesh", "final.obj"}}},
-  };
+  const nlohmann::json summary = run_summary(prepared, run, dir, {last_frame, stored, forensics});
   files.add(dir / "summary.json", summary.dump(2) + "\n");
   files.commit();
   if (!options.obj_sequence && fs::is_directory(dir / "obj")) {
