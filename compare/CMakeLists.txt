@@ -40,21 +40,24 @@ endfunction()
 
 clothcmp_folder(figures SOURCES figures.cpp)
 clothcmp_folder(draw
-  SOURCES image.cpp html.cpp font.cpp render.cpp work_precision_plot.cpp
+  SOURCES image.cpp html.cpp font.cpp render.cpp plot_layout.cpp plot.cpp work_precision_plot.cpp
   LINKS PkgConfig::OSMESA PkgConfig::FREETYPE PkgConfig::LIBPNG)
 clothcmp_folder(run
-  SOURCES solvers.cpp run.cpp progress.cpp resources.cpp program.cpp parallel.cpp
+  SOURCES solvers.cpp builtin_solvers.cpp run.cpp progress.cpp resources.cpp program.cpp parallel.cpp
   DEPENDS figures)
 clothcmp_folder(comparison
   SOURCES compare.cpp report.cpp pictures.cpp warnings.cpp
   DEPENDS run figures draw)
-clothcmp_folder(verdict SOURCES refinement.cpp matched.cpp DEPENDS comparison)
-clothcmp_folder(sweep SOURCES sweep.cpp DEPENDS verdict)
+clothcmp_folder(verdict SOURCES observed_order.cpp refinement.cpp matched.cpp compare_scene.cpp DEPENDS comparison)
+clothcmp_folder(sweep
+  SOURCES measure.cpp settings.cpp grid.cpp errors.cpp orders.cpp same_model.cpp verdict.cpp
+    pareto.cpp result.cpp assemble.cpp execute.cpp plan.cpp outputs.cpp
+  DEPENDS verdict)
 clothcmp_folder(stability
   SOURCES stability_suite.cpp max_step.cpp max_step_plot.cpp forensics_picture.cpp
   DEPENDS comparison)
 clothcmp_folder(regress
-  SOURCES baseline.cpp regress.cpp image_diff.cpp
+  SOURCES baseline.cpp baseline_file.cpp regress.cpp image_diff.cpp
   DEPENDS comparison
   LINKS OpenSSL::Crypto)
 # What a baseline's provenance records of the build: the flags that change results.

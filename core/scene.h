@@ -81,7 +81,7 @@ enum class DeformableMode { explicit_, implicit };
 // the single-link formula alone (docs/bullet-mapping.md, "ks to kLST (classic)").
 enum class KlstCalibration { fit, formula };
 
-// Bullet's own settings (issue 3). Read by bullet_ref only; parsed and validated here
+// Bullet's own settings. Read by bullet_ref only; parsed and validated here
 // so that a bad section is rejected at load like any other bad input.
 struct BulletDef {
   // The loader fills both when either is given; neither given: the scene's dt.
@@ -136,8 +136,8 @@ struct CompareDef {
   RegressDef regress;
 };
 
-// When a run counts as blown up, and what is reported without stopping it (issue 9,
-// docs/stability.md). Every rule is checked for every solver during the run.
+// When a run counts as blown up, and what is reported without stopping it
+// (docs/stability.md). Every rule is checked for every solver during the run.
 struct StabilityDef {
   // Energy rule: total energy above E(0) by more than energy_growth * E_scale, with
   // E_scale = KE(0) + elastic(0) + M |g| L (M the cloth's mass, L the scene size).

@@ -26,6 +26,7 @@ set(test_links
   "max_step_:clothcmp_compare"
   "forensics_picture_test:clothcmp_compare,clothcmp"
   "stability_test:clothcmp_compare,clothcmp"
+  "registry_:clothcmp_compare,clothcmp"
 )
 
 # The test programs' own files check what the libraries compute; the libraries are built as

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "cli_process.h"
+#include "scratch_dir.h"
 
 namespace {
 
@@ -21,26 +22,19 @@ using cli_process::read_text;
 using cli_process::Result;
 using nlohmann::json;
 
-class CliHardeningOutputs : public ::testing::Test {
+class CliHardeningOutputs : public ScratchDirTest {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("clothcmp_outputs_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-            std::to_string(getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    ScratchDirTest::SetUp();
     scene_ = (dir_ / "short.json").string();
     cli_process::write_short_drape(scene_);
   }
-  void TearDown() override { fs::remove_all(dir_); }
   Result clothcmp(const std::vector<std::string>& args) {
     return cli_process::run(CLOTHCMP_BINARY, args, dir_);
   }
   std::size_t lines(const std::string& text) {
     return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
   }
-  fs::path dir_;
   std::string scene_;
 };
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cli_process.h"
+#include "scratch_dir.h"
 
 namespace {
 
@@ -46,14 +47,10 @@ std::vector<std::string> lines(const std::string& text) {
   return out;
 }
 
-class CliHardeningPictures : public ::testing::Test {
+class CliHardeningPictures : public ScratchDirTest {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("clothcmp_cli_hardening_pictures_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    ScratchDirTest::SetUp();
     scene_ = dir_ / "short.json";
     cli_process::write_short_drape(scene_);
     a_ = dir_ / "A";
@@ -64,7 +61,6 @@ class CliHardeningPictures : public ::testing::Test {
         clothcmp({"run", scene_.string(), "--solver", "bullet-classic", "-o", b_.string(), "-q"});
     ASSERT_EQ(rb.exit_code, 0) << rb.err;
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
   Result clothcmp(const std::vector<std::string>& arguments) const {
     return cli_process::run(CLOTHCMP_BINARY, arguments, dir_);
@@ -81,7 +77,6 @@ class CliHardeningPictures : public ::testing::Test {
     EXPECT_FALSE(fs::exists(out)) << out;
   }
 
-  fs::path dir_;
   fs::path scene_;
   fs::path a_;
   fs::path b_;

@@ -9,7 +9,6 @@
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
-#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -28,6 +27,7 @@
 #include "cli_process.h"
 #include "compare/run/parallel.h"
 #include "core/run_files.h"
+#include "scratch_dir.h"
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define CLOTHCMP_SANITIZED 1
@@ -57,18 +57,13 @@ std::size_t line_count(const std::string& text) {
   return lines + (!text.empty() && text.back() != '\n');
 }
 
-class CliHardeningRuns : public ::testing::Test {
+class CliHardeningRuns : public ScratchDirTest {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("clothcmp_cli_hardening_runs_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    ScratchDirTest::SetUp();
     scene_ = dir_ / "short.json";
     cli_process::write_short_drape(scene_);
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
   Result clothcmp(const std::vector<std::string>& arguments) const {
     return cli_process::run(CLOTHCMP_BINARY, arguments, dir_);
@@ -89,7 +84,6 @@ class CliHardeningRuns : public ::testing::Test {
     return clothcmp(arguments);
   }
 
-  fs::path dir_;
   fs::path scene_;
 };
 

@@ -5,7 +5,6 @@
 // class and fails the exact one; --update refuses without a commit, and in a repository of
 // its own records one and says what changed; bad input is refused before anything runs.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -13,6 +12,7 @@
 #include <vector>
 
 #include "cli_process.h"
+#include "scratch_dir.h"
 
 namespace {
 
@@ -26,17 +26,8 @@ const std::string kSphere = (kSource / "tests/regression/drape_sphere_small.json
 const std::string kPlane = (kSource / "tests/regression/drape_plane_small.json").string();
 const std::string kBaselines = (kSource / "tests/baselines").string();
 
-class RegressCli : public ::testing::Test {
+class RegressCli : public ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("clothcmp_regress_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-            std::to_string(getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   Result clothcmp(const std::vector<std::string>& args,
                   const std::string& binary = CLOTHCMP_BINARY) {
     return cli_process::run(binary, args, dir_);
@@ -52,7 +43,6 @@ class RegressCli : public ::testing::Test {
     cli_process::write_text(copy, j.dump(2));
     return copy.string();
   }
-  fs::path dir_;
 };
 
 std::vector<std::string> lines_of(const std::string& text) {

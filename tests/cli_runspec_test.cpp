@@ -16,6 +16,7 @@
 #include "compare/run/solvers.h"
 #include "core/run_files.h"
 #include "core/scene.h"
+#include "scratch_dir.h"
 
 namespace {
 
@@ -25,14 +26,10 @@ using cli_process::read_text;
 using cli_process::Result;
 using cli_process::write_text;
 
-class CliRunSpec : public ::testing::Test {
+class CliRunSpec : public ScratchDirTest {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("clothcmp_cli_runspec_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    ScratchDirTest::SetUp();
     // The canonical sphere drape for 2 frames at 16x16: quick, with contact ahead.
     nlohmann::json scene = nlohmann::json::parse(
         read_text(fs::path(CLOTHCMP_SOURCE_DIR) / "scenes/drape_sphere.json"));
@@ -42,14 +39,12 @@ class CliRunSpec : public ::testing::Test {
     scene_ = dir_ / "small.json";
     write_text(scene_, scene.dump(2));
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
   // Runs clothcmp with an argument vector (no shell); captures its output.
   Result clothcmp(const std::vector<std::string>& arguments) const {
     return cli_process::run(CLOTHCMP_BINARY, arguments, dir_);
   }
 
-  fs::path dir_;
   fs::path scene_;
 };
 

@@ -1,15 +1,14 @@
 // The real CLI on every bad scene of tests/data/bad_scenes (the table in bad_scenes.h):
 // exit 2, one line on stderr naming the file and the JSON path, and no output directory.
 #include <gtest/gtest.h>
-#include <stdlib.h>
 #include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 
+#include "scratch_dir.h"
+#include "test_files.h"
 #include "tests/bad_scenes.h"
 
 namespace clothcmp {
@@ -22,24 +21,14 @@ using testing_data::bad_scene_name;
 using testing_data::BadScene;
 using testing_data::kBadScenes;
 
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using test_files::read_text;
 
-// A temporary directory for the command's output and standard error.
-class SceneCliRun : public testing::Test {
+// A temporary directory (dir_) for the command's output and standard error.
+class SceneCliRun : public ScratchDirTest {
  protected:
   void SetUp() override {
-    std::string pattern = (fs::temp_directory_path() / "scene_cli_XXXXXX").string();
-    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
-    dir_ = pattern;
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
+    ScratchDirTest::SetUp();
+    ASSERT_TRUE(fs::is_directory(dir_)) << dir_;
   }
 
   // Runs `clothcmp run FILE -o DIR/out --quiet`; returns the exit code, stderr in `err`.
@@ -51,8 +40,6 @@ class SceneCliRun : public testing::Test {
     err = read_text(dir_ / "stderr");
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   }
-
-  fs::path dir_;
 };
 
 class SceneCli : public SceneCliRun, public testing::WithParamInterface<BadScene> {};

@@ -187,8 +187,9 @@ TEST_F(CliStability, TwoCasesGiveOneRowPerCaseAndRunAndTheLeadUpOfEachBlowUp) {
   EXPECT_TRUE(is_png(pictures / "forensics.png"));
 }
 
-// README: -q/--quiet is a flag of every command; `stability` should take it after its name
-// as run, compare, render and sweep do (docs/stability.md: `clothcmp stability ... [--quiet]`).
+// -q/--quiet is a flag of every command (docs/run.md, docs/compare.md, docs/render.md,
+// docs/sweep.md); `stability` should take it after its name as run, compare, render and sweep
+// do (docs/stability.md: `clothcmp stability ... [--quiet]`).
 TEST_F(CliStability, StabilityTakesQuietAfterTheCommand) {
   const fs::path out = dir_ / "out";
   const Result r = clothcmp(
@@ -279,7 +280,7 @@ TEST_F(CliStability, AnUnknownStabilityKeyIsRefused) {
   EXPECT_NE(r.err.find("max_strain"), std::string::npos) << r.err;  // the closest known key
 }
 
-// README: bad input writes nothing.
+// Bad input (exit code 2) writes nothing (docs/run.md, docs/compare.md: "Nothing is written").
 TEST_F(CliStability, AnUnknownSolverIsRefusedBeforeTheOutputDirectoryIsMade) {
   const fs::path out = dir_ / "out";
   expect_refused(

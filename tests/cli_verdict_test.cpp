@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "cli_process.h"
+#include "scratch_dir.h"
 
 namespace {
 
@@ -18,14 +19,10 @@ using cli_process::read_text;
 using cli_process::Result;
 using nlohmann::json;
 
-class CliVerdict : public ::testing::Test {
+class CliVerdict : public ScratchDirTest {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("clothcmp_cli_verdict_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    ScratchDirTest::SetUp();
     // The canonical scene (its compare section included) at 16x16 for 1 s: the cloth
     // falls, meets the sphere at about 0.5 s and is still moving at the end.
     json scene = json::parse(read_text(fs::path(CLOTHCMP_SOURCE_DIR) / "scenes/drape_sphere.json"));
@@ -34,7 +31,6 @@ class CliVerdict : public ::testing::Test {
     scene["simulation"]["duration"] = 1.0;
     scene_ = write_scene("short.json", scene);
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
   fs::path write_scene(const std::string& name, const json& scene) const {
     const fs::path path = dir_ / name;
@@ -46,7 +42,6 @@ class CliVerdict : public ::testing::Test {
   }
   json summary(const fs::path& out) const { return json::parse(read_text(out / "summary.json")); }
 
-  fs::path dir_;
   fs::path scene_;
 };
 

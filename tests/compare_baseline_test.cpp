@@ -21,6 +21,8 @@
 #include "compare/regress/baseline.h"
 #include "compare/regress/regress.h"
 #include "core/text.h"
+#include "scratch_dir.h"
+#include "test_files.h"
 
 namespace clothcmp {
 namespace {
@@ -33,34 +35,13 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // A directory of its own per test, removed at the end.
-class TempDir {
- public:
-  TempDir() {
-    static int counter = 0;
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() / ("clothcmp-baseline-test-" + std::to_string(getpid()) +
-                                         "-" + std::to_string(counter++) + "-" + info->name());
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+struct TempDir : ScratchDir {
+  TempDir()
+      : ScratchDir(std::string("baseline_test_") +
+                   ::testing::UnitTest::GetInstance()->current_test_info()->name()) {}
 };
 
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
+using test_files::read_text;
 
 void write_text(const fs::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);

@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "compare/comparison/compare.h"
-#include "compare/figures/figures.h"
 #include "compare/comparison/report.h"
+#include "compare/figures/figures.h"
 #include "compare/run/run.h"
 #include "compare/run/solvers.h"
 #include "core/energy.h"

@@ -1,7 +1,6 @@
 // Pictures compared with a per-channel tolerance, the heat picture of their difference,
 // and a baseline picture read back through render::read_png.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -10,6 +9,7 @@
 
 #include "compare/regress/image_diff.h"
 #include "core/text.h"
+#include "scratch_dir.h"
 
 namespace clothcmp {
 namespace {
@@ -149,9 +149,8 @@ TEST(DifferencePicture, FartherOutsideIsHotter) {
 }
 
 TEST(BaselinePicture, ReadBackThroughReadPngIsTheSamePicture) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("clothcmp_image_diff_test_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const ScratchDir scratch("image_diff_test");
+  const fs::path& dir = scratch.path();
   const Image a = gradient(20, 10);
   render::write_png(dir / "baseline.png", a);
   const Image back = render::read_png(dir / "baseline.png");
@@ -170,7 +169,6 @@ TEST(BaselinePicture, ReadBackThroughReadPngIsTheSamePicture) {
   } catch (const BadInput& error) {
     EXPECT_NE(std::string(error.what()).find("truncated.png"), std::string::npos) << error.what();
   }
-  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -3,7 +3,6 @@
 // commands refused before they allocate or write, and a comparison whose memory does not
 // grow with its frames.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -14,6 +13,7 @@
 #include "cli_process.h"
 #include "compare/run/resources.h"
 #include "core/text.h"
+#include "scratch_dir.h"
 
 namespace clothcmp {
 namespace {
@@ -21,14 +21,6 @@ namespace {
 namespace fs = std::filesystem;
 using cli_process::read_text;
 using cli_process::write_text;
-
-fs::path scratch(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("clothcmp_resources_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 // The canonical drape at n x n for `duration` s, with `runs` as its comparison.
 fs::path drape(const fs::path& dir, int n, double duration, const nlohmann::json& runs = nullptr,
@@ -104,7 +96,8 @@ TEST(Resources, EstimatesSaturateInsteadOfWrapping) {
 // Scratch frames and outputs on one file system are held to its free space together, on
 // two file systems each to its own.
 TEST(Resources, ScratchAndOutputsShareTheFreeSpaceOfOneFileSystem) {
-  const fs::path dir = scratch("disks");
+  const ScratchDir scratch("resources_disks");
+  const fs::path& dir = scratch.path();
   const char* old_tmpdir = std::getenv("TMPDIR");
   const std::string kept = old_tmpdir ? old_tmpdir : "";
   setenv("TMPDIR", dir.c_str(), 1);
@@ -128,14 +121,14 @@ TEST(Resources, ScratchAndOutputsShareTheFreeSpaceOfOneFileSystem) {
   EXPECT_NO_THROW(check_resources(need, limits, "this"));
   limits.one_disk = true;
   EXPECT_THROW(check_resources(need, limits, "this"), BadInput);
-  fs::remove_all(dir);
 }
 
 // Each solver's estimate against the peak resident set of `clothcmp run` on the same
 // scene: at least what it took (else a limit would let too much start), at most twice.
 TEST(Resources, EachSolversEstimateBoundsThePeakOfARealRun) {
   if (kSanitized) GTEST_SKIP() << "a sanitizer's memory is not the estimate's";
-  const fs::path dir = scratch("peak");
+  const ScratchDir scratch("resources_peak");
+  const fs::path& dir = scratch.path();
   struct Case {
     const char* spec;
     int n;
@@ -159,7 +152,6 @@ TEST(Resources, EachSolversEstimateBoundsThePeakOfARealRun) {
     EXPECT_GE(estimate, peak) << c.spec << " at " << c.n << "x" << c.n;
     EXPECT_LE(estimate, 2 * peak) << c.spec << " at " << c.n << "x" << c.n;
   }
-  fs::remove_all(dir);
 }
 
 // Frames are held in scratch files and forgotten once measured: a comparison 9x longer
@@ -167,7 +159,8 @@ TEST(Resources, EachSolversEstimateBoundsThePeakOfARealRun) {
 // would add 2 x 244 x 4096 x 48 bytes = 96 MB.
 TEST(Resources, AComparisonsMemoryDoesNotGrowWithItsFrames) {
   if (kSanitized) GTEST_SKIP() << "a sanitizer's memory is not the estimate's";
-  const fs::path dir = scratch("frames");
+  const ScratchDir scratch("resources_frames");
+  const fs::path& dir = scratch.path();
   const nlohmann::json runs = {"mycloth", "mycloth:label=again"};
   long peak[2] = {0, 0};
   const double durations[2] = {0.3, 3.0};
@@ -182,14 +175,14 @@ TEST(Resources, AComparisonsMemoryDoesNotGrowWithItsFrames) {
   }
   EXPECT_LT(peak[1] - peak[0], 24 * 1024)
       << "KiB: " << peak[0] << " for 28 frames, " << peak[1] << " for 271";
-  fs::remove_all(dir);
 }
 
 // A 4096 x 4096 cloth (the loader's largest) is refused by every command that simulates,
 // in well under a second, before a model is built, with the figures and the flag, and
 // nothing is written.
 TEST(Resources, AGridTooLargeForTheMachineIsRefusedBeforeAnythingIsBuilt) {
-  const fs::path dir = scratch("huge");
+  const ScratchDir scratch("resources_huge");
+  const fs::path& dir = scratch.path();
   const fs::path scene = drape(dir, 4096, 3.0, {"mycloth", "bullet-deformable"});
   for (const std::string command : {"run", "compare", "regress"}) {
     const fs::path out = dir / ("out_" + command);
@@ -210,11 +203,11 @@ TEST(Resources, AGridTooLargeForTheMachineIsRefusedBeforeAnythingIsBuilt) {
     }
     EXPECT_FALSE(fs::exists(out)) << command;
   }
-  fs::remove_all(dir);
 }
 
 TEST(Resources, TheLimitsFromTheFlagsDecide) {
-  const fs::path dir = scratch("flags");
+  const ScratchDir scratch("resources_flags");
+  const fs::path& dir = scratch.path();
   const fs::path scene = drape(dir, 40, 0.1);
   const fs::path out = dir / "run";
   cli_process::Result result =
@@ -244,7 +237,6 @@ TEST(Resources, TheLimitsFromTheFlagsDecide) {
   result = clothcmp({"run", scene.string(), "-o", out.string(), "--max-memory", "lots"}, dir);
   EXPECT_EQ(result.exit_code, 2);
   EXPECT_NE(result.err.find("--max-memory: expected a size"), std::string::npos) << result.err;
-  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "compare/sweep/plan.h"
 #include "compare/sweep/sweep.h"
 #include "core/text.h"
 #include "scratch_dir.h"

@@ -5,14 +5,12 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 
 #include "compare/run/run.h"
@@ -20,6 +18,8 @@
 #include "core/model.h"
 #include "core/run_spec.h"
 #include "core/scene.h"
+#include "scratch_dir.h"
+#include "test_files.h"
 
 namespace {
 
@@ -120,12 +120,7 @@ TEST(Compare, StepThatDoesNotDivideTheFrameIntervalIsRefused) {
   EXPECT_THROW(simulate(scene, model, solver, {}), SceneError);
 }
 
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using test_files::read_text;
 
 int run_cli(const std::string& arguments) {
   const std::string command = std::string(CLOTHCMP_BINARY) + " " + arguments + " >/dev/null 2>&1";
@@ -133,11 +128,10 @@ int run_cli(const std::string& arguments) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-TEST(CompareCli, SavedRunsOfTheSameSolverCompareToZeroAndWriteEveryOutput) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("clothcmp_compare_test_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+class CompareCli : public ScratchDirTest {};
+
+TEST_F(CompareCli, SavedRunsOfTheSameSolverCompareToZeroAndWriteEveryOutput) {
+  const fs::path& dir = dir_;
   const fs::path scene = dir / "scene.json";
   std::ofstream(scene) << R"({"cloth": {"num_width_points": 12, "num_height_points": 12},
     "sphere": {"origin": [0.5, 0.2, 0.5], "radius": 0.2, "friction": 0.3},
@@ -164,13 +158,10 @@ TEST(CompareCli, SavedRunsOfTheSameSolverCompareToZeroAndWriteEveryOutput) {
                     (dir / "fresh").string()),
             0);
   EXPECT_EQ(read_text(dir / "fresh" / "metrics.csv"), read_text(dir / "cmp" / "metrics.csv"));
-  fs::remove_all(dir);
 }
 
-TEST(CompareCli, UnknownSolverIsBadInputAndWritesNothing) {
-  const fs::path out =
-      fs::temp_directory_path() / ("clothcmp_compare_bad_" + std::to_string(::getpid()));
-  fs::remove_all(out);
+TEST_F(CompareCli, UnknownSolverIsBadInputAndWritesNothing) {
+  const fs::path out = dir_ / "out";
   EXPECT_EQ(run_cli("compare " + std::string(CLOTHCMP_SOURCE_DIR) +
                     "/scenes/drape_sphere.json -q --solvers mycloth,nosuch -o " + out.string()),
             2);

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/frame_store.h"
+#include "scratch_dir.h"
 
 namespace clothcmp {
 namespace {
@@ -85,9 +86,8 @@ TEST(FrameStore, RefusesAFrameOfAnotherSizeAndAFrameItDoesNotHold) {
 }
 
 TEST(FrameStore, LeavesNoFileInTheScratchDirectory) {
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("frame_store_test_" + std::to_string(getpid()));
-  std::filesystem::create_directories(dir);
+  const ScratchDir scratch("frame_store_test");
+  const std::filesystem::path& dir = scratch.path();
   setenv("TMPDIR", dir.c_str(), 1);
   {
     FrameStore store;
@@ -96,7 +96,6 @@ TEST(FrameStore, LeavesNoFileInTheScratchDirectory) {
     EXPECT_TRUE(std::filesystem::is_empty(dir)) << "the scratch file has a name";
   }
   unsetenv("TMPDIR");
-  std::filesystem::remove_all(dir);
 }
 
 // A file size limit below one frame: the append throws, naming the scratch directory and

@@ -19,6 +19,7 @@
 #include "core/run_files.h"
 #include "core/scene.h"
 #include "core/text.h"
+#include "scratch_dir.h"
 
 namespace clothcmp {
 namespace {
@@ -30,14 +31,6 @@ constexpr int kStates = 10;
 constexpr int kNanVertex = 55;  // near the middle of the 10x10 grid
 constexpr int kFarVertex = 99;  // a corner, flung to y = 1e6 m
 constexpr std::int64_t kFirstStep = 100, kStepsApart = 10;
-
-fs::path scratch_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("clothcmp_forensics_test_" + std::to_string(::getpid()) + "_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 nlohmann::json failed_summary(const fs::path& scene, int vertex, const std::string& rule) {
   return {{"scene", scene.string()},
@@ -55,16 +48,19 @@ nlohmann::json failed_summary(const fs::path& scene, int vertex, const std::stri
           {"forensics", {{"file", "forensics.bin"}, {"states", kStates}}}};
 }
 
-// A run directory: a 10x10 copy of CS184's sphere scene, summary.json and forensics.bin.
+// A run directory, removed with the FakeRun: a 10x10 copy of CS184's sphere scene,
+// summary.json and forensics.bin.
 struct FakeRun {
+  explicit FakeRun(const std::string& name)
+      : scratch("forensics_test_" + name), dir(scratch.path()) {}
+  ScratchDir scratch;
   fs::path dir;
   Model model;
 };
 
 FakeRun write_fake_run(const std::string& name, int failing_vertex = kNanVertex,
                        const std::string& rule = "non_finite") {
-  FakeRun run;
-  run.dir = scratch_dir(name);
+  FakeRun run(name);
   std::ifstream in(std::string(CLOTHCMP_SOURCE_DIR) + "/scenes/cs184/sphere.json");
   nlohmann::json scene = nlohmann::json::parse(in);
   scene["cloth"]["num_width_points"] = 10;
@@ -186,7 +182,6 @@ TEST(ForensicsPicture, DrawsTheLeadUpWithTheFailingVertexMarked) {
   // Drawn twice, the same bytes.
   EXPECT_EQ(render::encode_png(forensics_picture(run.model, forensics, small_options(count))),
             cli_process::read_text(png));
-  fs::remove_all(run.dir);
 }
 
 TEST(ForensicsPicture, AVertexFarOffViewIsMarkedOnTheEdge) {
@@ -194,7 +189,6 @@ TEST(ForensicsPicture, AVertexFarOffViewIsMarkedOnTheEdge) {
   const Forensics forensics = read_forensics(run.dir, run.model);
   const render::Image image = forensics_picture(run.model, forensics, small_options(2));
   EXPECT_GT(count_colour(image, 1, kFailingVertexColour), 10);
-  fs::remove_all(run.dir);
 }
 
 TEST(ForensicsPicture, BrokenForensicsAreBadInputNamingTheFileAndField) {
@@ -233,7 +227,6 @@ TEST(ForensicsPicture, BrokenForensicsAreBadInputNamingTheFileAndField) {
   s = summary;
   s["forensics"]["file"] = "missing.bin";
   EXPECT_NE(message_of(s).find("missing.bin: cannot open"), std::string::npos);
-  fs::remove_all(run.dir);
 }
 
 TEST(ForensicsPicture, CommandWritesThePictureAndRefusesRunsWithoutForensics) {
@@ -267,7 +260,6 @@ TEST(ForensicsPicture, CommandWritesThePictureAndRefusesRunsWithoutForensics) {
   const cli_process::Result count_alone =
       cli_process::run(CLOTHCMP_BINARY, {"render", run.dir.string(), "--count", "3"}, run.dir);
   EXPECT_EQ(count_alone.exit_code, 2);
-  fs::remove_all(run.dir);
 }
 
 }  // namespace

@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <map>
 #include <regex>
@@ -14,6 +13,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "tests/test_files.h"
 
 namespace {
 
@@ -143,11 +144,8 @@ std::vector<SourceFile> project_sources() {
     for (const auto& entry : fs::recursive_directory_iterator(root / top)) {
       const std::string ext = entry.path().extension().string();
       if (!entry.is_regular_file() || (ext != ".h" && ext != ".cpp")) continue;
-      std::ifstream in(entry.path());
-      std::stringstream text;
-      text << in.rdbuf();
       files.push_back({fs::relative(entry.path(), root).generic_string(),
-                       project_includes(text.str())});
+                       project_includes(test_files::read_text(entry.path()))});
     }
   }
   std::sort(files.begin(), files.end(),
@@ -193,7 +191,8 @@ TEST(Layout, ChecksCatchAnUpwardIncludeAndALoop) {
   EXPECT_NE(bad[0].find("compare/run/run.cpp"), std::string::npos);
   EXPECT_NE(bad[1].find("core/scene.cpp"), std::string::npos);
   EXPECT_NE(bad[2].find("compare/loose.cpp"), std::string::npos);
-  EXPECT_EQ(include_cycle(files), "compare/draw/font.h -> compare/draw/render.h -> compare/draw/font.h");
+  EXPECT_EQ(include_cycle(files),
+            "compare/draw/font.h -> compare/draw/render.h -> compare/draw/font.h");
 }
 
 }  // namespace

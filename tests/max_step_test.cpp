@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "compare/stability/max_step_plot.h"
 #include "compare/run/solvers.h"
+#include "compare/stability/max_step_plot.h"
 #include "core/model.h"
 #include "core/run_spec.h"
 #include "core/scene.h"

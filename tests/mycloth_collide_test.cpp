@@ -1,4 +1,5 @@
-// Collision stage (mycloth/collide.cpp), rule by rule as the README states them:
+// Collision stage (mycloth/collide.cpp), rule by rule as docs/mycloth.md ("Collisions") and
+// docs/integrators.md (friction laws) state them:
 // - sphere: a point inside moves towards the surface point in the direction of x from
 //   the centre, x = x_prev + keep (target - x_prev), keep = 1 - friction per step;
 // - plane: only when x and x_prev lie on opposite sides; the target is x projected on the
@@ -62,7 +63,7 @@ std::vector<Vec3> collide_once(const clothcmp::Model& model, const std::vector<V
   return state.position;
 }
 
-// The rules written out from the README, for the expected values.
+// The rules written out from docs/mycloth.md, for the expected values.
 Vec3 sphere_rule(const SphereDef& s, double keep, const Vec3& previous, const Vec3& x) {
   if ((x - s.origin).norm() >= s.radius) return x;
   const Vec3 target = s.origin + s.radius * (x - s.origin).normalized();

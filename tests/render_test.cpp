@@ -16,6 +16,7 @@
 
 #include "core/model.h"
 #include "core/scene.h"
+#include "scratch_dir.h"
 
 namespace clothcmp::render {
 namespace {
@@ -34,13 +35,6 @@ RenderOptions small_options(Shading shading) {
   options.panel_height = kHeight;
   options.shading = shading;
   return options;
-}
-
-fs::path temporary_dir() {
-  const fs::path dir =
-      fs::temp_directory_path() / ("clothcmp_render_test_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir;
 }
 
 int count_differences(const Image& a, const Image& b) {
@@ -144,14 +138,14 @@ TEST(Render, SamePictureTwiceIsBitIdentical) {
   EXPECT_EQ(a, c);
 
   // And the file on disk holds those bytes and reads back to the same picture.
-  const fs::path dir = temporary_dir();
+  const ScratchDir scratch("render_test");
+  const fs::path& dir = scratch.path();
   const Image picture = second.side_by_side(model, panels, camera);
   write_png(dir / "side_by_side.png", picture);
   const Image back = read_png(dir / "side_by_side.png");
   EXPECT_EQ(back.width, 2 * kWidth + 2);
   EXPECT_EQ(back.height, kHeight);
   EXPECT_EQ(back.rgb, picture.rgb);
-  fs::remove_all(dir);
 }
 
 TEST(Render, LabelChangesPixelsInTheTopLeftOnly) {
@@ -199,7 +193,8 @@ TEST(Render, ShadingModesDiffer) {
 
 TEST(Render, UserTextureColoursTheCloth) {
   const Model model = sphere_model();
-  const fs::path dir = temporary_dir();
+  const ScratchDir scratch("render_test");
+  const fs::path& dir = scratch.path();
   Image red(8, 8);
   for (std::size_t i = 0; i < red.rgb.size(); i += 3) red.rgb[i] = 255;
   write_png(dir / "red.png", red);
@@ -220,7 +215,6 @@ TEST(Render, UserTextureColoursTheCloth) {
         Renderer broken(bad);
       },
       std::runtime_error);
-  fs::remove_all(dir);
 }
 
 // CRC-32 of PNG chunks (ISO 3309), for crafting a header.
@@ -241,7 +235,8 @@ std::string big_endian(std::uint32_t v) {
 // A texture whose header declares 40000 x 40000 pixels (4.8 GB decoded) is refused from
 // its header, as bad input, before anything is allocated for it.
 TEST(Render, AHugeTextureIsRefusedFromItsHeader) {
-  const fs::path dir = temporary_dir();
+  const ScratchDir scratch("render_test");
+  const fs::path& dir = scratch.path();
   const std::string ihdr = "IHDR" + big_endian(40000) + big_endian(40000) +
                            std::string{8, 2, 0, 0, 0};  // 8-bit RGB, no interlace
   const std::string png = std::string("\x89PNG\r\n\x1a\n", 8) + big_endian(13) + ihdr +
@@ -262,7 +257,6 @@ TEST(Render, AHugeTextureIsRefusedFromItsHeader) {
         << error.what();
     EXPECT_NE(std::string(error.what()).find("40000 x 40000"), std::string::npos) << error.what();
   }
-  fs::remove_all(dir);
 }
 
 TEST(Render, HeatmapAddsAColourBarAndColoursByValue) {

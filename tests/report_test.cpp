@@ -5,7 +5,6 @@
 
 #include <gtest/gtest.h>
 #include <png.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -22,6 +21,8 @@
 #include "core/energy.h"
 #include "core/model.h"
 #include "core/scene.h"
+#include "scratch_dir.h"
+#include "test_files.h"
 
 namespace clothcmp {
 namespace {
@@ -279,10 +280,7 @@ TEST(Report, IdenticalRunsGiveFlatDifferencesOnFiniteAxes) {
   EXPECT_NE(html.find("<td class=\"num\">0</td><td class=\"num\">0</td>", rms), std::string::npos);
 }
 
-std::string read_text(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using test_files::read_text;
 
 // Counts errors from the start of parsing (capture phase, so failed images count too) and
 // writes what it measured after load into <body data-probe>, which --dump-dom prints.
@@ -315,9 +313,8 @@ TEST(ReportInChromium, LoadsWithoutConsoleErrorAndEveryImageHasASize) {
   ASSERT_NE(head, std::string::npos);
   html.insert(head + 6, kProbe);
 
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                    ("clothcmp_report_test_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
+  const ScratchDir scratch("report_test");
+  const std::filesystem::path& dir = scratch.path();
   std::filesystem::create_directories(dir / "profile");
   const std::filesystem::path page = dir / "report.html";
   std::ofstream(page, std::ios::binary) << html;
@@ -351,7 +348,6 @@ TEST(ReportInChromium, LoadsWithoutConsoleErrorAndEveryImageHasASize) {
       4 + 5 + 2 * (f.model.spheres.size() + f.model.planes.size()) + kinds + 2;
   EXPECT_EQ(probe[1].str(),
             "errors=0 images=6x4,3x5 plots=" + std::to_string(plots) + "/" + std::to_string(plots));
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -15,13 +15,14 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "core/run_files.h"
 #include "core/text.h"
+#include "scratch_dir.h"
+#include "test_files.h"
 
 namespace {
 
@@ -32,20 +33,10 @@ using clothcmp::StatesWriter;
 using clothcmp::StoredFrame;
 using clothcmp::Vec3;
 
-fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("clothcmp_run_files_checksum_" + std::to_string(getpid()) + "_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+using test_files::read_text;
 
-std::string read_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  return bytes.str();
-}
+// Each test has its own empty directory, dir_.
+class RunFilesChecksum : public ScratchDirTest {};
 
 void write_bytes(const fs::path& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary) << bytes;
@@ -97,13 +88,13 @@ void expect_equal(const std::vector<StoredFrame>& read, const std::vector<Stored
   }
 }
 
-TEST(RunFilesChecksum, VersionTwoRoundTripsWithACrcPerRecord) {
-  const fs::path dir = scratch("round_trip");
+TEST_F(RunFilesChecksum, VersionTwoRoundTripsWithACrcPerRecord) {
+  const fs::path& dir = dir_;
   for (bool with_velocities : {true, false}) {
     const fs::path path = dir / "states.bin";
     const std::vector<StoredFrame> frames = sample_frames(3, 4, with_velocities);
     write_frames(path, frames, 3, with_velocities);
-    const std::string bytes = read_bytes(path);
+    const std::string bytes = read_text(path);
     const std::size_t record = 16 + 3 * 24 * (with_velocities ? 2 : 1) + 4;
     ASSERT_EQ(bytes.size(), 24 + 4 * record);
     std::uint32_t version = 0, count = 0;
@@ -114,12 +105,11 @@ TEST(RunFilesChecksum, VersionTwoRoundTripsWithACrcPerRecord) {
     expect_equal(read_states(path), frames);
     EXPECT_EQ(fs::directory_iterator(dir)->path(), path) << "a temporary was left";
   }
-  fs::remove_all(dir);
 }
 
 // The old layout, built byte by byte: version 1, no checksum after a record.
-TEST(RunFilesChecksum, AVersionOneFileStillReads) {
-  const fs::path dir = scratch("version_1");
+TEST_F(RunFilesChecksum, AVersionOneFileStillReads) {
+  const fs::path& dir = dir_;
   const fs::path path = dir / "states.bin";
   const std::vector<StoredFrame> frames = sample_frames(2, 3, true);
   std::string bytes = "CLTHSTAT";
@@ -133,16 +123,15 @@ TEST(RunFilesChecksum, AVersionOneFileStillReads) {
   ASSERT_EQ(bytes.size(), 24 + 3 * (16 + 2 * 48u));
   write_bytes(path, bytes);
   expect_equal(read_states(path), frames);
-  fs::remove_all(dir);
 }
 
 // Every single-bit flip of a small file, header included, is refused naming the file; in
 // a record it is a checksum mismatch naming the record.
-TEST(RunFilesChecksum, EverySingleBitFlipIsRefused) {
-  const fs::path dir = scratch("bit_flips");
+TEST_F(RunFilesChecksum, EverySingleBitFlipIsRefused) {
+  const fs::path& dir = dir_;
   const fs::path path = dir / "states.bin";
   write_frames(path, sample_frames(2, 3, true), 2, true);
-  const std::string good = read_bytes(path);
+  const std::string good = read_text(path);
   const std::size_t record = 16 + 2 * 48 + 4;
   ASSERT_EQ(good.size(), 24 + 3 * record);
   int undetected = 0;
@@ -172,14 +161,13 @@ TEST(RunFilesChecksum, EverySingleBitFlipIsRefused) {
   write_bytes(path, bad);
   EXPECT_EQ(read_error(path),
             path.string() + ": record 1 (frame 10): checksum mismatch (corrupt file)");
-  fs::remove_all(dir);
 }
 
-TEST(RunFilesChecksum, ANewerVersionIsRefused) {
-  const fs::path dir = scratch("version_3");
+TEST_F(RunFilesChecksum, ANewerVersionIsRefused) {
+  const fs::path& dir = dir_;
   const fs::path path = dir / "states.bin";
   write_frames(path, sample_frames(2, 1, true), 2, true);
-  std::string bytes = read_bytes(path);
+  std::string bytes = read_text(path);
   for (std::uint32_t version : {3u, 0u}) {
     std::memcpy(bytes.data() + 8, &version, 4);
     write_bytes(path, bytes);
@@ -189,7 +177,6 @@ TEST(RunFilesChecksum, ANewerVersionIsRefused) {
         0u)
         << message;
   }
-  fs::remove_all(dir);
 }
 
 // Runs `body` in a child whose files may not grow past `bytes`, with SIGXFSZ at its
@@ -216,11 +203,11 @@ int with_file_size_limit(rlim_t bytes, const std::function<int()>& body) {
 
 // Under a file size limit a states file that outgrows it is an error naming the file and
 // the reason, not a kill, and the older file and nothing else is left.
-TEST(RunFilesChecksum, AFileSizeLimitIsAnErrorNamingTheFile) {
-  const fs::path dir = scratch("size_limit");
+TEST_F(RunFilesChecksum, AFileSizeLimitIsAnErrorNamingTheFile) {
+  const fs::path& dir = dir_;
   const fs::path path = dir / "states.bin";
   write_frames(path, sample_frames(2, 1, true), 2, true);
-  const std::string old = read_bytes(path);
+  const std::string old = read_text(path);
   const std::vector<StoredFrame> big = sample_frames(1000, 4, true);  // 4 x 48 kB
   const int code = with_file_size_limit(20000, [&] {
     try {
@@ -234,17 +221,16 @@ TEST(RunFilesChecksum, AFileSizeLimitIsAnErrorNamingTheFile) {
     return 2;
   });
   EXPECT_EQ(code, 0) << "1: the message; 2: no error; 128 + " << SIGXFSZ << ": killed by SIGXFSZ";
-  EXPECT_EQ(read_bytes(path), old);
+  EXPECT_EQ(read_text(path), old);
   std::vector<fs::path> left;
   for (const auto& entry : fs::directory_iterator(dir)) left.push_back(entry.path());
   EXPECT_EQ(left, std::vector<fs::path>{path});
-  fs::remove_all(dir);
 }
 
 // A FileSet whose last file cannot be written changes nothing; committed, it replaces the
 // older files and removes the stale ones.
-TEST(RunFilesChecksum, AFileSetReplacesAllOrNothing) {
-  const fs::path dir = scratch("file_set");
+TEST_F(RunFilesChecksum, AFileSetReplacesAllOrNothing) {
+  const fs::path& dir = dir_;
   write_bytes(dir / "a.txt", "old a");
   write_bytes(dir / "stale.bin", "old stale");
   write_bytes(dir / "summary.json", "old summary");
@@ -264,9 +250,9 @@ TEST(RunFilesChecksum, AFileSetReplacesAllOrNothing) {
     return 2;
   });
   EXPECT_EQ(code, 0);
-  EXPECT_EQ(read_bytes(dir / "a.txt"), "old a");
-  EXPECT_EQ(read_bytes(dir / "stale.bin"), "old stale");
-  EXPECT_EQ(read_bytes(dir / "summary.json"), "old summary");
+  EXPECT_EQ(read_text(dir / "a.txt"), "old a");
+  EXPECT_EQ(read_text(dir / "stale.bin"), "old stale");
+  EXPECT_EQ(read_text(dir / "summary.json"), "old summary");
   EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 3);
 
   clothcmp::FileSet files;
@@ -275,11 +261,10 @@ TEST(RunFilesChecksum, AFileSetReplacesAllOrNothing) {
   files.remove_on_commit(dir / "a.txt");  // written by the set: kept
   files.add(dir / "summary.json", "new summary");
   files.commit();
-  EXPECT_EQ(read_bytes(dir / "a.txt"), "new a");
+  EXPECT_EQ(read_text(dir / "a.txt"), "new a");
   EXPECT_FALSE(fs::exists(dir / "stale.bin"));
-  EXPECT_EQ(read_bytes(dir / "summary.json"), "new summary");
+  EXPECT_EQ(read_text(dir / "summary.json"), "new summary");
   EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 2);
-  fs::remove_all(dir);
 }
 
 }  // namespace

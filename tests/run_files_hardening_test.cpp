@@ -18,6 +18,7 @@
 #include "cli_process.h"
 #include "core/run_files.h"
 #include "core/text.h"
+#include "scratch_dir.h"
 
 namespace {
 
@@ -27,13 +28,8 @@ using clothcmp::read_states;
 using clothcmp::StatesWriter;
 using clothcmp::Vec3;
 
-fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("clothcmp_run_files_hardening_" + std::to_string(getpid()) + "_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+// Each test has its own empty directory, dir_.
+class RunFilesHardening : public ScratchDirTest {};
 
 // The message read_states throws for `path`, "" when it reads the file.
 std::string read_error(const fs::path& path) {
@@ -72,8 +68,8 @@ using cli_process::in_limited_child;
 // n = (2^33 - 2) / 3 vertices make a record of 16 + 24 n = 2^36 bytes; 2^28 of them are
 // 2^64 bytes, which wraps to 0, so the header-only file of 24 bytes matched "24 + record m"
 // and the reader went on to allocate 2^28 frames of 68 GB each.
-TEST(RunFilesHardening, AHeaderWhoseSizeOverflowsIsRefusedBeforeAllocating) {
-  const fs::path dir = scratch("overflow");
+TEST_F(RunFilesHardening, AHeaderWhoseSizeOverflowsIsRefusedBeforeAllocating) {
+  const fs::path& dir = dir_;
   const fs::path path = dir / "states.bin";
   const std::uint32_t n = 2863311530u, m = 1u << 28;
   ASSERT_EQ((16 + std::uint64_t{n} * 24) * m, 0u);  // wraps to exactly 0
@@ -91,11 +87,10 @@ TEST(RunFilesHardening, AHeaderWhoseSizeOverflowsIsRefusedBeforeAllocating) {
   // With velocities the same header wraps differently, still refused.
   write_bytes(path, header(0xFFFFFFFFu, 0xFFFFFFFFu, 1));
   EXPECT_NE(read_error(path).find(path.string()), std::string::npos);
-  fs::remove_all(dir);
 }
 
-TEST(RunFilesHardening, ATruncatedFileSaysTruncatedWithBothSizes) {
-  const fs::path dir = scratch("truncated");
+TEST_F(RunFilesHardening, ATruncatedFileSaysTruncatedWithBothSizes) {
+  const fs::path& dir = dir_;
   const fs::path path = dir / "states.bin";
   write_valid(path);
   const std::uintmax_t size = fs::file_size(path);  // 24 + 2 x (16 + 4 x 48 + 4) = 448
@@ -112,11 +107,10 @@ TEST(RunFilesHardening, ATruncatedFileSaysTruncatedWithBothSizes) {
   EXPECT_NE(read_error(path).find("truncated"), std::string::npos);
   fs::resize_file(path, 20);
   EXPECT_NE(read_error(path).find("truncated header"), std::string::npos);
-  fs::remove_all(dir);
 }
 
-TEST(RunFilesHardening, ExtraBytesAfterTheLastFrameAreRefused) {
-  const fs::path dir = scratch("extra");
+TEST_F(RunFilesHardening, ExtraBytesAfterTheLastFrameAreRefused) {
+  const fs::path& dir = dir_;
   const fs::path path = dir / "states.bin";
   write_valid(path);
   std::ofstream(path, std::ios::binary | std::ios::app) << "junk";
@@ -125,7 +119,6 @@ TEST(RunFilesHardening, ExtraBytesAfterTheLastFrameAreRefused) {
   EXPECT_NE(message.find("extra bytes"), std::string::npos) << message;
   EXPECT_NE(message.find("452 bytes"), std::string::npos) << message;
   EXPECT_NE(message.find("2 frames of 4 vertices"), std::string::npos) << message;
-  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -3,7 +3,6 @@
 // (exit 3, status "failed") and bad --frames (exit 2, nothing written).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -17,18 +16,15 @@
 #include "core/run_files.h"
 #include "core/scene.h"
 #include "mycloth/mycloth.h"
+#include "scratch_dir.h"
+#include "test_files.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using clothcmp::Vec3;
 
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using test_files::read_text;
 
 void write_text(const fs::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
@@ -42,18 +38,13 @@ std::string sphere_scene_with(const std::string& extra_sections) {
   return text.substr(0, end) + ", " + extra_sections + "}\n";
 }
 
-class RunCommand : public ::testing::Test {
+class RunCommand : public ScratchDirTest {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("clothcmp_run_test_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    ScratchDirTest::SetUp();
     short_scene_ = dir_ / "short.json";
     write_text(short_scene_, sphere_scene_with(R"("simulation": {"duration": 0.1})"));
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
   // Runs clothcmp quietly; returns its exit code.
   static int clothcmp(const std::string& arguments) {
@@ -66,7 +57,6 @@ class RunCommand : public ::testing::Test {
     return clothcmp("run '" + scene.string() + "' -o '" + out.string() + "' " + more);
   }
 
-  fs::path dir_;
   fs::path short_scene_;
 };
 

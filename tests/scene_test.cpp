@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "tests/bad_scenes.h"
+#include "tests/test_files.h"
 
 namespace clothcmp {
 namespace {
@@ -26,12 +27,7 @@ std::string scene_path(const std::string& name) {
   return std::string(CLOTHCMP_SOURCE_DIR) + "/scenes/" + name;
 }
 
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using test_files::read_text;
 
 // The message of the SceneError that parsing `text` throws ("" if it does not throw).
 std::string parse_error(const std::string& text, const std::string& source = "test.json") {

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <exception>
 #include <iostream>
+#include <limits>
 #include <new>
 #include <stdexcept>
 
@@ -31,6 +32,19 @@ void add_resource_flags(CLI::App* command, GlobalFlags& flags) {
   command->add_option("--max-disk", flags.max_disk,
                       "Refuse to start when the estimated scratch ($TMPDIR) and output files "
                       "exceed this (e.g. 20G; default: the free space there)");
+}
+
+void add_output_flag(CLI::App* command, std::string& output_dir, const std::string& help) {
+  command->add_option("-o,--output", output_dir, help);
+}
+
+void add_threads_flag(CLI::App* command, int& threads) {
+  command->add_option("--threads", threads, "Runs at once (default and at most: one per core)")
+      ->check(CLI::Range(1, std::numeric_limits<int>::max(), "POSITIVE"));
+}
+
+void add_quiet_flag(CLI::App* command, GlobalFlags& flags, const std::string& help) {
+  command->add_flag("-q,--quiet", flags.quiet, help);
 }
 
 int bad_input(const std::string& message) {

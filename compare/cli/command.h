@@ -36,6 +36,17 @@ struct GlobalFlags {
 // Adds --max-memory and --max-disk to a command that simulates.
 void add_resource_flags(CLI::App* command, GlobalFlags& flags);
 
+// The flags several commands share, each declared here once so that its names and check
+// are the same everywhere. `help` is the command's own wording (its default, what it
+// silences).
+// -o/--output DIR into `output_dir`.
+void add_output_flag(CLI::App* command, std::string& output_dir, const std::string& help);
+// --threads N into `threads`: runs at once, a positive whole number (worker_threads caps
+// it at the cores).
+void add_threads_flag(CLI::App* command, int& threads);
+// -q/--quiet, on the program or after a command's name.
+void add_quiet_flag(CLI::App* command, GlobalFlags& flags, const std::string& help);
+
 // A subcommand: its CLI11 node and what runs when it was chosen.
 struct Command {
   CLI::App* app = nullptr;

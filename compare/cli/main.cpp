@@ -11,7 +11,7 @@ int main(int argc, char** argv) {
   CLI::App app{"clothcmp: validate a cloth solver against Bullet on the same scene"};
   app.require_subcommand(1);
   GlobalFlags flags;
-  app.add_flag("-q,--quiet", flags.quiet, "No progress bars or summaries");
+  add_quiet_flag(&app, flags, "No progress bars or summaries");
 
   const std::vector<Command> commands = {add_run(app, flags),    add_compare(app, flags),
                                          add_render(app, flags), add_solvers(app, flags),

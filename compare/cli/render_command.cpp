@@ -119,7 +119,7 @@ Command add_render(CLI::App& app, GlobalFlags& flags) {
       app.add_subcommand("render", "Draw saved runs side by side again, without simulating");
   cmd->add_option("runs", args->runs, "Run directories written by `clothcmp run`")->required();
   cmd->add_option("--scene", args->scene, "Scene file (default: the one the first run names)");
-  cmd->add_option("-o,--output", args->output_dir, "Output directory (default RUN_DIR/render)");
+  add_output_flag(cmd, args->output_dir, "Output directory (default RUN_DIR/render)");
   args->pictures.add_to(cmd);
   CLI::Option* forensics = cmd->add_flag(
       "--forensics", args->forensics,
@@ -128,7 +128,7 @@ Command add_render(CLI::App& app, GlobalFlags& flags) {
       ->check(CLI::Range(1, 64))
       ->needs(forensics)
       ->capture_default_str();
-  cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar");
+  add_quiet_flag(cmd, flags, "No progress bar");
   return {cmd, [args, &flags] { return render(*args, flags); }};
 }
 

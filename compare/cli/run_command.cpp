@@ -72,8 +72,7 @@ Command add_run(CLI::App& app, GlobalFlags& flags) {
   auto args = std::make_shared<RunArguments>();
   CLI::App* cmd = app.add_subcommand("run", "Simulate a scene with one run and write its outputs");
   cmd->add_option("scene", args->scene, "Scene JSON file")->required();
-  cmd->add_option("-o,--output", args->output_dir,
-                  "Output directory (default out/<scene>/<label>)");
+  add_output_flag(cmd, args->output_dir, "Output directory (default out/<scene>/<label>)");
   cmd->add_option("--solver", args->solver,
                   "The run: SOLVER[:KEY=VALUE]... (see `clothcmp solvers`), e.g. "
                   "mycloth:integrator=xpbd")
@@ -82,7 +81,7 @@ Command add_run(CLI::App& app, GlobalFlags& flags) {
                   "Frames stored in states.bin: all (default), last, or frame numbers");
   cmd->add_flag("--obj-sequence", args->obj_sequence,
                 "Also write obj/frame_NNNN.obj for every frame");
-  cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar or summary");
+  add_quiet_flag(cmd, flags, "No progress bar or summary");
   add_resource_flags(cmd, flags);
   return {cmd, [args, &flags] { return run(*args, flags); }};
 }

@@ -7,12 +7,12 @@
 #include <memory>
 
 #include "compare/cli/command.h"
+#include "compare/draw/html.h"
+#include "compare/draw/work_precision_plot.h"
+#include "compare/run/parallel.h"
 #include "compare/stability/max_step.h"
 #include "compare/stability/max_step_plot.h"
-#include "compare/run/parallel.h"
-#include "compare/draw/html.h"
 #include "compare/stability/stability_suite.h"
-#include "compare/draw/work_precision_plot.h"
 #include "core/run_files.h"
 
 namespace clothcmp::cli {
@@ -37,17 +37,14 @@ std::vector<RunSpec> suite_runs(const StabilityArguments& args) {
 
 std::string max_step_html(const std::vector<MaxStepStudy>& studies) {
   std::string html =
-      "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-      "<title>clothcmp max stable step</title>" +
-      report_style() +
-      "</head><body>\n<h1>Max stable step</h1>\n<p>For each run, the largest step at which "
+      "<h1>Max stable step</h1>\n<p>For each run, the largest step at which "
       "the case runs to its end without breaking a stability rule (bisection in log dt), "
       "beside the explicit bound 2/omega_max with omega_max from Gershgorin's estimate of "
       "the springs.</p>\n";
   for (const MaxStepStudy& study : studies) {
     html += "<h2>" + html_escape(study.scene_name) + "</h2>\n" + max_step_svg(study) + "\n";
   }
-  return html + "</body></html>\n";
+  return html_page("clothcmp max stable step", html);
 }
 
 int max_step(const StabilityArguments& args, const std::vector<SuiteCase>& cases,
@@ -138,9 +135,8 @@ Command add_stability(CLI::App& app, GlobalFlags& flags) {
   cmd->add_option("--solvers", args->solvers,
                   "Runs, comma-separated: SOLVER[:KEY=VALUE]... (default: mycloth's four "
                   "integrators, implicit_euler at one step per frame, both Bullet paths)");
-  cmd->add_option("-o,--output", args->output_dir, "Output directory (default out/stability)");
-  cmd->add_option("--threads", args->threads, "Runs at once (default and at most: one per core)")
-      ->check(CLI::Range(1, 1024));
+  add_output_flag(cmd, args->output_dir, "Output directory (default out/stability)");
+  add_threads_flag(cmd, args->threads);
   cmd->add_flag("--max-step", args->max_step,
                 "Instead: the largest stable step of each run on each case, by bisection, "
                 "beside the explicit bound");
@@ -152,7 +148,7 @@ Command add_stability(CLI::App& app, GlobalFlags& flags) {
   cmd->add_option("--tolerance", args->tolerance,
                   "With --max-step: stop bisecting when unstable/stable <= 1 + this")
       ->check(CLI::Range(1e-4, 1.0));
-  cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar or table");
+  add_quiet_flag(cmd, flags, "No progress bar or table");
   add_resource_flags(cmd, flags);
   return {cmd, [args, cmd, &flags] {
             args->tolerance_given = cmd->count("--tolerance") > 0;

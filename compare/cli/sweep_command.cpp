@@ -5,8 +5,9 @@
 #include <memory>
 
 #include "compare/cli/command.h"
-#include "compare/run/parallel.h"
 #include "compare/draw/image.h"
+#include "compare/run/parallel.h"
+#include "compare/sweep/plan.h"
 #include "compare/sweep/sweep.h"
 #include "core/run_files.h"
 
@@ -126,7 +127,7 @@ Command add_sweep(CLI::App& app, GlobalFlags& flags) {
   CLI::App* cmd = app.add_subcommand(
       "sweep", "Speed against error: a grid of steps per solver, a work-precision plot, a verdict");
   cmd->add_option("scene", args->scene, "Scene JSON file (may hold a `sweep` section)")->required();
-  cmd->add_option("-o,--output", args->output_dir, "Output directory (default out/<scene>/sweep)");
+  add_output_flag(cmd, args->output_dir, "Output directory (default out/<scene>/sweep)");
   cmd->add_option("--solvers", args->solvers,
                   "Families, comma-separated, each SOLVER[:KEY=VALUE]...; a step option given as "
                   "a list is its ladder, e.g. mycloth:integrator=xpbd:steps_per_frame=[2,4,8]. "
@@ -142,8 +143,7 @@ Command add_sweep(CLI::App& app, GlobalFlags& flags) {
       ->check(CLI::Range(2, 1000));
   cmd->add_option("--repeats", args->repeats, "Timed runs per configuration, median (default 3)")
       ->check(CLI::Range(1, 1000));
-  cmd->add_option("--threads", args->threads, "Runs at once (default and at most: one per core)")
-      ->check(CLI::PositiveNumber);
+  add_threads_flag(cmd, args->threads);
   cmd->add_option("--error", args->error,
                   "The verdict's error threshold in the measure's unit: mm, or percentage points "
                   "for drape_last (default: the smallest round value both mycloth and Bullet "
@@ -166,7 +166,7 @@ Command add_sweep(CLI::App& app, GlobalFlags& flags) {
                 "Beside each bullet-deformable family, mycloth running its model over the same "
                 "ladder (mycloth-matched, as compare --matched): the same errors, and the costs "
                 "of the same work");
-  cmd->add_flag("-q,--quiet", flags.quiet, "No progress bar or tables; only the verdict");
+  add_quiet_flag(cmd, flags, "No progress bar or tables; only the verdict");
   add_resource_flags(cmd, flags);
   return {cmd, [args, &flags] { return sweep(*args, flags); }};
 }

@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "compare/comparison/compare.h"
-#include "compare/draw/render.h"
 #include "compare/comparison/report.h"
+#include "compare/draw/render.h"
 #include "core/model.h"
 
 namespace clothcmp {

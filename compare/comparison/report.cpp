@@ -2,14 +2,13 @@
 
 #include <algorithm>
 #include <array>
-#include <cmath>
-#include <cstdint>
-#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <span>
 #include <tuple>
 
 #include "compare/draw/html.h"
+#include "compare/draw/palette.h"
+#include "compare/draw/plot.h"
 #include "compare/figures/figures.h"
 #include "core/metrics.h"
 
@@ -27,11 +26,6 @@ std::string vec_text(const Vec3& v) {
   return "(" + number(v.x()) + ", " + number(v.y()) + ", " + number(v.z()) + ")";
 }
 
-// Distinct colours, readable on white; solver k gets colour k.
-constexpr std::array<const char*, 10> kPalette = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
-                                                  "#9467bd", "#8c564b", "#e377c2", "#17becf",
-                                                  "#7f7f7f", "#bcbd22"};
-
 // Names made unique by appending their position where they repeat (two saved runs of the
 // same solver must still be told apart in a legend).
 std::vector<std::string> unique_labels(const std::vector<std::string>& names) {
@@ -42,215 +36,6 @@ std::vector<std::string> unique_labels(const std::vector<std::string>& names) {
     }
   }
   return labels;
-}
-
-// ---- plots ---------------------------------------------------------------------------
-
-struct Line {
-  std::string name;
-  std::string colour;
-  std::vector<double> x;  // s
-  std::vector<double> y;  // in the plot's unit
-  bool failed = false;    // the run stopped early: its end is marked with a cross
-};
-
-struct Plot {
-  std::string title;
-  std::string y_label;  // quantity and unit
-  std::vector<Line> lines;
-};
-
-// Heckbert's "nice numbers" (Graphics Gems, 1990): 1, 2 or 5 times a power of ten.
-double nice_number(double x, bool round) {
-  const double exponent = std::floor(std::log10(x));
-  const double fraction = x / std::pow(10.0, exponent);
-  double nice;
-  if (round) {
-    nice = fraction < 1.5 ? 1.0 : fraction < 3.0 ? 2.0 : fraction < 7.0 ? 5.0 : 10.0;
-  } else {
-    nice = fraction <= 1.0 ? 1.0 : fraction <= 2.0 ? 2.0 : fraction <= 5.0 ? 5.0 : 10.0;
-  }
-  return nice * std::pow(10.0, exponent);
-}
-
-struct Axis {
-  double lo = 0.0;
-  double hi = 1.0;
-  double step = 0.2;
-
-  std::vector<double> ticks() const {
-    std::vector<double> values;
-    const int n = static_cast<int>(std::lround((hi - lo) / step));
-    for (int i = 0; i <= n; ++i) {
-      const double v = lo + i * step;
-      values.push_back(std::abs(v) < 1e-9 * step ? 0.0 : v);
-    }
-    return values;
-  }
-
-  // Tick labels with as many decimals as the step needs, or %g for extreme scales.
-  std::string label(double v) const {
-    const double magnitude = std::max(std::abs(lo), std::abs(hi));
-    if (step < 1e-4 || magnitude >= 1e6) return format_text("%.3g", v);
-    const int decimals = std::max(0, -static_cast<int>(std::floor(std::log10(step) + 1e-9)));
-    return format_text("%.*f", decimals, v);
-  }
-};
-
-Axis nice_axis(double lo, double hi) {
-  // A constant (or constant to rounding) series gets a band around its value.
-  if (!(hi - lo > 1e-9 * std::max(std::abs(lo), std::abs(hi)))) {
-    const double pad = lo == 0.0 ? 1.0 : 0.1 * std::abs(lo);
-    lo -= pad;
-    hi += pad;
-  }
-  const double step = nice_number(nice_number(hi - lo, false) / 4.0, true);
-  return {std::floor(lo / step) * step, std::ceil(hi / step) * step, step};
-}
-
-// Rough width of text in px at the plots' 12 px font, enough to lay out a legend.
-double text_width(const std::string& text) { return 6.8 * static_cast<double>(text.size()); }
-
-std::string svg_plot(const Plot& plot) {
-  constexpr double kWidth = 560.0;
-  constexpr double kLeft = 72.0, kRight = 16.0, kPlotHeight = 220.0, kBottom = 46.0;
-  constexpr double kLegendRow = 18.0;
-
-  // Legend entries flow left to right, wrapping at the plot's width.
-  struct Entry {
-    double x, y;
-    const Line* line;
-  };
-  std::vector<Entry> entries;
-  double cursor = kLeft, row_y = 38.0;
-  for (const Line& line : plot.lines) {
-    const std::string name = line.failed ? line.name + " (failed)" : line.name;
-    const double w = 30.0 + text_width(name);
-    if (cursor > kLeft && cursor + w > kWidth - kRight) {
-      cursor = kLeft;
-      row_y += kLegendRow;
-    }
-    entries.push_back({cursor, row_y, &line});
-    cursor += w + 12.0;
-  }
-  const double top = (entries.empty() ? 30.0 : row_y + 12.0) + 6.0;
-  const double height = top + kPlotHeight + kBottom;
-  const double plot_width = kWidth - kLeft - kRight;
-
-  double x_lo = INFINITY, x_hi = -INFINITY, y_lo = INFINITY, y_hi = -INFINITY;
-  for (const Line& line : plot.lines) {
-    for (std::size_t i = 0; i < std::min(line.x.size(), line.y.size()); ++i) {
-      if (!std::isfinite(line.x[i]) || !std::isfinite(line.y[i])) continue;
-      x_lo = std::min(x_lo, line.x[i]);
-      x_hi = std::max(x_hi, line.x[i]);
-      y_lo = std::min(y_lo, line.y[i]);
-      y_hi = std::max(y_hi, line.y[i]);
-    }
-  }
-  const bool has_data = x_lo <= x_hi;
-  if (!has_data) x_lo = x_hi = y_lo = y_hi = 0.0;
-  // Time starts at 0 and ends at the last frame, not at a rounded-up tick.
-  Axis x_axis = nice_axis(std::min(x_lo, 0.0), x_hi);
-  x_axis.lo = std::min(x_lo, 0.0);
-  x_axis.hi = x_hi > x_axis.lo ? x_hi : x_axis.lo + 1.0;
-  const Axis y_axis = nice_axis(y_lo, y_hi);
-  const auto px = [&](double x) {
-    return kLeft + (x - x_axis.lo) / (x_axis.hi - x_axis.lo) * plot_width;
-  };
-  const auto py = [&](double y) {
-    return top + (y_axis.hi - y) / (y_axis.hi - y_axis.lo) * kPlotHeight;
-  };
-
-  std::string svg = format_text(
-      "<svg class=\"plot\" viewBox=\"0 0 %.0f %.0f\" width=\"%.0f\" height=\"%.0f\" role=\"img\" "
-      "aria-label=\"%s\">\n",
-      kWidth, height, kWidth, height, html_escape(plot.title).c_str());
-  svg += format_text("<text class=\"title\" x=\"%.1f\" y=\"20\">%s</text>\n", kLeft,
-                     html_escape(plot.title).c_str());
-
-  // Grid and tick labels.
-  for (const double t : y_axis.ticks()) {
-    const double y = py(t);
-    svg += format_text("<line class=\"grid\" x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\"/>",
-                       kLeft, y, kLeft + plot_width, y);
-    svg += format_text("<text class=\"tick\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\">%s</text>\n",
-                       kLeft - 6.0, y + 4.0, y_axis.label(t).c_str());
-  }
-  for (const double t : x_axis.ticks()) {
-    if (t > x_axis.hi + 1e-9 * x_axis.step) break;
-    const double x = px(t);
-    svg += format_text("<line class=\"grid\" x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\"/>", x,
-                       top, x, top + kPlotHeight);
-    svg +=
-        format_text("<text class=\"tick\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%s</text>\n",
-                    x, top + kPlotHeight + 16.0, x_axis.label(t).c_str());
-  }
-  svg +=
-      format_text("<rect class=\"frame\" x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\"/>\n",
-                  kLeft, top, plot_width, kPlotHeight);
-  svg += format_text(
-      "<text class=\"label\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">time (s)</text>\n",
-      kLeft + plot_width / 2.0, top + kPlotHeight + 36.0);
-  svg += format_text(
-      "<text class=\"label\" x=\"16\" y=\"%.1f\" text-anchor=\"middle\" "
-      "transform=\"rotate(-90 16 %.1f)\">%s</text>\n",
-      top + kPlotHeight / 2.0, top + kPlotHeight / 2.0, html_escape(plot.y_label).c_str());
-  if (!has_data) {
-    svg += format_text(
-        "<text class=\"label\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">no data</text>\n",
-        kLeft + plot_width / 2.0, top + kPlotHeight / 2.0);
-  }
-
-  // Lines, broken where a value is not finite.
-  for (const Line& line : plot.lines) {
-    const std::string name = html_escape(line.name);
-    std::string points;
-    int count = 0;
-    double last_x = NAN, last_y = NAN;
-    const auto flush = [&] {
-      if (count == 1) {
-        svg += format_text(
-            "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"2.5\" fill=\"%s\"><title>%s</title></circle>\n",
-            last_x, last_y, line.colour.c_str(), name.c_str());
-      } else if (count > 1) {
-        svg += format_text(
-            "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.8\" stroke-opacity=\"0.9\" "
-            "points=\"%s\"><title>%s</title></polyline>\n",
-            line.colour.c_str(), points.c_str(), name.c_str());
-      }
-      points.clear();
-      count = 0;
-    };
-    for (std::size_t i = 0; i < std::min(line.x.size(), line.y.size()); ++i) {
-      if (!std::isfinite(line.x[i]) || !std::isfinite(line.y[i])) {
-        flush();
-        continue;
-      }
-      last_x = px(line.x[i]);
-      last_y = py(line.y[i]);
-      if (count > 0) points += ' ';
-      points += format_text("%.1f,%.1f", last_x, last_y);
-      ++count;
-    }
-    flush();
-    if (line.failed && std::isfinite(last_x)) {
-      svg += format_text(
-          "<path d=\"M%.1f %.1fl8 8m0 -8l-8 8\" stroke=\"%s\" stroke-width=\"2\"><title>%s stopped "
-          "here</title></path>\n",
-          last_x - 4.0, last_y - 4.0, line.colour.c_str(), name.c_str());
-    }
-  }
-
-  for (const Entry& e : entries) {
-    const std::string name = e.line->failed ? e.line->name + " (failed)" : e.line->name;
-    svg += format_text(
-        "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" stroke-width=\"3\"/>"
-        "<text class=\"legend\" x=\"%.1f\" y=\"%.1f\">%s</text>\n",
-        e.x, e.y - 4.0, e.x + 22.0, e.y - 4.0, e.line->colour.c_str(), e.x + 28.0, e.y,
-        html_escape(name).c_str());
-  }
-  svg += "</svg>\n";
-  return svg;
 }
 
 // ---- data ----------------------------------------------------------------------------
@@ -283,12 +68,12 @@ RunFrame run_frame(const RunSeries& series, std::size_t k) {
 }
 
 // A pair is drawn in the colour of the run it compares against the first.
-std::string pair_colour(const PairSeries& pair, std::size_t index,
+render::Rgb pair_colour(const PairSeries& pair, std::size_t index,
                         const std::vector<SampledRun>& runs) {
   for (std::size_t r = 1; r < runs.size(); ++r) {
-    if (runs[r].record.label == pair.b) return kPalette[r % kPalette.size()];
+    if (runs[r].record.label == pair.b) return palette_colour(Palette::runs, r);
   }
-  return kPalette[(index + 1) % kPalette.size()];
+  return palette_colour(Palette::runs, index + 1);
 }
 
 // "label (unit)", the unit being the one people are shown.
@@ -296,21 +81,42 @@ std::string with_unit(const std::string& label, const FigureUnit& unit) {
   return label + " (" + std::string(unit.shown) + ")";
 }
 
+// A plot of a figure against time, for the page; `text` gives its title and y label.
+Plot time_plot(std::string_view title, const FigureText& text) {
+  Plot plot;
+  plot.title = capitalised(title);
+  plot.x = {"time (s)", AxisScale::linear, true};
+  plot.y = {with_unit(std::string(text.quantity), text.unit)};
+  return plot;
+}
+
+// A line of values against time (s), broken where a value is not finite.
+PlotSeries time_trace(const std::string& name, render::Rgb colour, const std::vector<double>& times,
+                      const std::vector<double>& values, bool failed) {
+  PlotSeries trace;
+  trace.name = name;
+  trace.colour = colour;
+  trace.failed = failed;
+  for (std::size_t i = 0; i < std::min(times.size(), values.size()); ++i) {
+    PlotPoint& point = trace.points.emplace_back();
+    point.x = times[i];
+    point.y = values[i];
+  }
+  return trace;
+}
+
 // One plot of a run figure column, a line per run.
 Plot run_plot(const RunColumn& column, const std::vector<RunSeries>& series,
               const std::vector<std::string>& labels, const std::vector<SampledRun>& runs) {
   const FigureText& text = column.row->text;
-  Plot plot{capitalised(column.label), with_unit(std::string(text.quantity), text.unit), {}};
+  Plot plot = time_plot(column.label, text);
   for (std::size_t r = 0; r < series.size(); ++r) {
-    Line line{labels[r],
-              kPalette[r % kPalette.size()],
-              series[r].times,
-              {},
-              runs[r].record.failure.failed};
+    std::vector<double> values;
     for (std::size_t k = 0; k < series[r].states.size(); ++k) {
-      line.y.push_back(text.unit.scale * column.value(run_frame(series[r], k)));
+      values.push_back(text.unit.scale * column.value(run_frame(series[r], k)));
     }
-    plot.lines.push_back(std::move(line));
+    plot.series.push_back(time_trace(labels[r], palette_colour(Palette::runs, r), series[r].times,
+                                     values, runs[r].record.failure.failed));
   }
   return plot;
 }
@@ -319,12 +125,13 @@ Plot run_plot(const RunColumn& column, const std::vector<RunSeries>& series,
 Plot pair_plot(const PairFigure& figure, const std::vector<PairSeries>& pairs,
                const std::vector<std::string>& pair_labels, const std::vector<SampledRun>& runs) {
   const FigureText& text = figure.text;
-  Plot plot{capitalised(text.label), with_unit(std::string(text.quantity), text.unit), {}};
+  Plot plot = time_plot(text.label, text);
   for (std::size_t p = 0; p < pairs.size(); ++p) {
-    Line line{pair_labels[p], pair_colour(pairs[p], p, runs), pairs[p].times, {}, false};
+    std::vector<double> values;
     for (const PairMetrics& m : pairs[p].metrics)
-      line.y.push_back(text.unit.scale * figure.value(m));
-    plot.lines.push_back(std::move(line));
+      values.push_back(text.unit.scale * figure.value(m));
+    plot.series.push_back(
+        time_trace(pair_labels[p], pair_colour(pairs[p], p, runs), pairs[p].times, values, false));
   }
   return plot;
 }
@@ -456,7 +263,7 @@ std::string runs_section(const std::vector<SampledRun>& runs, const std::vector<
       if (!record.failure.reason.empty()) status += ": " + record.failure.reason;
     }
     const std::string swatch = format_text("<span class=\"swatch\" style=\"background:%s\"></span>",
-                                           kPalette[r % kPalette.size()]);
+                                           hex_colour(palette_colour(Palette::runs, r)).c_str());
     html += format_text(
         "<tr><td>%s%s</td><td>%s</td><td><code>%s</code></td><td class=\"%s\">%s</td><td "
         "class=\"num\">%.3f</td><td class=\"num\">%lld</td>"
@@ -504,13 +311,13 @@ std::string plots_section(const std::vector<SampledRun>& runs, const std::vector
     if (!pairs.empty()) {
       for (const PairFigure& figure : pair_figures()) {
         if (figure.shown && figure.text.group == section.group) {
-          plots += svg_plot(pair_plot(figure, pairs, pair_labels, runs));
+          plots += plot_svg(pair_plot(figure, pairs, pair_labels, runs));
         }
       }
     }
     for (const RunColumn& column : run_figure_columns) {
       if (column.row->plotted && column.row->text.group == section.group) {
-        plots += svg_plot(run_plot(column, series, labels, runs));
+        plots += plot_svg(run_plot(column, series, labels, runs));
       }
     }
     html += format_text("<section id=\"%s\"><h2>%s</h2>\n", section.id, section.title);
@@ -642,37 +449,30 @@ std::string report_html(const SceneDef& scene, const Model& model,
   const std::string title =
       "clothcmp comparison" + (scene.source.empty() ? std::string() : ": " + scene.source);
 
-  std::string html =
-      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-      "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
-      "<title>" +
-      html_escape(title) + "</title>\n";
-  html += report_style();
-  html += "</head>\n<body>\n<h1>" + html_escape(title) + "</h1>\n";
+  std::string body = "<h1>" + html_escape(title) + "</h1>\n";
   std::string solver_list;
   for (const std::string& label : labels) solver_list += (solver_list.empty() ? "" : ", ") + label;
-  html += "<p>" + std::to_string(runs.size()) + " runs (" + html_escape(solver_list) + "), " +
+  body += "<p>" + std::to_string(runs.size()) + " runs (" + html_escape(solver_list) + "), " +
           std::to_string(pairs.size()) + " pairs; " + std::to_string(model.vertex_count()) +
           " vertices, frames every " + number(model.frame_interval) + " s.</p>\n";
-  html +=
+  body +=
       "<nav><a href=\"#scene\">scene</a> | <a href=\"#runs\">solvers</a> | <a "
       "href=\"#pictures\">pictures</a>";
   for (const PlotSection& section : kPlotSections) {
-    html += format_text(" | <a href=\"#%s\">%s</a>", section.id, section.id);
+    body += format_text(" | <a href=\"#%s\">%s</a>", section.id, section.id);
   }
-  html += " | <a href=\"#summary\">summary</a>";
+  body += " | <a href=\"#summary\">summary</a>";
   if (extra_sections.find("id=\"verdict\"") != std::string_view::npos) {
-    html += " | <a href=\"#verdict\">verdict</a>";
+    body += " | <a href=\"#verdict\">verdict</a>";
   }
-  html += "</nav>\n";
-  html += scene_section(scene, model);
-  html += runs_section(runs, series, labels);
-  html += pictures_section(images);
-  html += plots_section(runs, pairs, series, labels);
-  html += summary_section(model, runs, pairs, series, labels);
-  html += extra_sections;
-  html += "</body>\n</html>\n";
-  return html;
+  body += "</nav>\n";
+  body += scene_section(scene, model);
+  body += runs_section(runs, series, labels);
+  body += pictures_section(images);
+  body += plots_section(runs, pairs, series, labels);
+  body += summary_section(model, runs, pairs, series, labels);
+  body += extra_sections;
+  return html_page(title, body, {.spaced = true});
 }
 
 }  // namespace clothcmp

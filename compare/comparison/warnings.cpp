@@ -5,6 +5,7 @@
 #include <type_traits>
 
 #include "compare/draw/html.h"
+#include "compare/run/solvers.h"
 #include "core/shape_figures.h"
 
 namespace clothcmp {
@@ -86,6 +87,30 @@ void deformation_cap(const SampledRun& run, std::vector<std::string>& out) {
   }
 }
 
+// A scene file's value of a key only some solvers read (SceneKey), set away from its
+// default while a solver that reads the key's section but not the key runs: that run is
+// the same, bit for bit, as without it.
+void scene_keys_not_read(const SceneDef& scene, const std::vector<SampledRun>& runs,
+                         std::vector<std::string>& out) {
+  for (const SolverEntry& reader : solver_registry()) {
+    for (const SceneKey& k : reader.scene_keys) {
+      if (k.key.empty() || !k.set_value) continue;
+      const std::optional<std::string> value = k.set_value(scene);
+      if (!value) continue;
+      for (const SolverEntry& other : solver_registry()) {
+        if (!runs_solver(runs, other.name) || !reads_scene_key(other, k.section, "") ||
+            reads_scene_key(other, k.section, k.key)) {
+          continue;
+        }
+        out.push_back(scene.source + ": " + k.section + "." + k.key +
+                      (value->empty() ? "" : " = " + *value) + " has no effect on " + other.name +
+                      (k.unread_note.empty() ? "" : " (" + k.unread_note + ")") + "; it sets " +
+                      (k.sets.empty() ? scene_key_readers(k.section, k.key) : k.sets) + " only");
+      }
+    }
+  }
+}
+
 }  // namespace
 
 std::vector<std::string> comparison_warnings(const SceneDef& scene,
@@ -103,35 +128,11 @@ std::vector<std::string> comparison_warnings(const SceneDef& scene,
           r.label.c_str(), r.peak_strain, r.peak_strain_time, r.bounds.overstretch_strain));
     }
   }
-  const BulletDef defaults;
-  const BulletDef& b = scene.bullet;
-  if (runs_solver(runs, "bullet-deformable")) {
-    if (b.contact_hardness != defaults.contact_hardness) {
-      out.push_back(
-          format_text("%s: bullet.contact_hardness = %g has no effect on bullet-deformable "
-                      "(its contact solver does not read kKHR or kCHR; bit for bit the "
-                      "same run); it sets bullet-classic's contacts only",
-                      scene.source.c_str(), b.contact_hardness));
+  scene_keys_not_read(scene, runs, out);
+  for (const SolverEntry& entry : solver_registry()) {
+    if (!entry.comparison_note.empty() && runs_solver(runs, entry.name)) {
+      out.push_back(entry.comparison_note);
     }
-    if (b.position_iterations != defaults.position_iterations) {
-      out.push_back(
-          format_text("%s: bullet.position_iterations = %d has no effect on "
-                      "bullet-deformable (classic's piterations); it sets bullet-classic only",
-                      scene.source.c_str(), b.position_iterations));
-    }
-  }
-  if (runs_solver(runs, "bullet-classic") && b.deformable_mode != defaults.deformable_mode) {
-    out.push_back(scene.source +
-                  ": bullet.deformable_mode has no effect on bullet-classic; it sets "
-                  "bullet-deformable only");
-  }
-  if (runs_solver(runs, "bullet-classic")) {
-    out.push_back(
-        "bullet-classic is position-based: its links are PBD distance constraints with a "
-        "unitless stiffness kLST per pass, mapped from ks through the step and the iterations "
-        "and calibrated so that a hanging cloth sags as mycloth's springs do (the factor is in "
-        "its settings, klst_calibration; docs/bullet-mapping.md). Only the static sag is fitted: "
-        "its dynamics, and how its stiffness changes with the step, remain PBD's");
   }
   return out;
 }

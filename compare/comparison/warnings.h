@@ -1,8 +1,8 @@
 #pragma once
 // What a reader of a comparison's numbers must know about its runs: a run still moving at
-// the end, CS184's deformation cap acting (or exceeded), a scene setting that the path it
-// is meant for does not read, and what bullet-classic's stiffness is. In summary.json,
-// report.html and the terminal.
+// the end, CS184's deformation cap acting (or exceeded), a scene setting that a solver run
+// does not read (the registry's SceneKeys), and each solver's own note (bullet-classic's
+// stiffness; SolverEntry::comparison_note). In summary.json, report.html and the terminal.
 #include <string>
 #include <vector>
 

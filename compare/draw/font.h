@@ -1,19 +1,16 @@
 #pragma once
 // Text on pictures: one FreeType face drawing anti-aliased UTF-8 text onto a
-// render::Image (the side-by-side panels' captions, the work-precision plot's labels).
-#include <array>
-#include <cstdint>
+// render::Image (the side-by-side panels' captions, the plots' labels).
 #include <filesystem>
 #include <string_view>
 
 #include "compare/draw/image.h"
+#include "compare/draw/palette.h"
 
 struct FT_LibraryRec_;
 struct FT_FaceRec_;
 
 namespace clothcmp::render {
-
-using Rgb = std::array<std::uint8_t, 3>;
 
 class Font {
  public:

@@ -94,4 +94,22 @@ std::string base64_encode(std::string_view bytes) {
 
 std::string report_style() { return kStyle; }
 
+std::string html_page(std::string_view title, std::string_view body, const PageShell& shell) {
+  std::string html = "<!DOCTYPE html>\n<html lang=\"en\">";
+  if (shell.spaced) {
+    html +=
+        "\n<head>\n<meta charset=\"utf-8\">\n"
+        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
+        "<title>" +
+        html_escape(title) + "</title>\n";
+  } else {
+    html += "<head><meta charset=\"utf-8\"><title>" + html_escape(title) + "</title>";
+  }
+  html += shell.style;
+  html += shell.spaced ? "</head>\n<body>\n" : "</head><body>\n";
+  html += body;
+  html += shell.spaced ? "</body>\n</html>\n" : "</body></html>\n";
+  return html;
+}
+
 }  // namespace clothcmp

@@ -1,13 +1,13 @@
 #pragma once
 // The work-precision plot of `clothcmp sweep`: log error against log cost, one curve per
-// family, the Pareto front marked, failed runs as crosses along the top. One layout is
-// drawn twice: as SVG for the page and rasterised into an RGB image for the PNG, so the
-// two show the same thing.
+// family, the Pareto front marked, failed runs as crosses along the top. A figure-style
+// plot of compare/draw/plot.h, so its SVG for the page and its PNG show the same thing.
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "compare/draw/image.h"
+#include "compare/draw/plot.h"
 
 namespace clothcmp {
 
@@ -39,8 +39,7 @@ std::string work_precision_svg(const WorkPrecisionPlot& plot);
 
 // The same plot as an RGB image (labels with FreeType from `font`). Throws
 // std::runtime_error when the font cannot be loaded.
-render::Image work_precision_image(
-    const WorkPrecisionPlot& plot,
-    const std::filesystem::path& font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf");
+render::Image work_precision_image(const WorkPrecisionPlot& plot,
+                                   const std::filesystem::path& font = kPlotFont);
 
 }  // namespace clothcmp

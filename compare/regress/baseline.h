@@ -40,9 +40,8 @@ struct FigureSeries {
   std::string figure;  // one of kRunFigures or kPairFigures (core/scene.h)
   std::string unit;
   std::vector<double> values;  // at RegressResult::frames, as far as the owner reached
-  // How far another build's values lie outside this build's tube (compare/baseline.h
-  // add_spread), the largest over the builds named (build_id); the measured class's band
-  // is made from it.
+  // How far another build's values lie outside this build's tube (add_spread), the
+  // largest over the builds named (build_id); the measured class's band is made from it.
   double spread = 0.0;
   std::vector<std::string> spread_builds;
   std::string name() const { return owner + "/" + figure; }
@@ -90,12 +89,14 @@ struct MeasuredScene {
 struct MeasureOptions {
   int threads = 1;
   bool progress = false;
-  SolverFactory factory;  // empty: make_solver (a test seam, compare/compare.h)
+  SolverFactory factory;  // empty: make_solver (a test seam, compare/comparison/compare.h)
 };
 
 // Runs every RunSpec of the scene's compare section (the default solvers when it has
 // none) and measures the figures. Throws BadInput for a scene that cannot be run.
 MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions& options);
+
+// ---- the baseline on disk (baseline_file.cpp) ----
 
 // The hex SHA-256 of a state: vertex count, frame, positions and velocities as
 // little-endian IEEE doubles.
@@ -107,6 +108,9 @@ std::string file_sha256(const std::filesystem::path& path);
 // safe in a path (states files, failure pictures).
 std::string file_name_of(const std::string& label);
 
+// The widest picture a baseline holds, px: what read_png reads back.
+inline constexpr int kMaxBaselinePictureWidth = 8192;
+
 // The baseline directory of a scene: DIR/<scene name>.
 std::filesystem::path baseline_dir(const std::filesystem::path& baselines,
                                    const std::string& scene_name);
@@ -117,6 +121,8 @@ void write_baseline(const std::filesystem::path& dir, const RegressResult& resul
 // Reads a baseline written by write_baseline. Throws BadInput naming the file and the JSON
 // path for anything malformed, oversized or inconsistent.
 RegressResult read_baseline(const std::filesystem::path& dir);
+
+// ---- spreads across builds (baseline.cpp) ----
 
 // The measured spread: for every figure of `result` also in `other` (another build's
 // result of the same scene), spread = max(spread, the largest distance of one of other's

@@ -3,13 +3,19 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <limits>
+#include <optional>
 #include <set>
 
-#include "compare/regress/image_diff.h"
-#include "compare/draw/render.h"
 #include "compare/draw/html.h"
+#include "compare/draw/render.h"
+#include "compare/regress/image_diff.h"
+#include "compare/run/program.h"
+#include "compare/run/resources.h"
+#include "compare/run/solvers.h"
 #include "core/metrics.h"
+#include "core/run_files.h"
 #include "core/tube.h"
 
 namespace clothcmp {
@@ -85,6 +91,164 @@ FigureCheck tube_check(const RegressResult& baseline, const RegressResult& now,
   return c;
 }
 
+// What the reader of a check should know: another build made the baseline, the scene or
+// its mesh changed since.
+std::vector<std::string> baseline_notes(const RegressResult& baseline, const RegressResult& now) {
+  std::vector<std::string> notes;
+  if (build_id(baseline.provenance) != build_id(now.provenance)) {
+    notes.push_back("the baseline was made by another build (" + build_id(baseline.provenance) +
+                    "; this is " + build_id(now.provenance) +
+                    "): exact and tight hold only within one build; --tolerance measured "
+                    "checks what holds across builds");
+  }
+  if (baseline.scene_sha256 != now.scene_sha256) {
+    notes.push_back(now.scene + " differs from the scene the baseline was made with");
+  }
+  if (baseline.vertices != now.vertices) {
+    notes.push_back("the baseline has " + std::to_string(baseline.vertices) +
+                    " vertices, the scene now " + std::to_string(now.vertices));
+  }
+  return notes;
+}
+
+// Adds a check to `out`, unchecked when its class is report-only or stricter than
+// `strictest`.
+void add_check(SceneCheck& out, FigureCheck c, ToleranceClass strictest) {
+  if (c.tolerance == ToleranceClass::report_only) {
+    c.checked = false;
+  } else if (static_cast<int>(c.tolerance) < static_cast<int>(strictest)) {
+    c.checked = false;
+    c.detail += std::string(c.detail.empty() ? "" : "; ") + "not checked at --tolerance " +
+                tolerance_class_name(strictest);
+  }
+  out.checks.push_back(std::move(c));
+}
+
+// An undecided check of a figure of a whole run (status, final_state, picture), at its
+// class.
+FigureCheck whole_run_check(const RegressResult& now, const std::string& owner,
+                            const std::string& figure) {
+  FigureCheck c;
+  c.scene = now.scene_name;
+  c.owner = owner;
+  c.figure = figure;
+  c.tolerance = figure_class(now.settings, owner, figure);
+  return c;
+}
+
+// A baseline run's status now: the same, or where the run now stops (`got` null: the
+// scene no longer runs it).
+FigureCheck status_check(const RegressResult& now, const RunResult& expected,
+                         const RunResult* got) {
+  FigureCheck status = whole_run_check(now, expected.label, "status");
+  status.pass = got != nullptr && got->status == expected.status;
+  status.detail = got == nullptr ? "the scene no longer runs " + expected.label
+                  : status.pass  ? got->status
+                                 : "expected " + expected.status + ", got " + got->status +
+                                      (got->failure.empty() ? "" : " (" + got->failure + ")");
+  if (got != nullptr && got->status != expected.status) {
+    status.frame = got->last_frame;
+    status.time = now.time_of(got->last_frame);
+  }
+  return status;
+}
+
+// The hash of a run's last state against the baseline's, which only a build of the same
+// Bullet precision can match.
+FigureCheck final_state_check(const RegressResult& baseline, const RegressResult& now,
+                              const RunResult& expected, const RunResult& got) {
+  FigureCheck hash = whole_run_check(now, expected.label, "final_state");
+  hash.frame = got.last_frame;
+  hash.time = now.time_of(got.last_frame);
+  if (now.provenance.bullet_precision != baseline.provenance.bullet_precision) {
+    hash.pass = false;
+    hash.detail = "the baseline holds the hash of a " + baseline.provenance.bullet_precision +
+                  " build only; this build is " + now.provenance.bullet_precision;
+    return hash;
+  }
+  hash.pass = got.final_state_sha256 == expected.final_state_sha256 &&
+              got.last_frame == expected.last_frame;
+  hash.detail = hash.pass ? "SHA-256 " + got.final_state_sha256.substr(0, 12) + " equal"
+                          : "SHA-256 of frame " + std::to_string(got.last_frame) + " " +
+                                got.final_state_sha256.substr(0, 12) + ", expected frame " +
+                                std::to_string(expected.last_frame) + " " +
+                                expected.final_state_sha256.substr(0, 12);
+  return hash;
+}
+
+// One baseline series against now, by its class: exact (every sample equal over the whole
+// run), or tight (relative to its scale, over the short horizon) and measured (the band of
+// measured_band, time_tolerance_frames frames in time); a report-only figure as measured,
+// unchecked.
+std::vector<FigureCheck> series_checks(const RegressResult& baseline, const RegressResult& now,
+                                       const FigureSeries& expected) {
+  const RegressDef& settings = now.settings;
+  const FigureSeries* got = now.find(expected.name());
+  const ToleranceClass tolerance = figure_class(settings, expected.owner, expected.figure);
+  const double full = std::numeric_limits<double>::infinity();
+  if (tolerance == ToleranceClass::exact) {
+    return {tube_check(baseline, now, expected, got, tolerance, full, TubeTolerance{})};
+  }
+  std::vector<FigureCheck> checks;
+  if (tolerance == ToleranceClass::tight) {
+    // Relative to the figure's scale over the whole run, not over the horizon: an energy
+    // that is 1e-30 J before contact is rounding, not a scale.
+    checks.push_back(
+        tube_check(baseline, now, expected, got, ToleranceClass::tight, settings.short_horizon,
+                   TubeTolerance{settings.tight_relative * scale_of(expected.values), 0.0, 0.0}));
+  }
+  const double frame_time = settings.time_tolerance_frames * now.frame_interval;
+  FigureCheck measured =
+      tube_check(baseline, now, expected, got,
+                 tolerance == ToleranceClass::report_only ? tolerance : ToleranceClass::measured,
+                 full, TubeTolerance{measured_band(expected, settings), 0.0, frame_time});
+  if (!expected.spread_builds.empty()) {
+    measured.detail += "; band from the spread measured against " +
+                       std::to_string(expected.spread_builds.size()) + " other build" +
+                       (expected.spread_builds.size() > 1 ? "s" : "");
+  }
+  checks.push_back(std::move(measured));
+  return checks;
+}
+
+// The side-by-side picture now against the baseline's: drawn at the same frame, at the
+// same size, with few enough pixels out of the channel tolerance.
+FigureCheck picture_check(const RegressResult& baseline, const RegressResult& now) {
+  const RegressDef& settings = now.settings;
+  FigureCheck picture = whole_run_check(now, "all runs", "picture");
+  picture.frame = baseline.picture_frame;
+  picture.time = baseline.time_of(baseline.picture_frame);
+  if (now.picture_frame != baseline.picture_frame) {
+    picture.pass = false;
+    picture.detail = "drawn at frame " + std::to_string(now.picture_frame) + ", expected frame " +
+                     std::to_string(baseline.picture_frame);
+    return picture;
+  }
+  const ImageDiff diff =
+      diff_images(baseline.picture, now.picture, settings.picture_channel_tolerance);
+  const double allowed = std::max(2.0 * baseline.picture_spread, settings.picture_max_outside);
+  const double outside = !diff.same_size   ? 1.0
+                         : diff.pixels > 0 ? static_cast<double>(diff.pixels_outside) /
+                                                 static_cast<double>(diff.pixels)
+                                           : 0.0;
+  picture.expected = 0.0;
+  picture.got = outside;
+  picture.upper = allowed;
+  picture.unit = "of the pixels";
+  picture.pass = diff.same_size && outside <= allowed;
+  picture.detail = !diff.same_size
+                       ? "the picture is " + std::to_string(now.picture.width) + "x" +
+                             std::to_string(now.picture.height) + ", expected " +
+                             std::to_string(baseline.picture.width) + "x" +
+                             std::to_string(baseline.picture.height)
+                       : std::to_string(diff.pixels_outside) + " pixels differ by more than " +
+                             std::to_string(settings.picture_channel_tolerance) +
+                             " in a channel (largest difference " +
+                             std::to_string(diff.max_channel_difference) + "), allowed " +
+                             number_text(allowed * 100.0) + " %";
+  return picture;
+}
+
 }  // namespace
 
 std::size_t SceneCheck::failures() const {
@@ -115,139 +279,25 @@ SceneCheck check_against_baseline(const RegressResult& baseline, const RegressRe
                                   ToleranceClass strictest) {
   SceneCheck out;
   out.scene = now.scene_name;
-  const RegressDef& settings = now.settings;
-  if (build_id(baseline.provenance) != build_id(now.provenance)) {
-    out.notes.push_back("the baseline was made by another build (" + build_id(baseline.provenance) +
-                        "; this is " + build_id(now.provenance) +
-                        "): exact and tight hold only within one build; --tolerance measured "
-                        "checks what holds across builds");
-  }
-  if (baseline.scene_sha256 != now.scene_sha256) {
-    out.notes.push_back(now.scene + " differs from the scene the baseline was made with");
-  }
-  if (baseline.vertices != now.vertices) {
-    out.notes.push_back("the baseline has " + std::to_string(baseline.vertices) +
-                        " vertices, the scene now " + std::to_string(now.vertices));
-  }
-  const auto add = [&out, strictest](FigureCheck c) {
-    if (c.tolerance == ToleranceClass::report_only) {
-      c.checked = false;
-    } else if (static_cast<int>(c.tolerance) < static_cast<int>(strictest)) {
-      c.checked = false;
-      c.detail += std::string(c.detail.empty() ? "" : "; ") + "not checked at --tolerance " +
-                  tolerance_class_name(strictest);
-    }
-    out.checks.push_back(std::move(c));
-  };
-  const auto whole_run = [&](const std::string& owner, const std::string& figure) {
-    FigureCheck c;
-    c.scene = now.scene_name;
-    c.owner = owner;
-    c.figure = figure;
-    c.tolerance = figure_class(settings, owner, figure);
-    return c;
-  };
-
+  out.notes = baseline_notes(baseline, now);
   for (const RunResult& expected : baseline.runs) {
     const RunResult* got = now.find_run(expected.label);
-    FigureCheck status = whole_run(expected.label, "status");
-    status.pass = got != nullptr && got->status == expected.status;
-    status.detail = got == nullptr ? "the scene no longer runs " + expected.label
-                    : status.pass  ? got->status
-                                   : "expected " + expected.status + ", got " + got->status +
-                                        (got->failure.empty() ? "" : " (" + got->failure + ")");
-    if (got != nullptr && got->status != expected.status) {
-      status.frame = got->last_frame;
-      status.time = now.time_of(got->last_frame);
-    }
-    add(status);
-    if (got == nullptr) continue;
-
-    FigureCheck hash = whole_run(expected.label, "final_state");
-    hash.frame = got->last_frame;
-    hash.time = now.time_of(got->last_frame);
-    if (now.provenance.bullet_precision != baseline.provenance.bullet_precision) {
-      hash.pass = false;
-      hash.detail = "the baseline holds the hash of a " + baseline.provenance.bullet_precision +
-                    " build only; this build is " + now.provenance.bullet_precision;
-    } else {
-      hash.pass = got->final_state_sha256 == expected.final_state_sha256 &&
-                  got->last_frame == expected.last_frame;
-      hash.detail = hash.pass ? "SHA-256 " + got->final_state_sha256.substr(0, 12) + " equal"
-                              : "SHA-256 of frame " + std::to_string(got->last_frame) + " " +
-                                    got->final_state_sha256.substr(0, 12) + ", expected frame " +
-                                    std::to_string(expected.last_frame) + " " +
-                                    expected.final_state_sha256.substr(0, 12);
-    }
-    add(hash);
+    add_check(out, status_check(now, expected, got), strictest);
+    if (got != nullptr) add_check(out, final_state_check(baseline, now, expected, *got), strictest);
   }
   for (const RunResult& extra : now.runs) {
     if (baseline.find_run(extra.label) != nullptr) continue;
-    FigureCheck c = whole_run(extra.label, "status");
+    FigureCheck c = whole_run_check(now, extra.label, "status");
     c.pass = false;
     c.detail = "the baseline has no run " + extra.label + " (update it to record one)";
-    add(c);
+    add_check(out, std::move(c), strictest);
   }
-
-  const double full = std::numeric_limits<double>::infinity();
-  const double frame_time = settings.time_tolerance_frames * now.frame_interval;
   for (const FigureSeries& expected : baseline.series) {
-    const FigureSeries* got = now.find(expected.name());
-    const ToleranceClass tolerance = figure_class(settings, expected.owner, expected.figure);
-    if (tolerance == ToleranceClass::exact) {
-      add(tube_check(baseline, now, expected, got, tolerance, full, TubeTolerance{}));
-      continue;
+    for (FigureCheck& c : series_checks(baseline, now, expected)) {
+      add_check(out, std::move(c), strictest);
     }
-    if (tolerance == ToleranceClass::tight) {
-      // Relative to the figure's scale over the whole run, not over the horizon: an energy
-      // that is 1e-30 J before contact is rounding, not a scale.
-      add(tube_check(baseline, now, expected, got, ToleranceClass::tight, settings.short_horizon,
-                     TubeTolerance{settings.tight_relative * scale_of(expected.values), 0.0, 0.0}));
-    }
-    FigureCheck measured =
-        tube_check(baseline, now, expected, got,
-                   tolerance == ToleranceClass::report_only ? tolerance : ToleranceClass::measured,
-                   full, TubeTolerance{measured_band(expected, settings), 0.0, frame_time});
-    if (!expected.spread_builds.empty()) {
-      measured.detail += "; band from the spread measured against " +
-                         std::to_string(expected.spread_builds.size()) + " other build" +
-                         (expected.spread_builds.size() > 1 ? "s" : "");
-    }
-    add(measured);
   }
-
-  FigureCheck picture = whole_run("all runs", "picture");
-  picture.frame = baseline.picture_frame;
-  picture.time = baseline.time_of(baseline.picture_frame);
-  if (now.picture_frame != baseline.picture_frame) {
-    picture.pass = false;
-    picture.detail = "drawn at frame " + std::to_string(now.picture_frame) + ", expected frame " +
-                     std::to_string(baseline.picture_frame);
-  } else {
-    const ImageDiff diff =
-        diff_images(baseline.picture, now.picture, settings.picture_channel_tolerance);
-    const double allowed = std::max(2.0 * baseline.picture_spread, settings.picture_max_outside);
-    const double outside = !diff.same_size   ? 1.0
-                           : diff.pixels > 0 ? static_cast<double>(diff.pixels_outside) /
-                                                   static_cast<double>(diff.pixels)
-                                             : 0.0;
-    picture.expected = 0.0;
-    picture.got = outside;
-    picture.upper = allowed;
-    picture.unit = "of the pixels";
-    picture.pass = diff.same_size && outside <= allowed;
-    picture.detail = !diff.same_size
-                         ? "the picture is " + std::to_string(now.picture.width) + "x" +
-                               std::to_string(now.picture.height) + ", expected " +
-                               std::to_string(baseline.picture.width) + "x" +
-                               std::to_string(baseline.picture.height)
-                         : std::to_string(diff.pixels_outside) + " pixels differ by more than " +
-                               std::to_string(settings.picture_channel_tolerance) +
-                               " in a channel (largest difference " +
-                               std::to_string(diff.max_channel_difference) + "), allowed " +
-                               number_text(allowed * 100.0) + " %";
-  }
-  add(picture);
+  add_check(out, picture_check(baseline, now), strictest);
   return out;
 }
 
@@ -471,6 +521,160 @@ std::string junit_xml(const std::vector<SceneCheck>& scenes) {
     xml += "  </testsuite>\n";
   }
   return xml + "</testsuites>\n";
+}
+
+std::vector<RegressScene> regress_scenes(const std::vector<std::string>& files) {
+  std::vector<RegressScene> scenes;
+  for (const std::string& file : files) {
+    const std::string name = fs::path(file).stem().string();
+    for (const RegressScene& other : scenes) {
+      if (other.name == name) {
+        throw BadInput(file + ": a second scene named \"" + name +
+                       "\"; a baseline is kept per scene name, so give scenes distinct names");
+      }
+    }
+    scenes.push_back({file, name});
+  }
+  return scenes;
+}
+
+namespace {
+
+// The commit a new baseline records: HEAD of the work tree holding `dir`, and whether
+// tracked files differ from it. Throws BadInput when there is no commit to record.
+Provenance commit_of(const fs::path& dir) {
+  fs::path where = fs::absolute(dir);
+  while (!where.empty() && !fs::is_directory(where) && where != where.parent_path()) {
+    where = where.parent_path();
+  }
+  const fs::path git = find_program("git");
+  const std::string refuse = "--update: " + dir.string() +
+                             " is not in a git work tree with a commit; a baseline records the "
+                             "commit that made it, so commit first";
+  if (git.empty()) throw BadInput(refuse + " (git is not installed)");
+  const std::optional<std::string> head =
+      program_output(git, {"-C", where.string(), "rev-parse", "--verify", "HEAD"});
+  if (!head || head->size() < 40) throw BadInput(refuse);
+  Provenance p;
+  p.commit = head->substr(0, 40);
+  const std::optional<std::string> status =
+      program_output(git, {"-C", where.string(), "status", "--porcelain", "--untracked-files=no"});
+  p.dirty = !status || !status->empty();
+  return p;
+}
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return text;
+}
+
+// What a scene's check or update starts from, read before anything is simulated.
+struct StoredBaseline {
+  bool present = false;  // false: no readable baseline (only on update)
+  RegressResult result;
+  std::vector<RegressResult> spreads;  // update: the --spread-from baselines of the scene
+};
+
+void tell_note(const RegressRequest& request, const std::string& note) {
+  if (request.on_note) request.on_note(note);
+}
+
+// A scene's stored baseline, after checking that the scene can be run within the limits.
+// On update an unreadable baseline is noted and replaced; a check needs a readable one.
+StoredBaseline read_stored(const RegressRequest& request, const RegressScene& scene) {
+  const SceneDef def = load_scene(scene.file);
+  std::vector<RunSpec> specs = def.compare.runs;
+  if (specs.empty()) specs = default_runs("regress's default runs");
+  check_resources(runs_need(footprints(def, specs), request.threads, true, true, 0, 64ull << 20),
+                  request.limits, scene.file + ": checking it");
+  const fs::path dir = baseline_dir(request.baselines, scene.name);
+  StoredBaseline stored;
+  if (!request.update) {
+    stored.result = read_baseline(dir);
+    stored.present = true;
+    return stored;
+  }
+  if (fs::exists(dir / "baseline.json")) {
+    // An update is how a damaged baseline is replaced: say so, and write a new one.
+    try {
+      stored.result = read_baseline(dir);
+      stored.present = true;
+    } catch (const BadInput& error) {
+      tell_note(request, std::string("replacing an unreadable baseline: ") + error.what());
+    }
+  }
+  for (const fs::path& other : request.spread_from) {
+    stored.spreads.push_back(read_baseline(baseline_dir(other, scene.name)));
+  }
+  return stored;
+}
+
+// Writes the scene's new baseline, with the commit, its kept and measured spreads; returns
+// what changed.
+std::vector<std::string> update_baseline(const RegressRequest& request, const RegressScene& scene,
+                                         const StoredBaseline& stored, const Provenance& commit,
+                                         RegressResult& result) {
+  result.provenance.commit = commit.commit;
+  result.provenance.dirty = commit.dirty;
+  result.provenance.date = utc_now();
+  if (stored.present && !request.remeasure) keep_spread(result, stored.result);
+  for (const RegressResult& other : stored.spreads) add_spread(result, other);
+  std::vector<std::string> lines = stored.present
+                                       ? update_changes(stored.result, result)
+                                       : std::vector<std::string>{scene.name + ": new baseline"};
+  write_baseline(baseline_dir(request.baselines, scene.name), result);
+  return lines;
+}
+
+// Checks the scene measured now against its baseline, counting into `outcome`; pictures
+// of the failures are written.
+SceneCheck check_scene(const RegressRequest& request, const StoredBaseline& stored,
+                       const MeasuredScene& now, RegressOutcome& outcome) {
+  SceneCheck check = check_against_baseline(stored.result, now.result, request.strictest);
+  for (const FigureCheck& c : check.checks) (c.checked ? outcome.checked : outcome.unchecked) += 1;
+  if (check.failures() > 0) {
+    outcome.failures += check.failures();
+    outcome.failed_scenes += 1;
+    check.pictures = write_failure_pictures(check, stored.result, now, request.output_dir);
+  }
+  return check;
+}
+
+}  // namespace
+
+RegressOutcome run_regress(const RegressRequest& request) {
+  // Everything that can be refused is refused before anything is simulated.
+  std::vector<StoredBaseline> stored;
+  for (const RegressScene& scene : request.scenes) stored.push_back(read_stored(request, scene));
+  RegressOutcome outcome;
+  if (request.update) outcome.commit = commit_of(request.baselines);
+
+  MeasureOptions measure;
+  measure.threads = request.threads;
+  measure.progress = request.progress;
+  for (std::size_t i = 0; i < request.scenes.size(); ++i) {
+    const RegressScene& scene = request.scenes[i];
+    MeasuredScene now = measure_scene(scene.file, measure);
+    RegressSceneOutcome done;
+    done.name = scene.name;
+    if (request.update) {
+      done.changes = update_baseline(request, scene, stored[i], outcome.commit, now.result);
+    } else {
+      done.check = check_scene(request, stored[i], now, outcome);
+    }
+    if (request.on_scene) request.on_scene(done);
+    outcome.scenes.push_back(std::move(done));
+  }
+  if (!request.update && !request.junit.empty()) {
+    std::vector<SceneCheck> checks;
+    for (const RegressSceneOutcome& scene : outcome.scenes) checks.push_back(scene.check);
+    write_file_atomically(request.junit, junit_xml(checks));
+  }
+  return outcome;
 }
 
 }  // namespace clothcmp

@@ -1,13 +1,16 @@
 #pragma once
 // `clothcmp regress`: a scene measured now (compare/baseline.h) checked figure by figure
 // against its baseline, each figure by its tolerance class (core/scene.h ToleranceClass,
-// docs/regress.md); what an update changes; the JUnit file; the picture of a failure.
+// docs/regress.md); what an update changes; the JUnit file; the picture of a failure; and
+// the whole command in one call (run_regress).
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "compare/regress/baseline.h"
+#include "compare/run/resources.h"
 
 namespace clothcmp {
 
@@ -70,5 +73,55 @@ std::vector<std::string> update_changes(const RegressResult& older, const Regres
 
 // JUnit XML: one testsuite per scene, one testcase per figure and class.
 std::string junit_xml(const std::vector<SceneCheck>& scenes);
+
+// A scene to check or update, and the name of its baseline directory.
+struct RegressScene {
+  std::string file;
+  std::string name;
+};
+// The scene files with their names (each file's stem). Throws BadInput when two share a
+// name: a baseline is kept per scene name.
+std::vector<RegressScene> regress_scenes(const std::vector<std::string>& files);
+
+// One scene done: what its update changed, or its check.
+struct RegressSceneOutcome {
+  std::string name;
+  std::vector<std::string> changes;  // update: update_changes, or "NAME: new baseline"
+  SceneCheck check;                  // check: every figure, the notes, pictures of failures
+};
+
+struct RegressRequest {
+  std::vector<RegressScene> scenes;  // distinct names (regress_scenes)
+  std::filesystem::path baselines;   // one directory per scene name
+  bool update = false;               // rewrite the baselines instead of checking them
+  bool remeasure = false;            // update: drop the spreads the baselines kept
+  // Update: baseline directories made by other builds, whose differences set the bands.
+  std::vector<std::filesystem::path> spread_from;
+  ToleranceClass strictest = ToleranceClass::exact;  // stricter classes are not checked
+  std::filesystem::path junit;                       // check: JUnit XML here ("" none)
+  std::filesystem::path output_dir;                  // check: pictures of failures
+  int threads = 1;
+  bool progress = false;
+  ResourceLimits limits;
+  // Told as the work goes (each may be empty): a note before anything runs (a baseline
+  // that cannot be read is replaced), and each scene as soon as it is done.
+  std::function<void(const std::string& note)> on_note;
+  std::function<void(const RegressSceneOutcome& scene)> on_scene;
+};
+
+struct RegressOutcome {
+  std::vector<RegressSceneOutcome> scenes;
+  Provenance commit;  // update: the commit the baselines record
+  // Check: failed checks, checks made, checks not made (report-only or stricter than
+  // `strictest`), scenes with a failed check.
+  std::size_t failures = 0, checked = 0, unchecked = 0, failed_scenes = 0;
+};
+
+// Checks every scene against its baseline (writing the pictures of failures and the
+// JUnit file), or updates the baselines. Everything that can be refused is refused before
+// anything is simulated: BadInput for a scene that cannot be run or is too large for the
+// limits, a baseline that cannot be read (on update: one of --spread-from), or, on update,
+// baselines outside a git work tree with a commit.
+RegressOutcome run_regress(const RegressRequest& request);
 
 }  // namespace clothcmp

@@ -15,19 +15,47 @@
 namespace clothcmp {
 namespace {
 
-constexpr const char* kSavedRun = "saved";  // solver name of a run read back from disk
+constexpr const char* kSavedRun = "saved";     // solver name of a run read back from disk
+constexpr std::uint64_t kSavedRunBytes = 500;  // per vertex: its model only
 constexpr std::uint64_t kVertexStateBytes = 2 * 3 * sizeof(double);  // position, velocity
 
-// Peak resident bytes per vertex of one run's solver and model while it steps, measured
-// (docs/hardening.md): the slope of peak RSS from 128x128 to 256x256 drapes of 0.4 s,
-// less the stability ring, rounded up by a quarter so the estimate errs high.
-std::uint64_t solver_bytes_per_vertex(const std::string& solver, const std::string& integrator) {
-  if (solver == kSavedRun) return 500;  // a run read from disk: its model only
-  if (solver == "bullet-deformable") return 3400;
-  if (solver == "bullet-classic") return 3000;
-  if (integrator == "implicit_euler") return 2100;
-  if (integrator == "xpbd") return 1400;
-  return 1000;  // verlet, symplectic_euler
+// The entry whose figures estimate a run: its solver's, or for a name no solver has (the
+// run is refused when prepared, after the estimate) the registry's first.
+const SolverEntry& estimated_entry(const std::string& solver) {
+  const SolverEntry* entry = find_solver(solver);
+  return entry ? *entry : solver_registry().front();
+}
+
+std::uint64_t solver_bytes_per_vertex(const RunFootprint& run) {
+  if (run.solver == kSavedRun) return kSavedRunBytes;
+  return estimated_entry(run.solver).bytes_per_vertex(run.options);
+}
+
+// Whether `value` has the JSON type of option `o` (its range unchecked).
+bool of_option_type(const OptionSpec& o, const nlohmann::json& value) {
+  switch (o.type) {
+    case OptionType::boolean:
+      return value.is_boolean();
+    case OptionType::choice:
+      return value.is_string();
+    case OptionType::integer:
+      return value.is_number_integer();
+    case OptionType::number:
+      return value.is_number();
+  }
+  return false;
+}
+
+// The options of `spec` as known before it is prepared (RunFootprint::options).
+OptionValues footprint_options(const SceneDef& scene, const RunSpec& spec) {
+  OptionValues options;
+  const SolverEntry& entry = estimated_entry(spec.solver);
+  for (const OptionSpec& o : entry.options) options[o.name] = o.default_of(scene);
+  for (const auto& [key, value] : spec.options) {
+    const OptionSpec* o = find_option(entry, key);
+    if (o != nullptr && of_option_type(*o, value)) options[key] = value;
+  }
+  return options;
 }
 
 // Saturating arithmetic: an estimate that overflows is "more than any machine has".
@@ -146,10 +174,8 @@ std::vector<RunFootprint> footprints(const SceneDef& scene, const std::vector<Ru
   for (const RunSpec& spec : specs) {
     RunFootprint run;
     run.solver = spec.solver;
-    run.integrator = integrator_name(scene.mycloth.integrator);
-    for (const auto& [key, value] : spec.options) {
-      if (key == "integrator" && value.is_string()) run.integrator = value.get<std::string>();
-    }
+    run.label = spec.label;
+    run.options = footprint_options(scene, spec);
     run.vertices = std::int64_t{scene.cloth.num_width_points} * scene.cloth.num_height_points;
     run.frames = std::int64_t{scene.frame_count()} + 1;
     run.forensic_states = scene.stability.forensic_states;
@@ -160,7 +186,7 @@ std::vector<RunFootprint> footprints(const SceneDef& scene, const std::vector<Ru
 
 std::uint64_t run_memory(const RunFootprint& run) {
   const std::uint64_t per_vertex =
-      add(solver_bytes_per_vertex(run.solver, run.integrator),
+      add(solver_bytes_per_vertex(run),
           mul(add(count(run.forensic_states), 2), kVertexStateBytes));  // ring, frame, copy
   return mul(count(run.vertices), per_vertex);
 }
@@ -225,7 +251,7 @@ ResourceNeed saved_runs_need(const SceneDef& scene, std::size_t count, int concu
                              std::uint64_t output_fixed) {
   RunFootprint saved = footprints(scene, {RunSpec{}}).front();
   saved.solver = kSavedRun;
-  saved.integrator.clear();
+  saved.options.clear();
   return runs_need(std::vector<RunFootprint>(count, saved), concurrent, false, true, 0,
                    output_fixed);
 }

@@ -4,14 +4,16 @@
 // --max-disk). A command that would not fit is refused as bad input, with the figures
 // and the flags that lower them, before it allocates or writes anything.
 //
-// The per-vertex figures are peak resident sizes measured on this project's builds
-// (docs/hardening.md has the table and the command); tests/resources_test.cpp checks
-// each solver's estimate against the peak resident size of a real run.
+// The per-vertex figures are each solver's (SolverEntry::bytes_per_vertex), peak resident
+// sizes measured on this project's builds (docs/hardening.md has the table and the
+// command); tests/compare_resources_test.cpp checks each solver's estimate against the
+// peak resident size of a real run.
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "compare/run/solvers.h"
 #include "core/run_spec.h"
 #include "core/scene.h"
 
@@ -31,11 +33,14 @@ std::uint64_t available_disk(const std::filesystem::path& path);
 
 // One run as the estimate sees it.
 struct RunFootprint {
-  std::string solver;      // registry name
-  std::string integrator;  // mycloth's integrator option, "" for the default
+  std::string solver;  // registry name
+  std::string label;   // the label given, "" for the automatic one
   std::int64_t vertices = 0;
   std::int64_t frames = 0;  // output frames, the initial state included
   int forensic_states = 0;  // the stability ring (scene.stability.forensic_states)
+  // What SolverEntry::bytes_per_vertex sees: the scene's defaults, over them each given
+  // value of the option's JSON type. Empty: the solver's defaults as it assumes them.
+  OptionValues options = {};
 };
 // The runs of `specs` on `scene` (before any model is built): one footprint each.
 std::vector<RunFootprint> footprints(const SceneDef& scene, const std::vector<RunSpec>& specs);

@@ -6,7 +6,7 @@
 #include <limits>
 #include <set>
 
-#include "bullet_ref/bullet_ref.h"
+#include "compare/run/builtin_solvers.h"
 #include "core/run_files.h"
 #include "core/text.h"
 #include "core/timing.h"
@@ -17,290 +17,6 @@ namespace {
 
 using nlohmann::json;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
-
-constexpr std::string_view kIntegratorNames[] = {"verlet", "symplectic_euler", "implicit_euler",
-                                                 "xpbd"};
-constexpr std::string_view kStepLawNames[] = {"per_step", "per_second"};
-constexpr std::string_view kLinearSolverNames[] = {"cg", "cholesky"};
-constexpr std::string_view kContactRuleNames[] = {"cs184", "bullet_deformable"};
-constexpr std::string_view kDeformableModeNames[] = {"explicit", "implicit"};
-
-std::size_t choice_index(const json& value, std::span<const std::string_view> choices) {
-  const std::string& text = value.get_ref<const std::string&>();
-  for (std::size_t i = 0; i < choices.size(); ++i) {
-    if (choices[i] == text) return i;
-  }
-  return 0;  // unreachable: values are checked against the choices when prepared
-}
-
-OptionSpec choice(std::string name, std::span<const std::string_view> choices,
-                  std::string description, std::function<json(const SceneDef&)> default_of) {
-  OptionSpec spec;
-  spec.name = std::move(name);
-  spec.type = OptionType::choice;
-  spec.choices.assign(choices.begin(), choices.end());
-  spec.description = std::move(description);
-  spec.default_of = std::move(default_of);
-  return spec;
-}
-
-OptionSpec boolean(std::string name, std::string description,
-                   std::function<json(const SceneDef&)> default_of) {
-  OptionSpec spec;
-  spec.name = std::move(name);
-  spec.type = OptionType::boolean;
-  spec.description = std::move(description);
-  spec.default_of = std::move(default_of);
-  return spec;
-}
-
-OptionSpec integer(std::string name, double min, double max, std::string description,
-                   std::function<json(const SceneDef&)> default_of) {
-  OptionSpec spec;
-  spec.name = std::move(name);
-  spec.type = OptionType::integer;
-  spec.min = min;
-  spec.max = max;
-  spec.description = std::move(description);
-  spec.default_of = std::move(default_of);
-  return spec;
-}
-
-OptionSpec number(std::string name, std::string unit, double min, bool min_open, double max,
-                  std::string description, std::function<json(const SceneDef&)> default_of) {
-  OptionSpec spec;
-  spec.name = std::move(name);
-  spec.type = OptionType::number;
-  spec.unit = std::move(unit);
-  spec.min = min;
-  spec.min_open = min_open;
-  spec.max = max;
-  spec.description = std::move(description);
-  spec.default_of = std::move(default_of);
-  return spec;
-}
-
-// The step options every solver has: steps per frame, or dt dividing the frame interval.
-void add_step_options(std::vector<OptionSpec>& options, const std::string& steps_name,
-                      std::function<int(const SceneDef&)> default_steps) {
-  options.push_back(integer(steps_name, 1, 1e7,
-                            "steps per output frame; the step is the frame interval / this",
-                            [default_steps](const SceneDef& s) { return default_steps(s); }));
-  options.push_back(
-      number("dt", "s", 0.0, true, kInfinity,
-             "the step, instead of " + steps_name + "; must divide the frame interval",
-             [default_steps](const SceneDef& s) { return s.frame_interval() / default_steps(s); }));
-}
-
-// Steps per frame from the options: dt when it was given (it must divide the frame
-// interval, and agree with steps_per_frame when both were given), else the steps.
-int resolve_steps(const PreparedRun& run, const std::string& steps_name) {
-  const bool dt_given = std::find(run.given.begin(), run.given.end(), "dt") != run.given.end();
-  const int steps = run.options.at(steps_name).get<int>();
-  if (!dt_given) return steps;
-  const double dt = run.options.at("dt").get<double>();
-  const int dt_steps = steps_in_interval(run.scene.frame_interval(), dt);
-  if (dt_steps == 0) {
-    throw BadInput(run.spec.origin + ": " + run.label() +
-                   ": option \"dt\": expected a step "
-                   "dividing the frame interval " +
-                   format_double(run.scene.frame_interval()) +
-                   " s into a whole number of steps, got " + format_double(dt) + " s");
-  }
-  const bool steps_given =
-      std::find(run.given.begin(), run.given.end(), steps_name) != run.given.end();
-  if (steps_given && dt_steps != steps) {
-    throw BadInput(run.spec.origin + ": " + run.label() + ": options \"dt\" and \"" + steps_name +
-                   "\" disagree: " + std::to_string(dt_steps) + " against " +
-                   std::to_string(steps) + " steps per frame");
-  }
-  return dt_steps;
-}
-
-// `spec`, which acts only when `option` is `value`.
-OptionSpec only_with(OptionSpec spec, std::string option, std::string value) {
-  spec.applies_with_option = std::move(option);
-  spec.applies_with_value = std::move(value);
-  return spec;
-}
-
-std::vector<OptionSpec> mycloth_options() {
-  using mycloth::options_from;
-  std::vector<OptionSpec> o;
-  o.push_back(choice("integrator", kIntegratorNames,
-                     "verlet is CS184's; symplectic_euler is Bullet's explicit deformable "
-                     "integrator; implicit_euler is backward Euler (Baraff-Witkin); xpbd is "
-                     "extended position-based dynamics, one substep per step",
-                     [](const SceneDef& s) { return integrator_name(s.mycloth.integrator); }));
-  add_step_options(o, "steps_per_frame", [](const SceneDef& s) { return s.steps_per_frame(); });
-  o.push_back(choice("damping_model", kStepLawNames,
-                     "per_step: CS184's percent per step; per_second: a drag rate in 1/s, the "
-                     "same physics at every step",
-                     [](const SceneDef& s) { return step_law_name(s.mycloth.damping_model); }));
-  o.push_back(number("damping", "% per step", 0.0, false, 100.0,
-                     "per_step law: per cent of the velocity removed at every step",
-                     [](const SceneDef& s) { return s.cloth.damping; }));
-  o.push_back(number("damping_rate", "1/s", 0.0, false, 1e9,
-                     "per_second law: v decays as exp(-rate t); default -ln(1 - damping/100) / "
-                     "the scene's step, equal to per_step there",
-                     [](const SceneDef& s) { return options_from(s).damping_rate; }));
-  o.push_back(choice("friction_model", kStepLawNames,
-                     "per_step: CS184's contact rule at every step; per_second: the friction "
-                     "scaled to the step so the loss per second of contact is the scene's",
-                     [](const SceneDef& s) { return step_law_name(s.mycloth.friction_model); }));
-  o.push_back(boolean("deformation_cap", "CS184's 10 % stretch limit (Provot 1995)",
-                      [](const SceneDef& s) { return s.mycloth.deformation_cap; }));
-  o.push_back(number("deformation_cap_ratio", "", 1.0, true, 100.0,
-                     "longest a spring may be, as a multiple of its rest length",
-                     [](const SceneDef& s) { return s.mycloth.deformation_cap_ratio; }));
-  o.push_back(boolean("self_collision", "CS184's spatial-hash self-collision",
-                      [](const SceneDef& s) { return s.mycloth.self_collision; }));
-  o.push_back(integer("constraint_passes", 1, 1000,
-                      "passes of the colliders and the deformation cap per step, at most "
-                      "(CS184: 1); more go on until the cap has nothing left to shorten, "
-                      "for large steps",
-                      [](const SceneDef& s) { return options_from(s).constraint_passes; }));
-  o.push_back(only_with(
-      integer("newton_iterations", 1, 100, "implicit_euler: Newton iterations per step, at most",
-              [](const SceneDef& s) { return options_from(s).newton_iterations; }),
-      "integrator", "implicit_euler"));
-  o.push_back(
-      only_with(number("newton_tolerance", "", 0.0, true, 1.0,
-                       "implicit_euler: Newton stops when the residual is this small, relative "
-                       "to the weight of the cloth over one step",
-                       [](const SceneDef& s) { return options_from(s).newton_tolerance; }),
-                "integrator", "implicit_euler"));
-  o.push_back(only_with(choice("linear_solver", kLinearSolverNames,
-                               "implicit_euler: conjugate gradient or sparse Cholesky",
-                               [](const SceneDef& s) {
-                                 return options_from(s).linear_solver ==
-                                                mycloth::LinearSolver::cholesky
-                                            ? "cholesky"
-                                            : "cg";
-                               }),
-                        "integrator", "implicit_euler"));
-  o.push_back(only_with(boolean("contact_in_solve",
-                                "implicit_euler: sphere and plane contacts held inside the solve "
-                                "(Baraff-Witkin's filter), not only by the colliders after it",
-                                [](const SceneDef& s) { return options_from(s).contact_in_solve; }),
-                        "integrator", "implicit_euler"));
-  o.push_back(only_with(integer("cg_iterations", 1, 1e6,
-                                "implicit_euler: conjugate gradient iterations per solve, at most",
-                                [](const SceneDef& s) { return options_from(s).cg_iterations; }),
-                        "integrator", "implicit_euler"));
-  o.push_back(only_with(number("cg_tolerance", "", 0.0, true, 1.0,
-                               "implicit_euler: relative residual of each linear solve",
-                               [](const SceneDef& s) { return options_from(s).cg_tolerance; }),
-                        "integrator", "implicit_euler"));
-  o.push_back(only_with(choice("contact_rule", kContactRuleNames,
-                               "cs184: the write-up's projection to the surface; "
-                               "bullet_deformable: Bullet's deformable node contacts on "
-                               "velocities (for --matched)",
-                               [](const SceneDef&) { return "cs184"; }),
-                        "integrator", "symplectic_euler"));
-  o.push_back(only_with(number("contact_sdf_voxel", "m", 0.0, false, 1.0,
-                               "bullet_deformable: spheres as Bullet's sparse signed distance "
-                               "field of this voxel gives them (0: the exact sphere)",
-                               [](const SceneDef& s) { return s.bullet.sdf_voxel; }),
-                        "contact_rule", "bullet_deformable"));
-  o.push_back(only_with(integer("xpbd_iterations", 1, 1000, "xpbd: constraint passes per step",
-                                [](const SceneDef& s) { return options_from(s).xpbd_iterations; }),
-                        "integrator", "xpbd"));
-  return o;
-}
-
-std::unique_ptr<Solver> make_mycloth(const PreparedRun& run) {
-  const OptionValues& v = run.options;
-  mycloth::Options o = mycloth::options_from(run.scene);
-  o.integrator = static_cast<Integrator>(choice_index(v.at("integrator"), kIntegratorNames));
-  o.steps_per_frame = v.at("steps_per_frame").get<int>();
-  o.dt = run.scene.frame_interval() / o.steps_per_frame;
-  o.damping_model = static_cast<StepLaw>(choice_index(v.at("damping_model"), kStepLawNames));
-  o.damping_percent = v.at("damping").get<double>();
-  o.damping_rate = v.at("damping_rate").get<double>();
-  o.friction_model = static_cast<StepLaw>(choice_index(v.at("friction_model"), kStepLawNames));
-  o.deformation_cap = v.at("deformation_cap").get<bool>();
-  o.deformation_cap_ratio = v.at("deformation_cap_ratio").get<double>();
-  o.self_collision = v.at("self_collision").get<bool>();
-  o.constraint_passes = v.at("constraint_passes").get<int>();
-  o.newton_iterations = v.at("newton_iterations").get<int>();
-  o.newton_tolerance = v.at("newton_tolerance").get<double>();
-  o.linear_solver = choice_index(v.at("linear_solver"), kLinearSolverNames) == 1
-                        ? mycloth::LinearSolver::cholesky
-                        : mycloth::LinearSolver::conjugate_gradient;
-  o.contact_in_solve = v.at("contact_in_solve").get<bool>();
-  o.contact_rule = choice_index(v.at("contact_rule"), kContactRuleNames) == 1
-                       ? mycloth::ContactRule::bullet_deformable
-                       : mycloth::ContactRule::cs184;
-  o.contact_sdf_voxel = v.at("contact_sdf_voxel").get<double>();
-  o.cg_iterations = v.at("cg_iterations").get<int>();
-  o.cg_tolerance = v.at("cg_tolerance").get<double>();
-  o.xpbd_iterations = v.at("xpbd_iterations").get<int>();
-  return mycloth::make_solver(*run.model, o);
-}
-
-// Every integrator's positions are first order in a scene: symplectic and implicit Euler
-// and XPBD (one substep per step) by construction, and CS184's Verlet by its start: with
-// x_prev = x_0 its first step moves a dt^2 where the motion moves a dt^2 / 2, an error of
-// a t dt / 2 that it keeps (second order only from a start in equilibrium).
-int mycloth_order(const OptionValues&) { return 1; }
-
-// Measured on this machine at 50x50 (README, Speed): verlet ~12 ns per vertex-step,
-// implicit Euler ~500, XPBD ~110; self-collision adds about half of verlet's cost.
-double mycloth_cost(const OptionValues& v) {
-  const std::string integrator = v.at("integrator").get<std::string>();
-  double cost = integrator == "implicit_euler" ? 500.0 : integrator == "xpbd" ? 110.0 : 12.0;
-  if (v.at("self_collision").get<bool>()) cost += 6.0;
-  return cost;
-}
-
-int bullet_default_substeps(const SceneDef& s) {
-  return s.bullet.substeps_per_frame ? *s.bullet.substeps_per_frame : s.steps_per_frame();
-}
-
-std::vector<OptionSpec> bullet_options(bullet_ref::Path path) {
-  std::vector<OptionSpec> o;
-  add_step_options(o, "substeps_per_frame", bullet_default_substeps);
-  o.push_back(number("margin", "m", 0.0, false, kInfinity, "soft body collision margin",
-                     [](const SceneDef& s) { return s.bullet.margin; }));
-  o.push_back(number("sdf_voxel", "m", 0.0, true, kInfinity, "sparse SDF voxel size",
-                     [](const SceneDef& s) { return s.bullet.sdf_voxel; }));
-  if (path == bullet_ref::Path::classic) {
-    o.push_back(integer("position_iterations", 1, 1e6,
-                        "position solver passes per step (piterations)",
-                        [](const SceneDef& s) { return s.bullet.position_iterations; }));
-    o.push_back(number("contact_hardness", "", 0.0, false, 1.0, "kKHR and kCHR",
-                       [](const SceneDef& s) { return s.bullet.contact_hardness; }));
-  } else {
-    o.push_back(choice(
-        "deformable_mode", kDeformableModeNames,
-        "explicit (symplectic Euler) or implicit with velocity projection", [](const SceneDef& s) {
-          return s.bullet.deformable_mode == DeformableMode::implicit ? "implicit" : "explicit";
-        }));
-  }
-  return o;
-}
-
-std::function<std::unique_ptr<Solver>(const PreparedRun&)> make_bullet(bullet_ref::Path path) {
-  return [path](const PreparedRun& run) -> std::unique_ptr<Solver> {
-    SceneDef scene = run.scene;
-    BulletDef& b = scene.bullet;
-    const int steps = run.options.at("substeps_per_frame").get<int>();
-    b.substeps_per_frame = steps;
-    b.dt = scene.frame_interval() / steps;
-    b.margin = run.options.at("margin").get<double>();
-    b.sdf_voxel = run.options.at("sdf_voxel").get<double>();
-    if (path == bullet_ref::Path::classic) {
-      b.position_iterations = run.options.at("position_iterations").get<int>();
-      b.contact_hardness = run.options.at("contact_hardness").get<double>();
-    } else {
-      b.deformable_mode = choice_index(run.options.at("deformable_mode"), kDeformableModeNames) == 1
-                              ? DeformableMode::implicit
-                              : DeformableMode::explicit_;
-    }
-    return bullet_ref::make_solver(path, *run.model, scene);
-  };
-}
 
 std::string range_text(const OptionSpec& o) {
   switch (o.type) {
@@ -366,34 +82,57 @@ json checked_value(const OptionSpec& o, const json& value, const std::string& wh
   return value;
 }
 
+std::vector<const SolverEntry*> scene_key_reader_entries(const std::string& section,
+                                                         const std::string& key) {
+  std::vector<const SolverEntry*> readers;
+  for (const SolverEntry& entry : solver_registry()) {
+    if (reads_scene_key(entry, section, key)) readers.push_back(&entry);
+  }
+  return readers;
+}
+
 // A run's scene override that its solver never reads is refused rather than ignored: the
 // run would be the same, bit for bit, under a label that says otherwise. The scene file's
-// own values are shared by every run and only warned about (compare/warnings.h).
-void reject_overrides_without_effect(const RunSpec& spec, const std::string& where) {
+// own values are shared by every run and only warned about (compare/comparison/warnings.h).
+// Whole sections are checked before keys, each in registry order.
+void reject_overrides_without_effect(const RunSpec& spec, const SolverEntry& entry,
+                                     const std::string& where) {
   if (!spec.scene_patch.is_object()) return;
-  struct Unread {
-    std::string_view solver, section, key, reader;  // key "" = the whole section
-  };
-  static constexpr Unread kUnread[] = {
-      {"mycloth", "bullet", "", "the Bullet paths"},
-      {"bullet-classic", "mycloth", "", "mycloth"},
-      {"bullet-deformable", "mycloth", "", "mycloth"},
-      {"bullet-deformable", "bullet", "contact_hardness", "bullet-classic"},
-      {"bullet-deformable", "bullet", "position_iterations", "bullet-classic"},
-      {"bullet-classic", "bullet", "deformable_mode", "bullet-deformable"},
-  };
-  for (const Unread& u : kUnread) {
-    if (spec.solver != u.solver) continue;
-    const auto section = spec.scene_patch.find(std::string(u.section));
-    if (section == spec.scene_patch.end()) continue;
-    if (u.key.empty() || (section->is_object() && section->contains(std::string(u.key)))) {
-      const std::string path =
-          "/" + std::string(u.section) + (u.key.empty() ? "" : "/") + std::string(u.key);
-      throw BadInput(where + ": scene override " + path + " has no effect on " + spec.solver +
-                     " (only " + std::string(u.reader) + " read" +
-                     (u.reader == "the Bullet paths" ? "" : "s") + " it)");
+  for (const bool whole_sections : {true, false}) {
+    for (const SolverEntry& reader : solver_registry()) {
+      for (const SceneKey& k : reader.scene_keys) {
+        if (k.key.empty() != whole_sections) continue;
+        const auto section = spec.scene_patch.find(k.section);
+        if (section == spec.scene_patch.end()) continue;
+        const bool given = k.key.empty() || (section->is_object() && section->contains(k.key));
+        if (!given || reads_scene_key(entry, k.section, k.key)) continue;
+        const std::string path = "/" + k.section + (k.key.empty() ? "" : "/") + k.key;
+        const bool several = scene_key_reader_entries(k.section, k.key).size() > 1;
+        throw BadInput(where + ": scene override " + path + " has no effect on " + spec.solver +
+                       " (only " + scene_key_readers(k.section, k.key) +
+                       (several ? " read" : " reads") + " it)");
+      }
     }
   }
+}
+
+std::deque<SolverEntry>& registry_storage() {
+  static std::deque<SolverEntry> registry = [] {
+    const std::vector<SolverEntry> builtin = builtin_solvers();
+    return std::deque<SolverEntry>(builtin.begin(), builtin.end());
+  }();
+  return registry;
+}
+
+// The texts of one list of each entry's default runs, in registry order.
+std::vector<std::string> run_texts(std::vector<std::string> SolverEntry::*runs) {
+  std::vector<std::string> texts;
+  for (const SolverEntry& entry : solver_registry()) {
+    for (const std::string& options : entry.*runs) {
+      texts.push_back(options.empty() ? entry.name : entry.name + ":" + options);
+    }
+  }
+  return texts;
 }
 
 }  // namespace
@@ -417,23 +156,37 @@ SceneDef scene_with_overrides(const SceneDef& scene, const RunSpec& spec,
   return patched;
 }
 
-const std::vector<SolverEntry>& solver_registry() {
-  static const std::vector<SolverEntry> registry = {
-      {"mycloth", "our mass-spring solver; its verlet integrator is CS184's ClothSim exactly",
-       mycloth_options(), "steps_per_frame", make_mycloth, mycloth_order, mycloth_cost},
-      // Both Bullet paths are first order: a semi-implicit Euler velocity update.
-      {"bullet-classic",
-       "Bullet 3.24 btSoftBody in a btSoftRigidDynamicsWorld (position-based links, kLST)",
-       bullet_options(bullet_ref::Path::classic), "substeps_per_frame",
-       make_bullet(bullet_ref::Path::classic), [](const OptionValues&) { return 1; },
-       [](const OptionValues&) { return 700.0; }},
-      {"bullet-deformable",
-       "Bullet 3.24 btDeformableMultiBodyDynamicsWorld with btDeformableMassSpringForce (N/m)",
-       bullet_options(bullet_ref::Path::deformable), "substeps_per_frame",
-       make_bullet(bullet_ref::Path::deformable), [](const OptionValues&) { return 1; },
-       [](const OptionValues&) { return 700.0; }},
-  };
-  return registry;
+std::vector<OptionSpec> step_options(const std::string& steps_name,
+                                     std::function<int(const SceneDef&)> default_steps) {
+  return {
+      integer(steps_name, 1, 1e7, "steps per output frame; the step is the frame interval / this",
+              [default_steps](const SceneDef& s) { return default_steps(s); }),
+      number("dt", "s", 0.0, true, kInfinity,
+             "the step, instead of " + steps_name + "; must divide the frame interval",
+             [default_steps](const SceneDef& s) { return s.frame_interval() / default_steps(s); })};
+}
+
+const std::deque<SolverEntry>& solver_registry() { return registry_storage(); }
+
+void register_solver(SolverEntry entry) {
+  const std::string where = "solver \"" + entry.name + "\": expected ";
+  if (entry.name.empty() || find_solver(entry.name) != nullptr) {
+    throw BadInput(where + "a name no registered solver has");
+  }
+  if (!entry.make || !entry.expected_order || !entry.cost_hint || !entry.bytes_per_vertex) {
+    throw BadInput(where + "make, expected_order, cost_hint and bytes_per_vertex");
+  }
+  if (find_option(entry, entry.steps_option) == nullptr || find_option(entry, "dt") == nullptr) {
+    throw BadInput(where + "its step options (step_options) and its steps_option among them");
+  }
+  registry_storage().push_back(std::move(entry));
+}
+
+const SolverEntry* find_solver(std::string_view name) {
+  for (const SolverEntry& entry : solver_registry()) {
+    if (entry.name == name) return &entry;
+  }
+  return nullptr;
 }
 
 std::vector<std::string_view> solver_names() {
@@ -444,10 +197,61 @@ std::vector<std::string_view> solver_names() {
 
 std::vector<RunSpec> default_runs(const std::string& origin) {
   std::vector<RunSpec> specs;
-  for (const std::string_view name : solver_names()) {
-    specs.push_back(parse_run_spec(std::string(name), origin));
+  for (const SolverEntry& entry : solver_registry()) {
+    if (entry.default_run) specs.push_back(parse_run_spec(entry.name, origin));
   }
   return specs;
+}
+
+std::vector<std::string> registry_sweep_families() {
+  return run_texts(&SolverEntry::sweep_families);
+}
+
+std::vector<std::string> registry_stability_runs() {
+  return run_texts(&SolverEntry::stability_runs);
+}
+
+const SolverEntry& solver_entry(std::string_view name, const std::string& origin) {
+  if (const SolverEntry* entry = find_solver(name)) return *entry;
+  const std::vector<std::string_view> names = solver_names();
+  const std::string best = closest_name(name, names);
+  throw BadInput(origin + ": unknown solver \"" + std::string(name) + "\"; " +
+                 (best.empty() ? "" : "did you mean \"" + best + "\"? ") + "expected one of " +
+                 join(names));
+}
+
+const OptionSpec* find_option(const SolverEntry& entry, std::string_view name) {
+  for (const OptionSpec& o : entry.options) {
+    if (o.name == name) return &o;
+  }
+  return nullptr;
+}
+
+bool reads_scene_key(const SolverEntry& entry, const std::string& section, const std::string& key) {
+  const auto lists = [&](const SolverEntry& e, const std::string& k) {
+    return std::any_of(e.scene_keys.begin(), e.scene_keys.end(), [&](const SceneKey& listed) {
+      return listed.section == section && listed.key == k;
+    });
+  };
+  if (!lists(entry, "")) return false;
+  if (key.empty() || lists(entry, key)) return true;
+  // A key of a section it reads: unless another solver claims it.
+  return std::none_of(solver_registry().begin(), solver_registry().end(),
+                      [&](const SolverEntry& other) { return lists(other, key); });
+}
+
+std::string scene_key_readers(const std::string& section, const std::string& key) {
+  const std::vector<const SolverEntry*> readers = scene_key_reader_entries(section, key);
+  std::vector<std::string> names;
+  for (const SolverEntry* reader : readers) {
+    for (const SceneKey& listed : reader->scene_keys) {
+      const bool phrase =
+          listed.section == section && listed.key.empty() && !listed.readers.empty();
+      if (phrase && readers.size() > 1) return listed.readers;
+    }
+    names.push_back(reader->name);
+  }
+  return join(names, " and ");
 }
 
 json PreparedRun::options_json() const {
@@ -459,27 +263,15 @@ json PreparedRun::options_json() const {
 PreparedRun prepare_run(const RunSpec& spec, const SceneDef& scene) {
   PreparedRun run;
   run.spec = spec;
-  for (const SolverEntry& entry : solver_registry()) {
-    if (entry.name == spec.solver) run.entry = &entry;
-  }
-  const std::vector<std::string_view> names = solver_names();
-  if (run.entry == nullptr) {
-    const std::string best = closest_name(spec.solver, names);
-    throw BadInput(spec.origin + ": unknown solver \"" + spec.solver + "\"; " +
-                   (best.empty() ? "" : "did you mean \"" + best + "\"? ") + "expected one of " +
-                   join(names));
-  }
+  run.entry = &solver_entry(spec.solver, spec.origin);
   if (run.spec.label.empty()) run.spec.label = automatic_label(spec);
   const std::string where = spec.origin + ": " + run.spec.label;
 
   std::vector<std::string_view> option_names;
   for (const OptionSpec& o : run.entry->options) option_names.push_back(o.name);
   for (const auto& [name, value] : spec.options) {
-    // A copy: lambdas capture structured bindings only from Clang 16.
-    const std::string& option = name;
-    const auto found = std::find_if(run.entry->options.begin(), run.entry->options.end(),
-                                    [&option](const OptionSpec& o) { return o.name == option; });
-    if (found == run.entry->options.end()) {
+    const OptionSpec* found = find_option(*run.entry, name);
+    if (found == nullptr) {
       const std::string best = closest_name(name, option_names);
       throw BadInput(where + ": unknown option \"" + name + "\" of " + spec.solver + "; " +
                      (best.empty() ? "" : "did you mean \"" + best + "\"? ") + "expected one of " +
@@ -491,7 +283,7 @@ PreparedRun prepare_run(const RunSpec& spec, const SceneDef& scene) {
     run.options[name] = checked_value(*found, value, where);
     run.given.push_back(name);
   }
-  reject_overrides_without_effect(run.spec, where);
+  reject_overrides_without_effect(run.spec, *run.entry, where);
   run.scene = scene_with_overrides(scene, spec, run.spec.label);
   for (const OptionSpec& o : run.entry->options) {
     if (!run.options.contains(o.name)) run.options[o.name] = o.default_of(run.scene);

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "compare/draw/font.h"
+#include "core/json_input.h"
 #include "core/text.h"
 
 namespace clothcmp {
@@ -17,7 +18,7 @@ namespace fs = std::filesystem;
 using render::Image;
 using render::Rgb;
 
-constexpr Rgb kBackground{40, 43, 48};  // as the panels' (compare/render.cpp)
+constexpr Rgb kBackground{40, 43, 48};  // as the panels' (compare/draw/render.cpp)
 constexpr Rgb kSeparator{0, 0, 0};
 constexpr Rgb kText{245, 245, 245};
 constexpr Rgb kFailedText{255, 160, 70};      // the failing panel's label and the header's rule
@@ -27,63 +28,8 @@ constexpr double kDrawableCoordinate = 1e12;  // m; beyond it a vertex is not dr
 
 // ---- summary.json, untrusted ----
 
-// Reads typed fields of one object of a JSON file; every error names the file and the
-// field ("failure.step") and is BadInput.
-class FieldReader {
- public:
-  FieldReader(const fs::path& file, const nlohmann::json& object, std::string prefix)
-      : file_(file), object_(object), prefix_(std::move(prefix)) {}
-
-  const nlohmann::json& get(const char* name, const char* expected) const {
-    const auto it = object_.find(name);
-    if (it == object_.end()) fail(name, std::string("missing (expected ") + expected + ")");
-    return *it;
-  }
-  double number(const char* name) const {
-    const nlohmann::json& value = get(name, "a number");
-    if (!value.is_number()) fail(name, "expected a number, got " + value.dump());
-    return value.get<double>();
-  }
-  // A number, or null (JSON has no NaN: a non-finite figure is written as null) read as NaN.
-  double number_or_null(const char* name) const {
-    const nlohmann::json& value = get(name, "a number or null");
-    if (value.is_null()) return std::numeric_limits<double>::quiet_NaN();
-    if (!value.is_number()) fail(name, "expected a number or null, got " + value.dump());
-    return value.get<double>();
-  }
-  std::int64_t integer(const char* name, std::int64_t lo, std::int64_t hi) const {
-    const nlohmann::json& value = get(name, "an integer");
-    if (!value.is_number_integer()) fail(name, "expected an integer, got " + value.dump());
-    if (value.is_number_unsigned() && value.get<std::uint64_t>() > static_cast<std::uint64_t>(hi))
-      fail(name, "expected at most " + std::to_string(hi) + ", got " + value.dump());
-    const auto n = value.get<std::int64_t>();
-    if (n < lo || n > hi) {
-      fail(name, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                     "], got " + value.dump());
-    }
-    return n;
-  }
-  std::string text(const char* name) const {
-    const nlohmann::json& value = get(name, "a string");
-    if (!value.is_string()) fail(name, "expected a string, got " + value.dump());
-    return value.get<std::string>();
-  }
-  FieldReader object(const char* name) const {
-    const nlohmann::json& value = get(name, "an object");
-    if (!value.is_object()) fail(name, "expected an object, got " + value.dump());
-    return FieldReader(file_, value, prefix_ + name + ".");
-  }
-  bool has(const char* name) const { return object_.contains(name); }
-
-  [[noreturn]] void fail(const char* name, const std::string& what) const {
-    throw BadInput(file_.string() + ": field \"" + prefix_ + name + "\": " + what);
-  }
-
- private:
-  fs::path file_;
-  const nlohmann::json& object_;
-  std::string prefix_;
-};
+// summary.json's messages name a value as a dotted field: field "failure.step".
+constexpr JsonInputOptions kSummaryInput{PathStyle::field};
 
 // A file name inside the run directory: no directory part, no "." or "..".
 bool plain_file_name(const std::string& name) {
@@ -244,32 +190,34 @@ Forensics read_forensics(const fs::path& run_dir, const Model& model) {
   if (summary.is_discarded() || !summary.is_object()) {
     throw BadInput(summary_path.string() + ": expected a clothcmp run summary (a JSON object)");
   }
-  const FieldReader top(summary_path, summary, "");
+  const JsonInput input(summary_path.string(), kSummaryInput);
+  const JsonObject top(input, summary, "");
   const std::string status = top.text("status");
   if (status != "failed") {
     throw BadInput(summary_path.string() + ": status is \"" + status +
                    "\", not \"failed\": the run did not fail, so it has no forensics to draw");
   }
   if (!top.has("forensics")) {
-    throw BadInput(summary_path.string() +
-                   ": field \"forensics\": missing (a failed run without forensics; run it "
-                   "again with a clothcmp that records them)");
+    input.fail_with(top.path_of("forensics"),
+                    "missing (a failed run without forensics; run it again with a clothcmp that "
+                    "records them)");
   }
   Forensics out;
   if (top.has("label")) out.label = top.text("label");
-  const FieldReader failure = top.object("failure");
+  const JsonObject failure = top.object("failure");
   const int n = model.vertex_count();
-  out.failure.time = failure.number("time");
+  out.failure.time = failure.number("time", NumberRange::any());
   out.failure.step = failure.integer("step", -1, std::numeric_limits<std::int64_t>::max());
   out.failure.vertex = static_cast<int>(failure.integer("vertex", -1, n - 1));
   out.failure.rule = failure.text("rule");
   out.failure.reason = failure.text("reason");
   out.failure.value = failure.number_or_null("value");
   out.failure.bound = failure.number_or_null("bound");
-  const FieldReader forensics = top.object("forensics");
+  const JsonObject forensics = top.object("forensics");
   const std::string file = forensics.text("file");
   if (!plain_file_name(file)) {
-    forensics.fail("file", "expected a file name in the run directory, got \"" + file + "\"");
+    input.fail(forensics.path_of("file"), "a file name in the run directory",
+               describe_json(*forensics.find("file")));
   }
   forensics.integer("states", 1, std::numeric_limits<std::int32_t>::max());
 

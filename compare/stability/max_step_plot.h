@@ -1,11 +1,11 @@
 #pragma once
 // The max stable step against ks, log-log: one curve per run (integrator) of a max step study
-// (compare/max_step.h) and the explicit bound 2 / omega_max dashed. Drawn by the work-precision
-// plot's layout (compare/work_precision_plot.h), so it looks like the sweep's.
+// (compare/stability/max_step.h) and the explicit bound 2 / omega_max dashed. Drawn as a
+// work-precision plot (compare/draw/work_precision_plot.h), so it looks like the sweep's.
 #include <string>
 
-#include "compare/stability/max_step.h"
 #include "compare/draw/work_precision_plot.h"
+#include "compare/stability/max_step.h"
 
 namespace clothcmp {
 

@@ -6,10 +6,10 @@
 #include <set>
 #include <thread>
 
+#include "compare/draw/html.h"
 #include "compare/figures/figures.h"
 #include "compare/run/parallel.h"
 #include "compare/run/progress.h"
-#include "compare/draw/html.h"
 #include "core/run_files.h"
 #include "core/shape_figures.h"
 #include "core/text.h"
@@ -91,19 +91,7 @@ std::vector<SuiteCase> load_suite_cases(const std::vector<std::string>& paths) {
 }
 
 std::vector<RunSpec> default_suite_runs() {
-  return parse_run_specs(
-      {"mycloth:label=verlet", "mycloth:integrator=symplectic_euler:label=symplectic_euler",
-       "mycloth:integrator=implicit_euler:label=implicit_euler",
-       "mycloth:integrator=xpbd:label=xpbd",
-       "mycloth:integrator=implicit_euler:steps_per_frame=1:damping_model=per_second:"
-       "label=implicit_euler-1_per_frame",
-       // The same with the contacts held inside the solve and the colliders and the cap
-       // repeated until the cap settles: at one step per frame CS184's single pass of them
-       // after the solve is what fails (mycloth.h).
-       "mycloth:integrator=implicit_euler:steps_per_frame=1:damping_model=per_second:"
-       "constraint_passes=100:contact_in_solve=true:label=implicit_euler-1_per_frame-contacts",
-       "bullet-classic", "bullet-deformable"},
-      "the default suite");
+  return parse_run_specs(registry_stability_runs(), "the default suite");
 }
 
 SuiteRow suite_row(const SuiteCase& suite_case, const PreparedRun& run, const RunRecord& record) {
@@ -315,10 +303,7 @@ nlohmann::json suite_json(const SuiteResult& result) {
 }
 
 std::string suite_html(const SuiteResult& result) {
-  std::string html =
-      "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-      "<title>clothcmp stability</title>" +
-      report_style() + "</head><body>\n<h1>Stability on hard cases</h1>\n";
+  std::string html = "<h1>Stability on hard cases</h1>\n";
   html +=
       "<p>Every run is checked during the run by the rules of docs/stability.md (non-finite, "
       "energy growth, strain, escape, penetration); the first rule broken stops it. "
@@ -357,7 +342,7 @@ std::string suite_html(const SuiteResult& result) {
             "</td></tr>\n";
   }
   if (!previous.empty()) html += "</table>\n";
-  return html + "</body></html>\n";
+  return html_page("clothcmp stability", html);
 }
 
 }  // namespace clothcmp

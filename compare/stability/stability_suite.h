@@ -24,8 +24,9 @@ struct SuiteCase {
 // for the first bad one and BadInput when there is none.
 std::vector<SuiteCase> load_suite_cases(const std::vector<std::string>& paths);
 
-// The suite's runs when none are given: mycloth's four integrators at the scene's step,
-// implicit_euler at one step per frame (1/90 s), and both Bullet paths.
+// The suite's runs when none are given: each solver's stability_runs in registry order
+// (SolverEntry): mycloth's four integrators at the scene's step and implicit_euler at one
+// step per frame (1/90 s), then both Bullet paths.
 std::vector<RunSpec> default_suite_runs();
 
 struct SuiteRow {

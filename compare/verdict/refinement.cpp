@@ -114,8 +114,8 @@ ErrorBar error_bar(int levels, double d1, double d2, int expected_order) {
     return bar;
   }
   if (a2 == 0.0 || a1 == 0.0 || (d1 < 0.0) != (d2 < 0.0)) return bar;  // no order
-  bar.observed_order = std::log2(a1 / a2);
-  bar.asymptotic = std::abs(bar.observed_order - expected_order) <= kOrderTolerance;
+  bar.observed_order = observed_order(std::log2(a1 / a2), 1.0);        // log2 of the step ratio 2
+  bar.asymptotic = at_expected_order(bar.observed_order, expected_order);
   if (bar.asymptotic) {
     bar.estimate = kObservedOrderSafety * a1 / (1.0 - std::exp2(-bar.observed_order));
   }

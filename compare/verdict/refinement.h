@@ -4,7 +4,7 @@
 // gets, for each of its two runs:
 //   d1 = the figure between the run and its step halved (the self-difference),
 //   d2 = the same between the step halved and quartered,
-//   p  = log2(d1 / d2), the observed order of convergence,
+//   p  = log2(d1 / d2), the observed order of convergence (observed_order.h),
 //   e  = Fs d1 / (1 - 2^-p), the Richardson estimate of the error left at the run's own
 //        step (u_h - u* ~ C h^p, so u_h - u_{h/2} ~ (1 - 2^-p) C h^p), with Roache's factor
 //        of safety of the grid convergence index: Fs = 1.25 with an observed order, 3 with
@@ -24,6 +24,7 @@
 
 #include "compare/comparison/compare.h"
 #include "compare/run/solvers.h"
+#include "compare/verdict/observed_order.h"
 
 namespace clothcmp {
 
@@ -39,9 +40,7 @@ struct RefinementPlan {
 // `default_levels`. Throws BadInput when a refined run's label is taken.
 RefinementPlan plan_refinement(std::vector<PreparedRun> compared, int default_levels);
 
-// How far off the expected order an observed order may be for the runs to count as in the
-// asymptotic range.
-inline constexpr double kOrderTolerance = 0.5;
+// Roache's factors of safety (above): with an observed order, and with the order assumed.
 inline constexpr double kObservedOrderSafety = 1.25;
 inline constexpr double kAssumedOrderSafety = 3.0;
 

@@ -2,8 +2,8 @@
 // files a user hands back to clothcmp. The input is split at its first NUL byte: before it,
 // summary.json; after it, states.bin. Every input is a run or one BadInput, nothing else.
 // Run: build-fuzz/tests/fuzz/run_dir_fuzzer -max_total_time=60 NEW_CORPUS_DIR
-// tests/fuzz/run_dir_corpus (README, "Hardening").
-#include <unistd.h>
+// tests/fuzz/run_dir_corpus (docs/hardening.md).
+#define CLOTHCMP_SCRATCH_DIR_NO_GTEST  // tests/scratch_dir.h without its fixture
 
 #include <cstddef>
 #include <cstdint>
@@ -15,6 +15,7 @@
 #include "core/model.h"
 #include "core/run_files.h"
 #include "core/scene.h"
+#include "tests/scratch_dir.h"
 
 namespace {
 
@@ -30,19 +31,9 @@ const clothcmp::Model& model() {
 }
 
 // A scratch run directory of this process, removed when it exits.
-struct ScratchDir {
-  std::filesystem::path path = std::filesystem::temp_directory_path() /
-                               ("clothcmp_run_dir_fuzzer_" + std::to_string(getpid()));
-  ScratchDir() { std::filesystem::create_directories(path); }
-  ~ScratchDir() {
-    std::error_code ignored;
-    std::filesystem::remove_all(path, ignored);
-  }
-};
-
 const std::filesystem::path& run_dir() {
-  static const ScratchDir dir;
-  return dir.path;
+  static const ScratchDir dir("run_dir_fuzzer");
+  return dir.path();
 }
 
 void write(const std::filesystem::path& path, const std::uint8_t* data, std::size_t size) {

@@ -1,7 +1,7 @@
 // libFuzzer target: the scene loader and the model builder. Every input is either a scene
 // or one clear BadInput; nothing else (a crash, a sanitizer report, another exception) may
 // come out. Run: build-fuzz/tests/fuzz/scene_fuzzer -max_total_time=60 NEW_CORPUS_DIR
-// tests/fuzz/scene_corpus scenes scenes/hard scenes/cs184 (README, "Hardening").
+// tests/fuzz/scene_corpus scenes scenes/hard scenes/cs184 (docs/hardening.md).
 #include <cstddef>
 #include <cstdint>
 #include <string>

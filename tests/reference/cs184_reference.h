@@ -1,6 +1,7 @@
 #pragma once
 // A plain, deliberately slow implementation of CS184 ClothSim's cloth, written straight
-// from ../shared/notes/cs184-clothsim.md (self-collision off), to hold mycloth against.
+// from the CS184 ClothSim write-up as docs/mycloth.md describes it (self-collision off), to
+// hold mycloth against.
 // It shares nothing with core/model.cpp or mycloth/: its own structs, its own mesh
 // building, one loop per stage in the order the note gives. Clarity over speed.
 //

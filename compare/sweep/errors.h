@@ -1,0 +1,74 @@
+#pragma once
+// The distances of a run to its family's reference, per measure (docs/metrics.md, "Error
+// against a converged run"), and the phases of a reference run where the rms_<phase>
+// figures are read.
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "compare/sweep/measure.h"
+#include "core/frame_store.h"
+#include "core/model.h"
+#include "core/shape_figures.h"
+
+namespace clothcmp {
+
+// Distances of one run's frames to a reference's, accumulated frame by frame so a run
+// need not be kept, and the largest displacement from frame 0.
+// Every figure is NaN when unknown (a failed run, a missing phase).
+struct ErrorFigures {
+  static constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
+  double rms_mean = kUnknown;       // m, mean over frames 1..N of the RMS vertex distance
+  double rms_last = kUnknown;       // m, RMS vertex distance at the last frame
+  double chamfer_last = kUnknown;   // m, Chamfer distance at the last frame (fold-insensitive)
+  double centre_height = kUnknown;  // m, mean over frames 1..N of |centre-of-mass height
+                                    // difference| (fold-insensitive)
+  double drape_last = kUnknown;     // |drape coefficient difference| at the last frame
+                                    // (a fraction; fold-insensitive)
+  double rms_fall = kUnknown;       // m, RMS vertex distance at the last frame of each phase
+  double rms_impact = kUnknown;     //    of the reference run (set_phase_errors)
+  double rms_settling = kUnknown;
+  double rms_rest = kUnknown;
+  double value(ErrorMeasure measure) const;
+  double& at(ErrorMeasure measure);
+};
+class ErrorAccumulator {
+ public:
+  // `reference`: positions at every frame (may be null or short: the figures are NaN).
+  ErrorAccumulator(const Model& model, const FrameStore* reference);
+  // Frames in order from 0.
+  void add(std::int64_t frame, std::span<const Vec3> positions);
+  // Figures over the frames added (the phase figures NaN: set_phase_errors); NaN when the
+  // run or the reference did not reach the model's last frame.
+  ErrorFigures finish() const;
+  double max_displacement() const { return max_displacement_; }  // m, from frame 0
+  // The RMS vertex distance at every frame added (NaN where the reference has none).
+  const std::vector<double>& rms_series() const { return rms_series_; }
+
+ private:
+  const Model& model_;
+  const FrameStore* reference_;
+  std::vector<Vec3> start_;
+  std::vector<Vec3> last_;
+  std::int64_t frames_ = 0;  // frames added
+  double rms_sum_ = 0.0;
+  double rms_last_ = 0.0;
+  double centre_sum_ = 0.0;
+  std::vector<double> rms_series_;
+  bool reference_short_ = false;
+  double max_displacement_ = 0.0;
+};
+
+// The phases of a reference run: run_phases on its kinetic energy per frame and its contact
+// area (core/shape_figures.h's contact_areas().any_area of each kept frame).
+RunPhases sweep_phases(const Model& model, std::span<const double> times,
+                       std::span<const double> kinetic, const FrameStore& frames);
+// rms_fall ... rms_rest of `figures`: the RMS vertex distance at the last frame of each
+// phase, from a run's rms_series; NaN for a phase that does not exist (e.g. no rest: the
+// reference still moves at its end) or a frame the series does not reach, and all NaN
+// when the run's whole-run figures are unknown.
+void set_phase_errors(ErrorFigures& figures, std::span<const double> rms_series,
+                      const RunPhases& phases);
+
+}  // namespace clothcmp

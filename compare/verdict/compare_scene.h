@@ -1,0 +1,60 @@
+#pragma once
+// `clothcmp compare` in one call: a scene's runs simulated (with their step refinements and
+// --matched's runs) or read back from run directories, compared with the first, and written
+// as metrics.csv, refinement.csv, summary.json, report.html and the pictures.
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "compare/comparison/compare.h"
+#include "compare/comparison/pictures.h"
+#include "compare/run/resources.h"
+#include "compare/verdict/matched.h"
+#include "compare/verdict/refinement.h"
+#include "core/model.h"
+#include "core/run_spec.h"
+#include "core/scene.h"
+
+namespace clothcmp {
+
+struct CompareRequest {
+  SceneDef scene;
+  std::vector<RunSpec> runs;  // to simulate, the first the one the others are compared with
+  std::vector<std::filesystem::path> saved_runs;  // or, when given: run directories to read
+  std::filesystem::path output_dir;
+  int threads = 1;         // runs at once
+  int refine = -1;         // levels of a run without refine=N; -1: the scene's compare.refine
+  bool no_refine = false;  // no refinement, whatever the runs ask for
+  bool matched = false;    // also the matched model's runs (compare/verdict/matched.h)
+  bool pictures = true;
+  PictureOptions picture_options;  // frames empty: the scene's compare.frames
+  bool progress = false;
+  ResourceLimits limits;
+  // Called once the input has been checked, before anything runs or is written: where the
+  // caller takes its lock on the output directory. May be empty.
+  std::function<void()> on_input_checked;
+};
+
+struct CompareOutcome {
+  std::shared_ptr<const Model> model;     // the first run's
+  std::vector<SampledRun> runs;           // the runs compared, the first the reference
+  std::vector<PairSeries> pairs;          // runs[0] against each other run
+  std::vector<RunRefinement> refinement;  // empty when nothing was refined
+  MatchedReport matched;                  // empty without `matched`
+  std::vector<std::string> warnings;
+  // failure_line of every run that failed: compared runs first, then refinements and
+  // matched runs (a failure at a smaller step is trouble the error bars cannot hide).
+  std::vector<std::string> failures;
+  // What the terminal shows: the summary table, the verdict, warnings and notes, and
+  // "wrote DIR".
+  std::string text;
+};
+
+// Throws BadInput before anything runs or is written for bad input: fewer than two runs,
+// runs that cannot be compared, --matched without a bullet-deformable run, picture frames
+// out of range, a comparison larger than the limits.
+CompareOutcome compare_scene(const CompareRequest& request);
+
+}  // namespace clothcmp
