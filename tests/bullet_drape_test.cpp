@@ -1,6 +1,6 @@
-// Issue 3's drape criteria for the CS184 sphere and plane scenes under both Bullet paths:
-// no vertex more than 1 mm inside the sphere or below the plane at any frame, the cloth
-// resting on the collider at the end, no explosion.
+// The drape criteria (docs/bullet-mapping.md) for the CS184 sphere and plane scenes under both
+// Bullet paths: no vertex more than 1 mm inside the sphere or below the plane at any frame, the
+// cloth resting on the collider at the end, no explosion.
 //
 // The suite runs the scenes at 25x25 (same cloth: 1 m, 150 kg/m^2, ks 5000, 3 s) to keep
 // it fast; the full 50x50 scenes run as DISABLED_ tests:

@@ -1,4 +1,4 @@
-// Hardening of what the commands read back and where they write (issue 11, defect 10): a
+// Hardening of what the commands read back and where they write (docs/hardening.md): a
 // mis-typed field of a run's summary.json is bad input naming the file and the field; a
 // second clothcmp writing an output directory another one holds is refused before it
 // writes; `render` finds a run's scene from any working directory.

@@ -1,4 +1,4 @@
-// Hardening of the pictures through the command line (issue 11): the output path never
+// Hardening of the pictures through the command line (docs/hardening.md): the output path never
 // reaches a shell (--animation runs ffmpeg with an argument vector), and --frames outside
 // the runs' frames is bad input, refused before anything is written. On saved runs of a
 // 0.1 s sphere drape at 10x10 (frames 0 to 9), compared with --runs.

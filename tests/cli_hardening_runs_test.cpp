@@ -1,5 +1,5 @@
 // `clothcmp compare --runs` on damaged and failed run directories, and --threads beyond
-// the machine (issue 11): a run with no frame is bad input (exit 2, one line naming the
+// the machine (docs/hardening.md): a run with no frame is bad input (exit 2, one line naming the
 // file); a run that failed, or whose states hold a non-finite coordinate, is reported and
 // exits 3 as a run compare simulated does; a corrupt run directory (a damaged or
 // mismatched states.bin, a flipped bit caught by its checksums, a mis-typed summary field)
@@ -321,8 +321,8 @@ TEST_F(CliHardeningRuns, ACorruptRunIsBadInputNamingTheFileAndTheDefect) {
   }
 }
 
-// A mis-typed field of summary.json that load_run reads (compare/compare.cpp) is bad input
-// naming the file and the field. (/status and /failure: above.)
+// A mis-typed field of summary.json that load_run reads (compare/comparison/compare.cpp) is bad
+// input naming the file and the field. (/status and /failure: above.)
 TEST_F(CliHardeningRuns, AMistypedSummaryFieldIsBadInputNamingTheField) {
   const fs::path a = make_run("A", "mycloth");
   const fs::path x = make_run("X", "mycloth");

@@ -1,5 +1,5 @@
-// The regression baseline (compare/baseline.h) and the checks against it
-// (compare/regress.h): the baseline's round trip through its files, the refusal of a
+// The regression baseline (compare/regress/baseline.h) and the checks against it
+// (compare/regress/regress.h): the baseline's round trip through its files, the refusal of a
 // corrupt or hostile baseline, the tolerance classes, the measured spread, what an update
 // changes, the JUnit file and the state hash. Results are made by hand (a 4 x 4 cloth, a
 // few frames) except one tiny scene measured for a realistic round trip.
@@ -312,10 +312,10 @@ TEST(BaselineRoundTrip, WriteReplacesTheOldDirectoryWholeAndLeavesNoSibling) {
   EXPECT_EQ(b.series.back().values[1], 0.25);
 }
 
-// Fixed (found by this test): values_json (compare/baseline.cpp:285) writes every non-finite value
-// as null, and null reads back as NaN: a figure that is +inf (a blown-up run's energy) comes back
-// NaN, and the tube holds NaN and +inf apart, so the baseline then fails against the very result it
-// was made from ("not finite").
+// Fixed (found by this test): values_json (compare/regress/baseline_file.cpp) writes every
+// non-finite value as null, and null reads back as NaN: a figure that is +inf (a blown-up run's
+// energy) comes back NaN, and the tube holds NaN and +inf apart, so the baseline then fails against
+// the very result it was made from ("not finite").
 TEST(BaselineRoundTrip, InfiniteValueComesBackInfinite) {
   TempDir tmp;
   const fs::path dir = tmp.path() / "tiny";
@@ -330,9 +330,9 @@ TEST(BaselineRoundTrip, InfiniteValueComesBackInfinite) {
 }
 
 // Fixed (found by this test): write_baseline writes what read_baseline then refuses, for settings a
-// scene may have: core/scene.cpp:757-758 allow every_frames and state_every_frames up to INT_MAX
-// but compare/baseline.cpp:243-244 read at most 1000000; and the side-by-side picture is runs x
-// picture_width wide (up to 4096 px a panel) while read_png refuses more than 8192 px (three runs
+// scene may have: core/scene_sections.cpp allow every_frames and state_every_frames up to INT_MAX
+// but compare/regress/baseline_file.cpp read at most 1000000; and the side-by-side picture is runs
+// x picture_width wide (up to 4096 px a panel) while read_png refuses more than 8192 px (three runs
 // at 4096 px, or 26 runs at the default 320 px).
 TEST(BaselineRoundTrip, WhatIsWrittenCanBeReadBack) {
   TempDir tmp;
@@ -538,8 +538,8 @@ TEST(BaselineRefused, MissingOrBrokenPicture) {
 }
 
 // Fixed (found by this test): read_baseline accepts a final_state_sha256 of 64 characters that are
-// not hex (compare/baseline.cpp:576 checks the length only, while its message says "a SHA-256 in
-// hex"); such a hash can never equal a computed one.
+// not hex (compare/regress/baseline_file.cpp checks the length only, while its message says "a
+// SHA-256 in hex"); such a hash can never equal a computed one.
 TEST(BaselineRefused, HashThatIsNotHex) {
   TempDir tmp;
   const fs::path dir = tmp.path() / "tiny";
@@ -550,11 +550,11 @@ TEST(BaselineRefused, HashThatIsNotHex) {
   expect_refused(dir, {"baseline.json", "/runs/0/final_state_sha256/double"});
 }
 
-// Fixed (found by this test): Reader::fail (compare/baseline.cpp:162) dumps the whole offending
-// value before cutting it to 60 characters; nlohmann's dump recurses per nesting level, so a deeply
-// nested value in a field that is refused (here 1 MB of '[' in "frames") overflows the
-// stack and kills the process instead of throwing BadInput. Run in a forked child (this
-// suite runs first, before any thread exists).
+// Fixed (found by this test): the baseline reader (compare/regress/baseline_file.cpp) dumps the
+// whole offending value before cutting it to 60 characters; nlohmann's dump recurses per nesting
+// level, so a deeply nested value in a field that is refused (here 1 MB of '[' in "frames")
+// overflows the stack and kills the process instead of throwing BadInput. Run in a forked child
+// (this suite runs first, before any thread exists).
 TEST(BaselineRefusedDeathTest, DeeplyNestedValueIsRefusedNotACrash) {
   TempDir tmp;
   const fs::path dir = tmp.path() / "tiny";
@@ -742,8 +742,8 @@ TEST(RegressCheck, StatusChangeFails) {
 }
 
 // Fixed (found by this test): the time printed with a failure's frame is not that frame's time.
-// compare/regress.cpp:155 sets a changed status's frame but leaves its time 0 ("at frame 6
-// (t = 0.000 s)"); compare/regress.cpp:73-74 give a run that ends early the frame it
+// compare/regress/regress.cpp:155 sets a changed status's frame but leaves its time 0 ("at frame 6
+// (t = 0.000 s)"); compare/regress/regress.cpp:73-74 give a run that ends early the frame it
 // reached but the time where the baseline ends.
 TEST(RegressCheck, FailureTimeIsItsFramesTime) {
   const RegressResult baseline = small_result();
@@ -966,9 +966,9 @@ TEST(UpdateChanges, NamesNewAndRemovedRuns) {
   EXPECT_EQ(lines.back(), "tiny: 7 figures unchanged");  // mycloth, 5 figures, the picture
 }
 
-// Fixed (found by this test): update_changes (compare/regress.cpp:377) takes a - b for two equal
-// infinities, gets NaN and counts it as a change of inf: an unchanged +inf figure is reported as
-// "moved by up to inf".
+// Fixed (found by this test): update_changes (compare/regress/regress.cpp:377) takes a - b for two
+// equal infinities, gets NaN and counts it as a change of inf: an unchanged +inf figure is reported
+// as "moved by up to inf".
 TEST(UpdateChanges, EqualInfinitiesAreUnchanged) {
   RegressResult older = small_result();
   series(older, "bullet-classic/elastic").values.back() = kInf;

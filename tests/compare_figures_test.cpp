@@ -1,4 +1,4 @@
-// The figure tables (compare/figures.h): names are unique; metrics.csv's and frames.csv's
+// The figure tables (compare/figures/figures.h): names are unique; metrics.csv's and frames.csv's
 // headers, summary.json's keys and the report's labels and units all come from the
 // tables; max strain means the same in frames.csv and metrics.csv; CSV fields are quoted
 // per RFC 4180.

@@ -1,4 +1,4 @@
-// Error bars from step refinement (compare/refinement.h): the estimate's formulas, the
+// Error bars from step refinement (compare/verdict/refinement.h): the estimate's formulas, the
 // verdict's rule, and the observed order on a smooth case without contact.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Resource estimates and limits (compare/resources.h; issue 11, defect 6): sizes read from
+// Resource estimates and limits (compare/run/resources.h; docs/hardening.md): sizes read from
 // flags, each solver's memory estimate against the peak resident size of a real run,
 // commands refused before they allocate or write, and a comparison whose memory does not
 // grow with its frames.

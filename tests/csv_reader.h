@@ -1,5 +1,5 @@
 #pragma once
-// The tests' reader of the CSV files clothcmp writes (compare/figures.h csv_row).
+// The tests' reader of the CSV files clothcmp writes (compare/figures/figures.h csv_row).
 #include <gtest/gtest.h>
 
 #include <string>

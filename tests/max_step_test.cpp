@@ -1,5 +1,5 @@
 // The explicit step bound (core/step_bound.h) and the max stable step study
-// (compare/max_step.h, compare/max_step_plot.h).
+// (compare/stability/max_step.h, compare/stability/max_step_plot.h).
 #include "compare/stability/max_step.h"
 
 #include <gtest/gtest.h>
@@ -248,7 +248,7 @@ TEST(SceneAtStep, RefusesOverridesTheStudySets) {
   EXPECT_THROW(check_study_spec(parse_run_spec("mycloth:/cloth/ks=100", "x"), true), BadInput);
 }
 
-// Issue 9's test: the bisection through simulate() and its failure rules finds verlet's max
+// The bisection through simulate() and its failure rules finds verlet's max
 // stable step on one spring within 2 % of 2 / omega (with zero damping it is exactly that).
 TEST(MaxStableStep, VerletOnOneSpringIsTwoOverOmega) {
   const SceneDef scene = single_spring(60.0);

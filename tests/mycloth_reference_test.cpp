@@ -1,6 +1,6 @@
 // mycloth's verlet integrator against the plain CS184 reference written from the note
 // (tests/reference/cs184_reference.h), with self-collision off: the same mesh exactly,
-// and the same positions to rounding (issue 2: ~1e-9 m after 10 frames, 1e-4 m after 3 s
+// and the same positions to rounding (the target: ~1e-9 m after 10 frames, 1e-4 m after 3 s
 // on the sphere scene).
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// states.bin version 2 (issue 11): each record carries the CRC-32 of its bytes, written by
+// states.bin version 2 (docs/run-files.md): each record carries the CRC-32 of its bytes, written by
 // StatesWriter and checked by read_states, which still reads version 1 files (no
 // checksums). Every single-bit flip of a small file is refused, naming the file and what
 // was wrong; a newer version is refused. Also AtomicFile and FileSet under a file size

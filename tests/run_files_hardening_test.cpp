@@ -1,4 +1,4 @@
-// read_states on crafted and damaged states.bin files (issue 11): a header whose sizes
+// read_states on crafted and damaged states.bin files (docs/hardening.md): a header whose sizes
 // overflow, a truncated file and extra bytes are each bad input naming the file and what
 // was wrong, found before anything is allocated.
 #include <gtest/gtest.h>

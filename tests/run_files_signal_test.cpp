@@ -1,4 +1,4 @@
-// Temporaries removed on SIGINT, SIGTERM and SIGHUP (issue 11, defect 10): a process that
+// Temporaries removed on SIGINT, SIGTERM and SIGHUP (docs/hardening.md): a process that
 // called install_temporary_cleanup() and is killed by one of them leaves no "*.tmp-PID"
 // file or directory, ends by that signal, and leaves the older published files as they
 // were; a signal it was started with ignored stays ignored. In forked children, and end to

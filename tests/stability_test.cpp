@@ -1,4 +1,4 @@
-// The stability rules of core/stability.h (issue 9): each rule of StabilityMonitor on
+// The stability rules of core/stability.h (docs/stability.md): each rule of StabilityMonitor on
 // hand-made states of a 4x4 cloth, the tunnelling verdict against spheres and planes,
 // StateRing; then the issue's tests through `clothcmp run`: the ks 500 000 Bullet
 // deformable case fails by the energy rule, the 1 cm sphere is flagged tunnelled exactly
@@ -514,8 +514,8 @@ std::string run_text(const RunResult& r) {
   return r.spec + ": exit " + std::to_string(r.process.exit_code) + ", stderr: " + r.process.err;
 }
 
-// Issue 9: "drape_sphere.json with ks 500 000, 1.5 s, bullet-deformable" said "ok" with
-// an elastic energy of 4.7e15 J.
+// A case once reported: "drape_sphere.json with ks 500 000, 1.5 s, bullet-deformable" said "ok"
+// with an elastic energy of 4.7e15 J.
 TEST_F(StabilityCli, TheKs500000BulletDeformableCaseFailsWithTheEnergyRuleNotOk) {
   const std::vector<RunResult> runs =
       run_each(source("scenes/hard/ks_500000.json"), {"bullet-deformable"});

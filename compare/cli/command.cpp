@@ -58,7 +58,7 @@ int guarded(const std::function<int()>& body) {
   } catch (const BadInput& error) {
     return bad_input(error.what());
   } catch (const std::bad_alloc&) {
-    // The estimate let it start (compare/resources.h) but the memory was not there.
+    // The estimate let it start (compare/run/resources.h) but the memory was not there.
     std::cerr << "clothcmp: error: out of memory (the machine or a limit refused an "
                  "allocation); use a smaller grid, fewer runs or fewer --threads\n";
   } catch (const std::exception& error) {

@@ -28,7 +28,7 @@ struct GlobalFlags {
   std::string max_memory;  // --max-memory, "" for what the machine has
   std::string max_disk;    // --max-disk, "" for what the file systems have
   bool progress() const;   // a progress bar: on a terminal and not --quiet
-  // The limits a command's estimate is checked against (compare/resources.h); throws
+  // The limits a command's estimate is checked against (compare/run/resources.h); throws
   // BadInput for a malformed size.
   ResourceLimits limits(const std::filesystem::path& output_dir) const;
 };

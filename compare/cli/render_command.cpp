@@ -1,5 +1,5 @@
 // `clothcmp render RUN_DIR...`: draws saved runs side by side again, without simulating;
-// with --forensics, a failed run's lead-up to its failure (compare/forensics_picture.h).
+// with --forensics, a failed run's lead-up to its failure (compare/stability/forensics_picture.h).
 #include <cstdio>
 #include <fstream>
 #include <memory>

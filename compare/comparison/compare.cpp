@@ -84,7 +84,7 @@ std::vector<SampledRun> run_solvers(const std::vector<PreparedRun>& prepared, in
 
 namespace {
 
-// summary.json's "status" and "failure" (failure_json in compare/run.cpp) of a saved run.
+// summary.json's "status" and "failure" (failure_json in compare/run/run.cpp) of a saved run.
 // The file is untrusted: a missing or mis-typed field is bad input naming the field.
 Failure saved_failure(const nlohmann::json& summary, const std::string& file, int vertices) {
   const auto refuse = [&](const std::string& field, const std::string& expected,

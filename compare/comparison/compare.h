@@ -40,7 +40,7 @@ void check_comparable(const std::vector<PreparedRun>& runs);
 // single-threaded and deterministic, so the result does not depend on `threads`).
 // Throws BadInput before anything runs for a run that cannot be built or whose step does
 // not divide the frame interval.
-// `factory` builds each run's solver (empty: make_solver of compare/solvers.h); tests
+// `factory` builds each run's solver (empty: make_solver of compare/run/solvers.h); tests
 // change a solver's physics through it without any product code knowing.
 using SolverFactory = std::function<std::unique_ptr<Solver>(const PreparedRun&)>;
 std::vector<SampledRun> run_solvers(const std::vector<PreparedRun>& runs, int threads,
@@ -67,7 +67,7 @@ std::vector<PairSeries> compare_runs(const Model& model, const std::vector<Sampl
 // energy, for the relative differences).
 PairFrame pair_frame(const PairSeries& series, std::size_t k);
 
-// The metrics.csv columns of these pairs (compare/figures.h), laid out for the colliders
+// The metrics.csv columns of these pairs (compare/figures/figures.h), laid out for the colliders
 // and spring kinds their states were measured with; empty when no pair has a frame.
 std::vector<MetricsColumn> metrics_columns(const std::vector<PairSeries>& pairs);
 
@@ -94,7 +94,7 @@ nlohmann::json compare_summary(const SceneDef& scene, const Model& model,
                                const std::vector<PairSeries>& pairs);
 
 // The short table printed at the end of `clothcmp compare`: each run's headline figures
-// at its last frame, each pair's shown figures at its last frame (compare/figures.h).
+// at its last frame, each pair's shown figures at its last frame (compare/figures/figures.h).
 std::string summary_table(const std::vector<SampledRun>& runs,
                           const std::vector<PairSeries>& pairs);
 

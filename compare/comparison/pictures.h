@@ -1,6 +1,6 @@
 #pragma once
 // The pictures of a comparison: side_by_side_<frame>.png for chosen frames and an
-// animation of every frame, one panel per run, drawn by compare/render.h.
+// animation of every frame, one panel per run, drawn by compare/draw/render.h.
 #include <cstdint>
 #include <filesystem>
 #include <string>

@@ -20,7 +20,7 @@ struct ReportImage {
 };
 
 // The whole page. Deterministic: the same arguments give the same bytes. `extra_sections`
-// (HTML, e.g. the verdict of compare/refinement.h, with id "verdict") go after the summary.
+// (HTML, e.g. the verdict of compare/verdict/refinement.h, with id "verdict") go after the summary.
 std::string report_html(const SceneDef& scene, const Model& model,
                         const std::vector<SampledRun>& runs, const std::vector<PairSeries>& pairs,
                         const std::vector<ReportImage>& images,

@@ -1,5 +1,5 @@
 #pragma once
-// `clothcmp regress`: a scene measured now (compare/baseline.h) checked figure by figure
+// `clothcmp regress`: a scene measured now (compare/regress/baseline.h) checked figure by figure
 // against its baseline, each figure by its tolerance class (core/scene.h ToleranceClass,
 // docs/regress.md); what an update changes; the JUnit file; the picture of a failure; and
 // the whole command in one call (run_regress).

@@ -110,7 +110,7 @@ std::string failure_line(const RunRecord& run);
 std::vector<std::string> notice_lines(const RunRecord& run);
 
 // The frames.csv text of a run: frame, time, then the run figures of a run's record
-// (run_columns(RunView::record) of compare/figures.h).
+// (run_columns(RunView::record) of compare/figures/figures.h).
 std::string frames_csv(const RunRecord& run);
 
 }  // namespace clothcmp
