@@ -39,6 +39,20 @@ const FrameStore* reference_frames(const SweepGrid& grid, const std::vector<RunO
   return &outcomes[grid.find(run.family, grid.families[run.family].reference_steps)].frames;
 }
 
+// What an outcome takes from its run's frames, simulated or read back: the peak strain,
+// the times and kinetic energies, and the errors against the reference when there is one.
+void add_samples(const std::vector<FrameSample>& samples, const ErrorAccumulator& acc,
+                 bool against_reference, RunOutcome& outcome) {
+  for (const FrameSample& s : samples) {
+    if (!(s.figures.max_strain <= outcome.max_strain)) outcome.max_strain = s.figures.max_strain;
+    outcome.times.push_back(s.time);
+    outcome.kinetic.push_back(s.energies.kinetic);
+  }
+  outcome.max_displacement = acc.max_displacement();
+  outcome.errors = against_reference ? acc.finish() : ErrorFigures{};
+  if (against_reference) outcome.rms_series = acc.rms_series();
+}
+
 // One run in process. `keep`: keep every frame's positions; `reference`: accumulate errors
 // against it (null for references).
 RunOutcome simulate_outcome(const PreparedRun& run, bool keep, const FrameStore* reference,
@@ -63,14 +77,7 @@ RunOutcome simulate_outcome(const PreparedRun& run, bool keep, const FrameStore*
   outcome.wall_seconds.push_back(record.wall_seconds);
   outcome.steps = record.steps;
   outcome.simulated_seconds = record.samples.empty() ? 0.0 : record.samples.back().time;
-  for (const FrameSample& s : record.samples) {
-    if (!(s.figures.max_strain <= outcome.max_strain)) outcome.max_strain = s.figures.max_strain;
-    outcome.times.push_back(s.time);
-    outcome.kinetic.push_back(s.energies.kinetic);
-  }
-  outcome.max_displacement = acc.max_displacement();
-  outcome.errors = reference ? acc.finish() : ErrorFigures{};
-  if (reference) outcome.rms_series = acc.rms_series();
+  add_samples(record.samples, acc, reference != nullptr, outcome);
   return outcome;
 }
 
@@ -170,14 +177,7 @@ RunOutcome read_outcome(const fs::path& dir, const SweepRun& run, const Model& m
   for (std::size_t k = 0; k < loaded.positions.size(); ++k) {
     acc.add(static_cast<std::int64_t>(k), loaded.positions[k]);
   }
-  for (const FrameSample& s : loaded.record.samples) {
-    if (!(s.figures.max_strain <= o.max_strain)) o.max_strain = s.figures.max_strain;
-    o.times.push_back(s.time);
-    o.kinetic.push_back(s.energies.kinetic);
-  }
-  o.max_displacement = acc.max_displacement();
-  o.errors = reference ? acc.finish() : ErrorFigures{};
-  if (reference) o.rms_series = acc.rms_series();
+  add_samples(loaded.record.samples, acc, reference != nullptr, o);
   if (!o.failed && static_cast<int>(loaded.positions.size()) != model.frame_count + 1) {
     throw BadInput((dir / "states.bin").string() + ": expected " +
                    std::to_string(model.frame_count + 1) + " frames of a finished run");
