@@ -48,7 +48,9 @@ clothcmp_folder(run
 clothcmp_folder(comparison
   SOURCES compare.cpp report.cpp pictures.cpp warnings.cpp
   DEPENDS run figures draw)
-clothcmp_folder(verdict SOURCES observed_order.cpp refinement.cpp matched.cpp compare_scene.cpp DEPENDS comparison)
+clothcmp_folder(verdict
+  SOURCES observed_order.cpp refinement.cpp matched.cpp compare_scene.cpp
+  DEPENDS comparison)
 clothcmp_folder(sweep
   SOURCES measure.cpp settings.cpp grid.cpp errors.cpp orders.cpp same_model.cpp verdict.cpp
     pareto.cpp result.cpp assemble.cpp execute.cpp plan.cpp outputs.cpp
@@ -71,7 +73,9 @@ clothcmp_folder(cli
     regress_command.cpp
   DEPENDS sweep stability regress
   LINKS CLI11::CLI11)
-target_precompile_headers(clothcmp_cli PRIVATE <CLI/CLI.hpp>)
+if(CLOTHCMP_PCH)
+  target_precompile_headers(clothcmp_cli PRIVATE <CLI/CLI.hpp>)
+endif()
 list(REMOVE_ITEM compare_folders cli)
 list(REMOVE_ITEM compare_links CLI11::CLI11)
 set(CLOTHCMP_COMPARE_FOLDERS ${compare_folders} PARENT_SCOPE)
