@@ -21,13 +21,9 @@ extern char** environ;
 
 namespace cli_process {
 
-// The test suite's read_text (tests/test_files.h), also as cli_process::read_text.
+// The test suite's read_text and write_text (tests/test_files.h), also in cli_process.
 using test_files::read_text;
-
-inline void write_text(const std::filesystem::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-}
+using test_files::write_text;
 
 struct Result {
   int exit_code = -1;          // -1: did not start or did not exit normally

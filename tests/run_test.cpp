@@ -26,10 +26,7 @@ using clothcmp::Vec3;
 
 using test_files::read_text;
 
-void write_text(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-}
+using test_files::write_text;
 
 // The CS184 sphere scene (self-collision on, as CS184 runs it) with extra sections.
 std::string sphere_scene_with(const std::string& extra_sections) {

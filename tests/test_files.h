@@ -1,5 +1,6 @@
 #pragma once
-// Whole files read back by the tests: the one read_text of the test programs.
+// Whole files the tests read back and write: the one read_text and write_text of the test
+// programs.
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -13,6 +14,12 @@ inline std::string read_text(const std::filesystem::path& path) {
   std::ostringstream text;
   text << in.rdbuf();
   return text.str();
+}
+
+// Writes `text` to `path` as it is (binary), replacing what was there.
+inline void write_text(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
 }
 
 }  // namespace test_files
