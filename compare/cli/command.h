@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "compare/run/output_dir.h"
 #include "compare/run/resources.h"
 #include "compare/run/solvers.h"
 #include "core/scene.h"
@@ -70,24 +71,6 @@ std::vector<RunSpec> requested_runs(const std::vector<std::string>& solvers_flag
 
 // out/<scene stem>/<name>.
 std::filesystem::path default_output_dir(const std::string& scene_path, const std::string& name);
-
-// Throws BadInput when `dir` exists and is not a directory.
-void check_output_dir(const std::filesystem::path& dir);
-
-// An exclusive lock on an output directory (flock on DIR/.clothcmp.lock, released when
-// this goes away or the process ends), so that two clothcmp processes never write one
-// directory at once. Creates DIR: take it after the input has been checked, before the
-// work that writes. Throws BadInput when another process holds it.
-class OutputLock {
- public:
-  explicit OutputLock(const std::filesystem::path& dir);
-  ~OutputLock();
-  OutputLock(const OutputLock&) = delete;
-  OutputLock& operator=(const OutputLock&) = delete;
-
- private:
-  int fd_ = -1;
-};
 
 Command add_run(CLI::App& app, GlobalFlags& flags);
 Command add_compare(CLI::App& app, GlobalFlags& flags);

@@ -2,7 +2,6 @@
 // scene side by side, the first the one the others are compared with.
 #include <cstdio>
 #include <memory>
-#include <optional>
 
 #include "compare/cli/command.h"
 #include "compare/cli/picture_flags.h"
@@ -40,8 +39,6 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
   request.refine = args.refine;
   request.no_refine = args.no_refine;
   request.matched = args.matched;
-  std::optional<OutputLock> lock;
-  request.on_input_checked = [&lock, &request] { lock.emplace(request.output_dir); };
 
   const CompareOutcome outcome = compare_scene(request);
   if (!flags.quiet) std::fputs(outcome.text.c_str(), stdout);

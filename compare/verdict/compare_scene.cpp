@@ -1,10 +1,12 @@
 #include "compare/verdict/compare_scene.h"
 
 #include <cstdint>
+#include <optional>
 #include <utility>
 
 #include "compare/comparison/report.h"
 #include "compare/comparison/warnings.h"
+#include "compare/run/output_dir.h"
 #include "compare/run/run.h"
 #include "compare/run/solvers.h"
 #include "core/run_files.h"
@@ -52,10 +54,6 @@ std::string frames_source(const CompareRequest& request) {
   return request.picture_options.frames.empty() ? "the scene's compare.frames" : "--frames";
 }
 
-void signal_input_checked(const CompareRequest& request) {
-  if (request.on_input_checked) request.on_input_checked();
-}
-
 // The runs a simulated comparison prepares: the requested ones, then the matched ones.
 struct PreparedComparison {
   std::vector<PreparedRun> runs;
@@ -88,7 +86,7 @@ PreparedComparison prepare_comparison(const CompareRequest& request, int levels)
 
 // Simulates the runs, their refinements and the matched runs, and measures the error bars
 // and the matched report.
-void simulate(const CompareRequest& request, CompareOutcome& out) {
+void simulate(const CompareRequest& request, std::optional<OutputLock>& lock, CompareOutcome& out) {
   const int levels = request.no_refine     ? 0
                      : request.refine >= 0 ? request.refine
                                            : request.scene.compare.refine;
@@ -102,7 +100,7 @@ void simulate(const CompareRequest& request, CompareOutcome& out) {
                          frames_source(request));
   }
   const RefinementPlan plan = plan_refinement(std::move(prepared.runs), levels);
-  signal_input_checked(request);
+  lock.emplace(request.output_dir);  // the input is checked
   std::vector<SampledRun> all = run_solvers(plan.runs, request.threads, request.progress);
   out.refinement = measure_refinement(plan, all, request.threads);
   if (plan.runs.size() == plan.compared) out.refinement.clear();  // nothing was refined
@@ -121,7 +119,8 @@ void simulate(const CompareRequest& request, CompareOutcome& out) {
 }
 
 // Reads the saved runs back.
-void read_saved_runs(const CompareRequest& request, CompareOutcome& out) {
+void read_saved_runs(const CompareRequest& request, std::optional<OutputLock>& lock,
+                     CompareOutcome& out) {
   if (request.saved_runs.size() < 2) {
     throw BadInput("--runs: expected at least two run directories");
   }
@@ -133,7 +132,7 @@ void read_saved_runs(const CompareRequest& request, CompareOutcome& out) {
   if (request.pictures) {
     check_picture_frames(out.runs, picture_options(request).frames, frames_source(request));
   }
-  signal_input_checked(request);
+  lock.emplace(request.output_dir);  // the input is checked
   for (const SampledRun& run : out.runs) {
     if (run.record.failure.failed) out.failures.push_back(failure_line(run.record));
   }
@@ -178,10 +177,11 @@ std::string terminal_text(const CompareRequest& request, const CompareOutcome& o
 
 CompareOutcome compare_scene(const CompareRequest& request) {
   CompareOutcome out;
+  std::optional<OutputLock> lock;
   if (request.saved_runs.empty()) {
-    simulate(request, out);
+    simulate(request, lock, out);
   } else {
-    read_saved_runs(request, out);
+    read_saved_runs(request, lock, out);
   }
   out.pairs = compare_runs(*out.model, out.runs, request.threads);
   out.warnings = comparison_warnings(request.scene, out.runs);

@@ -3,7 +3,6 @@
 // --matched's runs) or read back from run directories, compared with the first, and written
 // as metrics.csv, refinement.csv, summary.json, report.html and the pictures.
 #include <filesystem>
-#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -32,9 +31,6 @@ struct CompareRequest {
   PictureOptions picture_options;  // frames empty: the scene's compare.frames
   bool progress = false;
   ResourceLimits limits;
-  // Called once the input has been checked, before anything runs or is written: where the
-  // caller takes its lock on the output directory. May be empty.
-  std::function<void()> on_input_checked;
 };
 
 struct CompareOutcome {
@@ -52,7 +48,9 @@ struct CompareOutcome {
   std::string text;
 };
 
-// Throws BadInput before anything runs or is written for bad input: fewer than two runs,
+// Holds the output directory's lock (compare/run/output_dir.h) from the moment the input
+// has been checked until the outputs are written. Throws BadInput before anything runs or
+// is written for bad input: fewer than two runs,
 // runs that cannot be compared, --matched without a bullet-deformable run, picture frames
 // out of range, a comparison larger than the limits.
 CompareOutcome compare_scene(const CompareRequest& request);
