@@ -43,13 +43,6 @@ ErrorAccumulator::ErrorAccumulator(const Model& model, const FrameStore* referen
     : model_(model), reference_(reference) {}
 
 void ErrorAccumulator::add(std::int64_t frame, std::span<const Vec3> positions) {
-  if (frame == 0) start_.assign(positions.begin(), positions.end());
-  for (std::size_t i = 0; i < positions.size() && i < start_.size(); ++i) {
-    const double d = (positions[i] - start_[i]).norm();
-    if (!(d <= max_displacement_)) {
-      max_displacement_ = std::isfinite(d) ? d : std::numeric_limits<double>::infinity();
-    }
-  }
   last_.assign(positions.begin(), positions.end());
   ++frames_;
   if (!reference_ || frame >= static_cast<std::int64_t>(reference_->size())) {

@@ -42,14 +42,12 @@ class ErrorAccumulator {
   // Figures over the frames added (the phase figures NaN: set_phase_errors); NaN when the
   // run or the reference did not reach the model's last frame.
   ErrorFigures finish() const;
-  double max_displacement() const { return max_displacement_; }  // m, from frame 0
   // The RMS vertex distance at every frame added (NaN where the reference has none).
   const std::vector<double>& rms_series() const { return rms_series_; }
 
  private:
   const Model& model_;
   const FrameStore* reference_;
-  std::vector<Vec3> start_;
   std::vector<Vec3> last_;
   std::int64_t frames_ = 0;  // frames added
   double rms_sum_ = 0.0;
@@ -57,7 +55,6 @@ class ErrorAccumulator {
   double centre_sum_ = 0.0;
   std::vector<double> rms_series_;
   bool reference_short_ = false;
-  double max_displacement_ = 0.0;
 };
 
 // The phases of a reference run: run_phases on its kinetic energy per frame and its contact

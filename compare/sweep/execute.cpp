@@ -39,16 +39,14 @@ const FrameStore* reference_frames(const SweepGrid& grid, const std::vector<RunO
   return &outcomes[grid.find(run.family, grid.families[run.family].reference_steps)].frames;
 }
 
-// What an outcome takes from its run's frames, simulated or read back: the peak strain,
-// the times and kinetic energies, and the errors against the reference when there is one.
+// What an outcome takes from its run's frames, simulated or read back: the times and
+// kinetic energies, and the errors against the reference when there is one.
 void add_samples(const std::vector<FrameSample>& samples, const ErrorAccumulator& acc,
                  bool against_reference, RunOutcome& outcome) {
   for (const FrameSample& s : samples) {
-    if (!(s.figures.max_strain <= outcome.max_strain)) outcome.max_strain = s.figures.max_strain;
     outcome.times.push_back(s.time);
     outcome.kinetic.push_back(s.energies.kinetic);
   }
-  outcome.max_displacement = acc.max_displacement();
   outcome.errors = against_reference ? acc.finish() : ErrorFigures{};
   if (against_reference) outcome.rms_series = acc.rms_series();
 }

@@ -16,8 +16,6 @@ struct RunOutcome {
   std::vector<double> wall_seconds;  // one per timed repeat (stepping only)
   std::int64_t steps = 0;
   double simulated_seconds = 0.0;
-  double max_strain = 0.0;             // over every frame
-  double max_displacement = 0.0;       // m, over every frame and vertex, from the start
   ErrorFigures errors;                 // against the family's reference (NaN for a reference)
   std::vector<double> rms_series;      // RMS vertex distance per frame (ErrorAccumulator)
   std::vector<double> times, kinetic;  // s and J per frame (the reference's phases)
