@@ -50,7 +50,8 @@ clothcmp_folder(comparison
   SOURCES compare.cpp report.cpp pictures.cpp warnings.cpp
   DEPENDS run figures draw)
 clothcmp_folder(verdict
-  SOURCES observed_order.cpp refinement.cpp matched.cpp compare_scene.cpp
+  SOURCES observed_order.cpp tolerance.cpp refinement.cpp verdict_tables.cpp matched.cpp
+    headline.cpp compare_scene.cpp
   DEPENDS comparison)
 clothcmp_folder(sweep
   SOURCES measure.cpp settings.cpp grid.cpp errors.cpp orders.cpp same_model.cpp verdict.cpp

@@ -132,7 +132,13 @@ struct CompareDef {
   std::vector<std::int64_t>
       picture_frames;         // frames drawn side by side; empty = first, middle, last
   std::vector<RunSpec> runs;  // the runs compared; empty = the default solvers
-  int refine = 0;             // step refinement levels of runs that do not set their own (0 = none)
+  // Step refinement levels of runs that do not set their own: two by default, so every
+  // comparison has error bars with an observed order (0 = none).
+  int refine = 2;
+  // What a gap must be resolved to for an agreement to mean something, per figure name
+  // (metrics column, SI unit); figures not named take the defaults of
+  // compare/verdict/tolerance.h.
+  std::vector<std::pair<std::string, double>> tolerance;
   RegressDef regress;
 };
 

@@ -54,7 +54,7 @@ constexpr std::string_view kBulletKeys[] = {
     "sdf_voxel", "contact_hardness",   "deformable_mode",     "klst_calibration"};
 constexpr std::string_view kDeformableModes[] = {"explicit", "implicit"};
 constexpr std::string_view kKlstCalibrations[] = {"fit", "formula"};
-constexpr std::string_view kCompareKeys[] = {"frames", "runs", "refine", "regress"};
+constexpr std::string_view kCompareKeys[] = {"frames", "runs", "refine", "tolerance", "regress"};
 constexpr std::string_view kRegressKeys[] = {"every_frames",          "state_every_frames",
                                              "short_horizon",         "tight_relative",
                                              "time_tolerance_frames", "picture_channel_tolerance",
@@ -342,6 +342,12 @@ CompareDef read_compare(const JsonObject& compare) {
   CompareDef out;
   read_runs(compare, out);
   compare.read("refine", out.refine, 0, kMaxRefineLevels);
+  if (compare.has("tolerance")) {
+    const JsonObject tolerance = compare.object("tolerance");
+    for (const auto& [name, value] : tolerance.value().items()) {
+      out.tolerance.emplace_back(name, tolerance.number(name, NumberRange::above(0.0)));
+    }
+  }
   if (const json* regress = compare.find("regress")) {
     out.regress = read_regress(
         JsonObject(compare.input(), *regress, compare.path_of("regress"), kRegressKeys));

@@ -58,17 +58,25 @@ TEST_F(CliVerdict, TheSceneRefinesEachRunWithItsOwnLevels) {
   const Result r = clothcmp({"compare", scene_.string(), "-o", out.string(), "--no-pictures"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json s = summary(out);
-  // drape_sphere.json: refine 2 by default, the Bullet runs 1.
+  // drape_sphere.json: refine 2 by default, the Bullet runs 1; bullet-deformable's twin
+  // (the matched run) refines twice in its place.
   for (const json& run : s.at("refinement").at("runs")) {
-    const std::size_t levels = run.at("label") == "mycloth" ? 2 : 1;
+    const std::string label = run.at("label");
+    const std::size_t levels = label == "mycloth" || label == "mycloth-matched" ? 2
+                               : label == "bullet-classic"                      ? 1
+                               : label == "bullet-deformable"                   ? 2
+                                                                                : 0;
     EXPECT_EQ(run.at("levels").size(), levels) << run.dump();
   }
   EXPECT_TRUE(fs::exists(out / "refinement.csv"));
   const json& pair = refined_pair(s, "bullet-deformable");
   const json& rms = pair.at("figures").at("rms");
   EXPECT_EQ(rms.at("error_a").at("levels"), 2);
-  EXPECT_EQ(rms.at("error_b").at("levels"), 1);
-  EXPECT_TRUE(rms.at("error_b").at("order_assumed").get<bool>());
+  EXPECT_EQ(rms.at("error_b").at("levels"), 2);
+  EXPECT_EQ(rms.at("error_b").at("twin"), "mycloth-matched");
+  const json& classic = refined_pair(s, "bullet-classic").at("figures").at("rms");
+  EXPECT_EQ(classic.at("error_b").at("levels"), 1);
+  EXPECT_TRUE(classic.at("error_b").at("order_assumed").get<bool>());
   EXPECT_FALSE(rms.at("verdict").get<std::string>().empty());
   EXPECT_FALSE(pair.at("conclusion").get<std::string>().empty());
   // The phases come from the kinetic energy: the fall comes first and ends before 1 s.

@@ -20,6 +20,8 @@ struct CompareArguments {
   int refine = -1;  // -1: the scene's compare.refine
   bool no_refine = false;
   bool matched = false;
+  bool no_matched = false;
+  bool no_twin = false;
   PictureFlags pictures;
 };
 
@@ -39,6 +41,8 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
   request.refine = args.refine;
   request.no_refine = args.no_refine;
   request.matched = args.matched;
+  request.no_matched = args.no_matched;
+  request.no_twin = args.no_twin;
 
   const CompareOutcome outcome = compare_scene(request);
   if (!flags.quiet) std::fputs(outcome.text.c_str(), stdout);
@@ -66,12 +70,20 @@ Command add_compare(CLI::App& app, GlobalFlags& flags) {
   add_threads_flag(cmd, args->threads);
   cmd->add_option("--refine", args->refine,
                   "Error bars: rerun each run with its step halved, quartered... N times "
-                  "(default: the scene's compare.refine, else 0; a run's refine=N wins)")
+                  "(default: the scene's compare.refine, else 2; a run's refine=N wins)")
       ->check(CLI::Range(0, kMaxRefineLevels));
   cmd->add_flag("--no-refine", args->no_refine, "No step refinement, no error bars");
   cmd->add_flag("--matched", args->matched,
-                "Also run mycloth with the model of the bullet-deformable run (symplectic Euler, "
-                "its drag, no cap) and with one CS184 term at a time switched back on");
+                "Require the matched runs: mycloth with the model of the bullet-deformable run "
+                "(symplectic Euler, its drag, no cap) and with one CS184 term at a time "
+                "switched back on (default: whenever a bullet-deformable run is compared)");
+  cmd->add_flag("--no-matched", args->no_matched,
+                "No matched runs: no decomposition of the gap, and bullet-deformable refines "
+                "itself")
+      ->excludes("--matched");
+  cmd->add_flag("--no-twin", args->no_twin,
+                "bullet-deformable's error bar from its own refinement instead of its twin "
+                "(the matched run, the same discrete model at a fraction of the cost)");
   args->pictures.add_to(cmd);
   cmd->add_flag("--no-pictures", args->pictures.no_pictures, "Skip the pictures");
   add_quiet_flag(cmd, flags, "No progress bar or table");

@@ -46,6 +46,31 @@ void check_picture_frames(const std::vector<SampledRun>& runs,
   check_picture_frames(static_cast<std::int64_t>(longest) - 1, chosen, source);
 }
 
+namespace {
+
+// The frame at which a vertex of some run is farthest from the same vertex of the first
+// run: where the runs differ most, which first, middle and last frames may all miss.
+std::int64_t largest_distance_frame(const std::vector<SampledRun>& runs, std::size_t reached) {
+  std::int64_t best_frame = 0;
+  double best = -1.0;
+  for (std::size_t k = 0; k < reached; ++k) {
+    for (std::size_t r = 1; r < runs.size(); ++r) {
+      const std::span<const Vec3> a = runs[0].positions[k];
+      const std::span<const Vec3> b = runs[r].positions[k];
+      for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
+        const double d = (a[i] - b[i]).squaredNorm();
+        if (d > best) {
+          best = d;
+          best_frame = static_cast<std::int64_t>(k);
+        }
+      }
+    }
+  }
+  return best_frame;
+}
+
+}  // namespace
+
 std::vector<std::int64_t> picture_frames(const std::vector<SampledRun>& runs,
                                          const std::vector<std::int64_t>& chosen) {
   check_picture_frames(runs, chosen, "--frames");
@@ -54,7 +79,7 @@ std::vector<std::int64_t> picture_frames(const std::vector<SampledRun>& runs,
   const auto last = static_cast<std::int64_t>(reached - 1);
   std::vector<std::int64_t> frames;
   if (chosen.empty()) {
-    frames = {0, last / 2, last};
+    frames = {0, last / 2, last, largest_distance_frame(runs, reached)};
   } else {
     for (std::int64_t f : chosen) frames.push_back(std::min(f, last));
   }

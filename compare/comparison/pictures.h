@@ -15,7 +15,7 @@ namespace clothcmp {
 
 struct PictureOptions {
   render::RenderOptions render;
-  std::vector<std::int64_t> frames;  // frames to draw; empty = first, middle, last
+  std::vector<std::int64_t> frames;  // frames to draw; empty = picture_frames()'s default
   bool heatmap = false;              // colour vertices by their distance to the other run
   bool animation = false;            // also animation.mp4 (ffmpeg) or animation/*.png
   bool progress = false;
@@ -30,7 +30,8 @@ void check_picture_frames(std::int64_t last, const std::vector<std::int64_t>& ch
 void check_picture_frames(const std::vector<SampledRun>& runs,
                           const std::vector<std::int64_t>& chosen, const std::string& source);
 
-// The frames drawn: the chosen ones, or first, middle and last. A chosen frame past the
+// The frames drawn: the chosen ones, or first, middle, last and the frame where a vertex is
+// farthest from its counterpart in the first run. A chosen frame past the
 // end of a run that stopped early is drawn at the last frame every run reached; one that
 // no run has throws BadInput (check_picture_frames).
 std::vector<std::int64_t> picture_frames(const std::vector<SampledRun>& runs,

@@ -275,16 +275,20 @@ std::string runs_section(const std::vector<SampledRun>& runs, const std::vector<
     std::string settings;
     settings_text(record.settings.is_null() ? nlohmann::json::object() : record.settings, 0,
                   settings);
-    cards += "<div class=\"card\"><h3>" + swatch + html_escape(labels[r]) + " settings</h3><pre>" +
-             html_escape(settings) + "</pre></div>\n";
+    cards += "<details class=\"card\"><summary>" + swatch + html_escape(labels[r]) +
+             " settings</summary><pre>" + html_escape(settings) + "</pre></details>\n";
   }
   html += "</table>\n" + cards + "</div></section>\n";
   return html;
 }
 
-std::string pictures_section(const std::vector<ReportImage>& images) {
+std::string pictures_section(const std::vector<ReportImage>& images, const std::string& animation) {
   std::string html = "<section id=\"pictures\"><h2>Pictures</h2>\n";
   if (images.empty()) html += "<p>No pictures were drawn.</p>\n";
+  if (!animation.empty()) {
+    html += "<p>The whole run, side by side: <a href=\"" + html_escape(animation) + "\">" +
+            html_escape(animation) + "</a>.</p>\n";
+  }
   for (const ReportImage& image : images) {
     const std::string caption = html_escape(image.caption);
     html += "<figure><img src=\"data:image/png;base64," + base64_encode(image.png_bytes) +
@@ -386,7 +390,7 @@ std::string of_text(const MetricsColumn& column, const PairSeries& pair) {
 // order, per instance, of a, of b, b - a.
 std::string pair_table(const PairSeries& pair, const std::vector<MetricsColumn>& columns,
                        const Model& model) {
-  std::string html = "<h3>" + html_escape(pair.b) + " against " + html_escape(pair.a) + "</h3>\n";
+  std::string html = "<h3>" + html_escape(pair.a) + " vs " + html_escape(pair.b) + "</h3>\n";
   if (pair.metrics.empty()) return html + "<p>No common frame.</p>\n";
   const std::vector<FigureExtent> extents = figure_extents(pair, columns);
   const auto key = [&](std::size_t c) {
@@ -438,7 +442,7 @@ std::string summary_section(const Model& model, const std::vector<SampledRun>& r
 
 std::string report_html(const SceneDef& scene, const Model& model,
                         const std::vector<SampledRun>& runs, const std::vector<PairSeries>& pairs,
-                        const std::vector<ReportImage>& images, std::string_view extra_sections) {
+                        const std::vector<ReportImage>& images, const ReportSections& sections) {
   std::vector<std::string> names;
   std::vector<RunSeries> series;
   for (const SampledRun& run : runs) {
@@ -455,23 +459,25 @@ std::string report_html(const SceneDef& scene, const Model& model,
   body += "<p>" + std::to_string(runs.size()) + " runs (" + html_escape(solver_list) + "), " +
           std::to_string(pairs.size()) + " pairs; " + std::to_string(model.vertex_count()) +
           " vertices, frames every " + number(model.frame_interval) + " s.</p>\n";
-  body +=
-      "<nav><a href=\"#scene\">scene</a> | <a href=\"#runs\">solvers</a> | <a "
-      "href=\"#pictures\">pictures</a>";
+  body += "<nav>";
+  if (!sections.summary_card.empty()) body += "<a href=\"#summary-card\">conclusion</a> | ";
+  body += "<a href=\"#pictures\">pictures</a>";
+  if (sections.verdict.find("id=\"verdict\"") != std::string::npos) {
+    body += " | <a href=\"#verdict\">verdict</a>";
+  }
   for (const PlotSection& section : kPlotSections) {
     body += format_text(" | <a href=\"#%s\">%s</a>", section.id, section.id);
   }
-  body += " | <a href=\"#summary\">summary</a>";
-  if (extra_sections.find("id=\"verdict\"") != std::string_view::npos) {
-    body += " | <a href=\"#verdict\">verdict</a>";
-  }
-  body += "</nav>\n";
-  body += scene_section(scene, model);
-  body += runs_section(runs, series, labels);
-  body += pictures_section(images);
+  body +=
+      " | <a href=\"#summary\">figures</a> | <a href=\"#scene\">scene</a> | <a "
+      "href=\"#runs\">solvers</a></nav>\n";
+  body += sections.summary_card;
+  body += pictures_section(images, sections.animation);
+  body += sections.verdict;
   body += plots_section(runs, pairs, series, labels);
   body += summary_section(model, runs, pairs, series, labels);
-  body += extra_sections;
+  body += "<details><summary>Scene</summary>\n" + scene_section(scene, model) + "</details>\n";
+  body += runs_section(runs, series, labels);
   return html_page(title, body, {.spaced = true});
 }
 

@@ -19,11 +19,20 @@ struct ReportImage {
   std::string png_bytes;  // the PNG file's content
 };
 
-// The whole page. Deterministic: the same arguments give the same bytes. `extra_sections`
-// (HTML, e.g. the verdict of compare/verdict/refinement.h, with id "verdict") go after the summary.
+// What the comparison concluded, as HTML sections from compare/verdict/.
+struct ReportSections {
+  std::string summary_card;  // first: the conclusion per pair (id "summary-card")
+  std::string verdict;       // after the pictures: the verdict tables (id "verdict"), the
+                             // matched model and the warnings
+  std::string animation;     // the animation file's name beside report.html, "" for none
+};
+
+// The whole page, the answer first: the summary card, the pictures (and the animation's
+// link), the verdict, the plots, the tables of figures, then the scene and each run's
+// settings, collapsed. Deterministic: the same arguments give the same bytes.
 std::string report_html(const SceneDef& scene, const Model& model,
                         const std::vector<SampledRun>& runs, const std::vector<PairSeries>& pairs,
                         const std::vector<ReportImage>& images,
-                        std::string_view extra_sections = {});
+                        const ReportSections& sections = {});
 
 }  // namespace clothcmp

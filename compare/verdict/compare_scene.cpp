@@ -1,5 +1,6 @@
 #include "compare/verdict/compare_scene.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <utility>
@@ -9,6 +10,8 @@
 #include "compare/run/output_dir.h"
 #include "compare/run/run.h"
 #include "compare/run/solvers.h"
+#include "compare/verdict/headline.h"
+#include "compare/verdict/verdict_tables.h"
 #include "core/run_files.h"
 
 namespace clothcmp {
@@ -24,17 +27,48 @@ int refinement_levels(const RunSpec& spec, int levels, bool no_refine) {
   return no_refine ? 0 : spec.refine >= 0 ? spec.refine : levels;
 }
 
+// The levels of runs that do not set their own: --refine, else the scene's.
+int default_levels(const CompareRequest& request) {
+  return request.no_refine     ? 0
+         : request.refine >= 0 ? request.refine
+                               : request.scene.compare.refine;
+}
+
+bool is_bullet_deformable(const RunSpec& spec) { return spec.solver == "bullet-deformable"; }
+
+// Whether the matched runs go with this comparison (asked for, or a bullet-deformable run
+// is compared and they were not refused).
+bool with_matched(const CompareRequest& request) {
+  if (request.no_matched || !request.saved_runs.empty()) return false;
+  return request.matched ||
+         std::any_of(request.runs.begin(), request.runs.end(), is_bullet_deformable);
+}
+
+// The twin's levels when it refines in place of the bullet-deformable run `spec`: two at
+// least (an observed order), 0 when the twin does not apply.
+int twin_levels(const CompareRequest& request, const RunSpec& spec, int levels) {
+  if (!with_matched(request) || request.no_twin || !is_bullet_deformable(spec)) return 0;
+  const int own = refinement_levels(spec, levels, request.no_refine);
+  return own == 0 ? 0 : std::max(own, 2);
+}
+
 // The runs a comparison will simulate, as the estimate sees them: each requested run, its
 // refinements (the same cloth, more steps) and the matched runs.
 ResourceNeed compare_need(const CompareRequest& request, int levels) {
   std::vector<RunSpec> specs;
-  const auto add = [&specs, &request, levels](const RunSpec& spec) {
-    const int refine = refinement_levels(spec, levels, request.no_refine);
+  const auto add = [&specs](const RunSpec& spec, int refine) {
     for (int level = 0; level <= refine; ++level) specs.push_back(spec);
   };
-  for (const RunSpec& spec : request.runs) add(spec);
-  if (request.matched) {
-    for (const RunSpec& spec : matched_specs(levels)) add(spec);
+  int matched_levels = levels;
+  for (const RunSpec& spec : request.runs) {
+    const int twin = twin_levels(request, spec, levels);
+    if (twin > 0) matched_levels = twin;
+    add(spec, twin > 0 ? 0 : refinement_levels(spec, levels, request.no_refine));
+  }
+  if (with_matched(request)) {
+    for (const RunSpec& spec : matched_specs(matched_levels)) {
+      add(spec, refinement_levels(spec, matched_levels, request.no_refine));
+    }
   }
   const std::vector<RunFootprint> runs = footprints(request.scene, specs);
   // metrics.csv: a row of about 2 kB per frame and pair.
@@ -58,8 +92,22 @@ std::string frames_source(const CompareRequest& request) {
 struct PreparedComparison {
   std::vector<PreparedRun> runs;
   std::size_t compared = 0;  // runs[0, compared) are the runs compared
+  bool matched = false;      // runs[compared] is mycloth-matched, then its term runs
   std::size_t bullet = 0;    // with `matched`: the bullet-deformable run it is measured against
+  bool twin = false;         // the matched run refines in place of runs[bullet]
 };
+
+// The matched runs at the Bullet run's step and on its scene variant, so that the twin
+// is the same discrete model.
+std::vector<RunSpec> matched_like(const PreparedRun& bullet, int levels) {
+  std::vector<RunSpec> specs = matched_specs(levels);
+  const nlohmann::json& steps = bullet.options.at(bullet.entry->steps_option);
+  for (RunSpec& spec : specs) {
+    spec.options.emplace_back("steps_per_frame", steps);
+    spec.scene_patch = bullet.spec.scene_patch;
+  }
+  return specs;
+}
 
 PreparedComparison prepare_comparison(const CompareRequest& request, int levels) {
   PreparedComparison out;
@@ -69,32 +117,67 @@ PreparedComparison prepare_comparison(const CompareRequest& request, int levels)
   if (request.no_refine) {
     for (PreparedRun& run : out.runs) run.spec.refine = 0;
   }
-  if (!request.matched) return out;
+  if (!with_matched(request)) return out;
   out.bullet = out.compared;
   for (std::size_t i = 0; i < out.compared && out.bullet == out.compared; ++i) {
-    if (out.runs[i].spec.solver == "bullet-deformable") out.bullet = i;
+    if (is_bullet_deformable(out.runs[i].spec)) out.bullet = i;
   }
   if (out.bullet == out.compared) {
     throw BadInput("--matched: expected a bullet-deformable run among the runs compared");
   }
+  out.matched = true;
+  int matched_levels = levels;
+  if (const int twin = twin_levels(request, out.runs[out.bullet].spec, levels); twin > 0) {
+    out.twin = true;
+    matched_levels = twin;
+    out.runs[out.bullet].spec.refine = 0;  // the twin's refinement stands in for Bullet's
+  }
   std::vector<RunSpec> specs;
   for (const PreparedRun& run : out.runs) specs.push_back(run.spec);
-  for (RunSpec& spec : matched_specs(levels)) specs.push_back(std::move(spec));
+  for (RunSpec& spec : matched_like(out.runs[out.bullet], matched_levels)) {
+    specs.push_back(std::move(spec));
+  }
   out.runs = prepare_runs(specs, request.scene);  // checks the labels are unique
   return out;
+}
+
+// The scene's tolerances, checked against the figures the comparison will have before
+// anything runs.
+FigureTolerances tolerances_of(const CompareRequest& request, const Model& model,
+                               const Energies& initial) {
+  const StateMetrics layout = state_metrics(model, StateView{model.initial_positions, {}});
+  return figure_tolerances(request.scene, model, initial, metrics_columns(layout));
+}
+
+// The twin of the Bullet run: its refinement is the matched run's, where the matched run
+// follows it (pairs.front(): Bullet against the matched run).
+void adopt_twin(std::vector<RunRefinement>& refinement, const std::string& bullet,
+                const std::string& twin, const PairSeries& twin_gap) {
+  const RunRefinement* source = nullptr;
+  for (const RunRefinement& run : refinement) {
+    if (run.label == twin) source = &run;
+  }
+  for (RunRefinement& run : refinement) {
+    if (run.label != bullet || source == nullptr) continue;
+    run.twin = twin;
+    run.levels = source->levels;
+    run.steps = source->steps;
+    run.expected_order = source->expected_order;
+    run.failure = source->failure;
+    run.twin_gap = twin_gap;
+  }
 }
 
 // Simulates the runs, their refinements and the matched runs, and measures the error bars
 // and the matched report.
 void simulate(const CompareRequest& request, std::optional<OutputLock>& lock, CompareOutcome& out) {
-  const int levels = request.no_refine     ? 0
-                     : request.refine >= 0 ? request.refine
-                                           : request.scene.compare.refine;
+  const int levels = default_levels(request);
   check_resources(compare_need(request, levels), request.limits, "this comparison");
   PreparedComparison prepared = prepare_comparison(request, levels);
   const std::size_t compared = prepared.compared;
   check_comparable(prepared.runs);
   out.model = prepared.runs.front().model;
+  tolerances_of(request, *out.model, {});  // bad names are bad input before any run
   if (request.pictures) {
     check_picture_frames(out.model->frame_count, picture_options(request).frames,
                          frames_source(request));
@@ -104,11 +187,15 @@ void simulate(const CompareRequest& request, std::optional<OutputLock>& lock, Co
   std::vector<SampledRun> all = run_solvers(plan.runs, request.threads, request.progress);
   out.refinement = measure_refinement(plan, all, request.threads);
   if (plan.runs.size() == plan.compared) out.refinement.clear();  // nothing was refined
-  if (request.matched) {
+  if (prepared.matched) {
     std::vector<SampledRun> against = {all[prepared.bullet]};
     against.insert(against.end(), all.begin() + compared, all.begin() + plan.compared);
-    out.matched = matched_report(compare_runs(*against.front().model, against, request.threads),
-                                 out.refinement);
+    const std::vector<PairSeries> pairs =
+        compare_runs(*against.front().model, against, request.threads);
+    if (prepared.twin && !out.refinement.empty()) {
+      adopt_twin(out.refinement, against[0].record.label, against[1].record.label, pairs.front());
+    }
+    out.matched = matched_report(pairs, out.refinement);
   }
   // Every run simulated counts: the compared ones first, then refinements and matched runs.
   for (const SampledRun& run : all) {
@@ -138,6 +225,13 @@ void read_saved_runs(const CompareRequest& request, std::optional<OutputLock>& l
   }
 }
 
+VerdictSources sources(const CompareOutcome& out) { return {out.refinement, &out.tolerances}; }
+
+std::vector<PairHeadline> headlines(const CompareRequest& request, const CompareOutcome& out) {
+  return pair_headlines(sources(out), out.pairs, out.matched,
+                        request.saved_runs.empty() ? request.scene.source : "");
+}
+
 // metrics.csv, refinement.csv, summary.json, the pictures and report.html.
 void write_outputs(const CompareRequest& request, const CompareOutcome& out) {
   const fs::path& dir = request.output_dir;
@@ -145,23 +239,32 @@ void write_outputs(const CompareRequest& request, const CompareOutcome& out) {
   nlohmann::json summary = compare_summary(request.scene, *out.model, out.runs, out.pairs);
   if (!out.refinement.empty()) {
     write_file_atomically(dir / "refinement.csv", metrics_csv(refinement_pairs(out.refinement)));
-    summary["refinement"] = refinement_json(out.refinement, out.pairs);
+    summary["refinement"] = refinement_json(sources(out), out.pairs);
   }
-  if (request.matched) summary["matched"] = matched_json(out.matched);
+  if (!out.matched.figures.empty()) summary["matched"] = matched_json(out.matched);
   summary["warnings"] = out.warnings;
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
   std::vector<ReportImage> images;
+  ReportSections sections;
   if (request.pictures) {
-    images = draw_pictures(*out.model, out.runs, picture_options(request), dir);
+    const PictureOptions options = picture_options(request);
+    images = draw_pictures(*out.model, out.runs, options, dir);
+    std::error_code error;
+    if (options.animation && fs::is_regular_file(dir / "animation.mp4", error)) {
+      sections.animation = "animation.mp4";
+    } else if (options.animation && fs::is_directory(dir / "animation", error)) {
+      sections.animation = "animation/";
+    }
   }
-  const std::string sections = warnings_html(out.warnings) +
-                               verdict_html(out.refinement, out.pairs) + matched_html(out.matched);
+  sections.summary_card = headlines_html(headlines(request, out));
+  sections.verdict = verdict_html(sources(out), out.pairs) + matched_html(out.matched) +
+                     warnings_html(out.warnings);
   write_file_atomically(dir / "report.html", report_html(request.scene, *out.model, out.runs,
                                                          out.pairs, images, sections));
 }
 
 std::string terminal_text(const CompareRequest& request, const CompareOutcome& out) {
-  const std::string verdict = verdict_table(out.refinement, out.pairs) + matched_table(out.matched);
+  const std::string verdict = verdict_table(sources(out), out.pairs) + matched_table(out.matched);
   std::string notes;
   for (const std::string& warning : out.warnings) notes += "warning: " + warning + "\n";
   if (!request.saved_runs.empty()) {
@@ -169,8 +272,9 @@ std::string terminal_text(const CompareRequest& request, const CompareOutcome& o
         "note: saved runs have no error bars (compare simulates and refines them when "
         "given --solvers instead of --runs)\n";
   }
-  return summary_table(out.runs, out.pairs) + "\n" + verdict + (verdict.empty() ? "" : "\n") +
-         notes + (notes.empty() ? "" : "\n") + "wrote " + request.output_dir.string() + "\n";
+  return headlines_text(headlines(request, out)) + "\n" + summary_table(out.runs, out.pairs) +
+         "\n" + verdict + (verdict.empty() ? "" : "\n") + notes + (notes.empty() ? "" : "\n") +
+         "wrote " + request.output_dir.string() + "\n";
 }
 
 }  // namespace
@@ -184,6 +288,9 @@ CompareOutcome compare_scene(const CompareRequest& request) {
     read_saved_runs(request, lock, out);
   }
   out.pairs = compare_runs(*out.model, out.runs, request.threads);
+  const std::vector<FrameSample>& first = out.runs.front().record.samples;
+  out.tolerances =
+      tolerances_of(request, *out.model, first.empty() ? Energies{} : first.front().energies);
   out.warnings = comparison_warnings(request.scene, out.runs);
   write_outputs(request, out);
   out.text = terminal_text(request, out);

@@ -12,6 +12,7 @@
 #include "compare/run/resources.h"
 #include "compare/verdict/matched.h"
 #include "compare/verdict/refinement.h"
+#include "compare/verdict/tolerance.h"
 #include "core/model.h"
 #include "core/run_spec.h"
 #include "core/scene.h"
@@ -26,7 +27,14 @@ struct CompareRequest {
   int threads = 1;         // runs at once
   int refine = -1;         // levels of a run without refine=N; -1: the scene's compare.refine
   bool no_refine = false;  // no refinement, whatever the runs ask for
-  bool matched = false;    // also the matched model's runs (compare/verdict/matched.h)
+  // The matched model's runs (compare/verdict/matched.h) go with every simulated
+  // comparison that has a bullet-deformable run, unless no_matched; `matched` asks for
+  // them explicitly (bad input without a bullet-deformable run).
+  bool matched = false;
+  bool no_matched = false;
+  // With the matched runs, bullet-deformable's error bar comes from its twin, the matched
+  // run refined in its place (RunRefinement::twin), unless no_twin: then Bullet refines.
+  bool no_twin = false;
   bool pictures = true;
   PictureOptions picture_options;  // frames empty: the scene's compare.frames
   bool progress = false;
@@ -38,13 +46,14 @@ struct CompareOutcome {
   std::vector<SampledRun> runs;           // the runs compared, the first the reference
   std::vector<PairSeries> pairs;          // runs[0] against each other run
   std::vector<RunRefinement> refinement;  // empty when nothing was refined
-  MatchedReport matched;                  // empty without `matched`
+  MatchedReport matched;                  // empty without the matched runs
+  FigureTolerances tolerances;            // what an informative agreement needs, per figure
   std::vector<std::string> warnings;
   // failure_line of every run that failed: compared runs first, then refinements and
   // matched runs (a failure at a smaller step is trouble the error bars cannot hide).
   std::vector<std::string> failures;
-  // What the terminal shows: the summary table, the verdict, warnings and notes, and
-  // "wrote DIR".
+  // What the terminal shows: the conclusion per pair, the summary table, the verdict,
+  // warnings and notes, and "wrote DIR".
   std::string text;
 };
 

@@ -4,7 +4,6 @@
 #include <cstdio>
 #include <set>
 
-#include "compare/draw/html.h"
 #include "core/shape_figures.h"
 #include "core/text.h"
 
@@ -12,57 +11,6 @@ namespace clothcmp {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-constexpr const char* kRule =
-    "each run again with its step halved and quartered (per-second damping and friction); "
-    "d1 = the figure between the run and its step halved, d2 = between halved and quartered, "
-    "observed order p = log2(d1/d2), error estimate e = Fs d1/(1 - 2^-p) (Richardson, with "
-    "Roache's factor of safety Fs = 1.25, or 3 when p is assumed). A gap "
-    "between two runs counts as a difference of their models when it exceeds e_a + e_b (the "
-    "converged runs are then at least gap - e_a - e_b apart). When p is more than 0.5 from "
-    "the integrator's order the runs are not in the asymptotic range (contact, the cap, "
-    "folds): no error bar, verdict inconclusive. With one refinement p is assumed.";
-
-const RunRefinement* find_run(const std::vector<RunRefinement>& refinement,
-                              const std::string& label) {
-  for (const RunRefinement& run : refinement) {
-    if (run.label == label) return &run;
-  }
-  return nullptr;
-}
-
-// A value shown in the figure's unit, e.g. "12.3".
-std::string shown(const MetricsColumn& column, double value) {
-  return format_text("%.3g", column.unit().scale * value);
-}
-
-std::string bar_text(const MetricsColumn& column, const ErrorBar& bar) {
-  if (bar.levels == 0) return "--";
-  if (bar.order_assumed) {
-    return shown(column, bar.estimate) + " (p=" + std::to_string(bar.expected_order) + " assumed)";
-  }
-  if (!bar.asymptotic) {
-    return std::isnan(bar.observed_order)
-               ? "-- (no order)"
-               : format_text("-- (p %.2f, expected %d)", bar.observed_order, bar.expected_order);
-  }
-  return shown(column, bar.estimate) + format_text(" (p %.2f)", bar.observed_order);
-}
-
-nlohmann::json number_or_null(double x) {
-  return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
-}
-
-nlohmann::json bar_json(const ErrorBar& bar) {
-  return {{"levels", bar.levels},
-          {"d1", number_or_null(bar.self_difference)},
-          {"d2", number_or_null(bar.next_difference)},
-          {"observed_order", number_or_null(bar.observed_order)},
-          {"expected_order", bar.expected_order},
-          {"order_assumed", bar.order_assumed},
-          {"asymptotic", bar.asymptotic},
-          {"estimate", number_or_null(bar.estimate)}};
-}
 
 }  // namespace
 
@@ -128,6 +76,8 @@ std::string_view verdict_name(Verdict verdict) {
       return "differ";
     case Verdict::within_error:
       return "within error";
+    case Verdict::unresolved:
+      return "unresolved";
     case Verdict::inconclusive:
       return "inconclusive";
     case Verdict::no_error_bar:
@@ -137,14 +87,23 @@ std::string_view verdict_name(Verdict verdict) {
 }
 
 GapVerdict gap_verdict(double gap, const ErrorBar& a, const ErrorBar& b, std::string_view a_label,
-                       std::string_view b_label, const FigureUnit& unit) {
+                       std::string_view b_label, const FigureUnit& unit, double tolerance) {
   const auto in_unit = [&unit](double x) {
     return format_text("%.3g ", unit.scale * x) + std::string(unit.shown);
   };
   GapVerdict v;
   v.gap = std::abs(gap);
+  v.tolerance = tolerance;
   const auto name = [&](const ErrorBar& bar) { return &bar == &a ? a_label : b_label; };
   for (const ErrorBar* bar : {&a, &b}) {
+    if (bar->twin_refused) {
+      v.verdict = Verdict::no_error_bar;
+      v.why = std::string(name(*bar)) + "'s twin " + bar->twin + " is " +
+              in_unit(std::abs(bar->twin_gap)) + " from it here, not below " +
+              format_text("%g", kTwinFraction) + " of the twin's self-difference " +
+              in_unit(std::abs(bar->self_difference)) + ": no error bar";
+      return v;
+    }
     if (bar->levels == 0) {
       v.verdict = Verdict::no_error_bar;
       v.why = std::string(name(*bar)) + " has no refinement at this frame";
@@ -169,11 +128,31 @@ GapVerdict gap_verdict(double gap, const ErrorBar& a, const ErrorBar& b, std::st
     v.why = "the gap is not finite";
     return v;
   }
-  v.verdict = v.gap > combined ? Verdict::differ : Verdict::within_error;
+  v.resolution = combined;
+  v.verdict = v.gap > combined       ? Verdict::differ
+              : combined > tolerance ? Verdict::unresolved
+                                     : Verdict::within_error;
   v.why = "gap " + in_unit(v.gap) + (v.gap > combined ? " > " : " <= ") +
           "e_a + e_b = " + in_unit(combined);
+  if (v.verdict == Verdict::unresolved) {
+    v.why += ", wider than the figure's tolerance " + in_unit(tolerance) +
+             ": the bars could hide a difference that matters";
+  }
   if (a.order_assumed || b.order_assumed) v.why += " (an order assumed: one refinement level)";
+  for (const ErrorBar* bar : {&a, &b}) {
+    if (!bar->twin.empty())
+      v.why += " (" + std::string(name(*bar)) + "'s bar: its twin " + bar->twin + ")";
+  }
   return v;
+}
+
+std::string verdict_text(const GapVerdict& verdict, const FigureUnit& unit) {
+  std::string text(verdict_name(verdict.verdict));
+  if (verdict.verdict == Verdict::unresolved) {
+    text += format_text(" (bars +-%.3g %s)", unit.scale * verdict.resolution,
+                        std::string(unit.shown).c_str());
+  }
+  return text;
 }
 
 std::vector<RunRefinement> measure_refinement(const RefinementPlan& plan,
@@ -211,7 +190,20 @@ ErrorBar column_error_bar(const RunRefinement& run, const MetricsColumn& column,
     d[l] = column.value(pair_frame(run.steps[l], k));
     ++levels;
   }
-  return error_bar(levels, d[0], d[1], run.expected_order);
+  ErrorBar bar = error_bar(levels, d[0], d[1], run.expected_order);
+  if (run.twin.empty() || levels == 0) return bar;
+  bar.twin = run.twin;
+  bar.twin_gap = k < run.twin_gap.metrics.size() ? column.value(pair_frame(run.twin_gap, k)) : kNaN;
+  if (!(std::abs(bar.twin_gap) <= kTwinFraction * std::abs(bar.self_difference))) {
+    ErrorBar refused;
+    refused.expected_order = bar.expected_order;
+    refused.self_difference = bar.self_difference;
+    refused.twin = bar.twin;
+    refused.twin_gap = bar.twin_gap;
+    refused.twin_refused = true;
+    return refused;
+  }
+  return bar;
 }
 
 bool has_error_bar(const MetricsColumn& column) {
@@ -222,7 +214,8 @@ bool has_error_bar(const MetricsColumn& column) {
 
 std::vector<FigureVerdict> pair_verdicts(const PairSeries& pair, const RunRefinement* a,
                                          const RunRefinement* b,
-                                         const std::vector<MetricsColumn>& columns, std::size_t k) {
+                                         const std::vector<MetricsColumn>& columns, std::size_t k,
+                                         const FigureTolerances* tolerances) {
   std::vector<FigureVerdict> verdicts;
   if (k >= pair.metrics.size()) return verdicts;
   const PairFrame frame = pair_frame(pair, k);
@@ -232,14 +225,17 @@ std::vector<FigureVerdict> pair_verdicts(const PairSeries& pair, const RunRefine
     v.column = &column;
     if (a) v.a = column_error_bar(*a, column, k);
     if (b) v.b = column_error_bar(*b, column, k);
-    v.verdict = gap_verdict(column.value(frame), v.a, v.b, pair.a, pair.b, column.unit());
+    v.verdict =
+        gap_verdict(column.value(frame), v.a, v.b, pair.a, pair.b, column.unit(),
+                    tolerances ? tolerances->of(column) : std::numeric_limits<double>::infinity());
   }
   return verdicts;
 }
 
 std::vector<PhaseVerdicts> phase_verdicts(const PairSeries& pair, const RunRefinement* a,
                                           const RunRefinement* b,
-                                          const std::vector<MetricsColumn>& columns) {
+                                          const std::vector<MetricsColumn>& columns,
+                                          const FigureTolerances* tolerances) {
   std::vector<PhaseVerdicts> result;
   if (pair.metrics.empty()) return result;
   std::vector<double> kinetic, contact;
@@ -263,7 +259,7 @@ std::vector<PhaseVerdicts> phase_verdicts(const PairSeries& pair, const RunRefin
     phase.last = static_cast<std::size_t>(range.end - 1);
     phase.start_time = pair.times[phase.first];
     phase.end_time = pair.times[phase.last];
-    phase.verdicts = pair_verdicts(pair, a, b, columns, phase.last);
+    phase.verdicts = pair_verdicts(pair, a, b, columns, phase.last, tolerances);
   }
   return result;
 }
@@ -277,33 +273,37 @@ bool headline_verdict_figure(const MetricsColumn& column) {
 }
 
 std::string pair_conclusion(const std::vector<FigureVerdict>& verdicts) {
-  std::vector<std::string> differ, within, open;
+  std::vector<std::string> differ, within, unresolved, open;
   for (const FigureVerdict& v : verdicts) {
+    const FigureUnit unit = v.column->unit();
+    const auto in_unit = [&unit](double x) { return format_text("%.3g", unit.scale * x); };
+    if (v.verdict.verdict == Verdict::differ) {  // every figure: a difference is never dropped
+      differ.push_back(v.column->name + " (" + in_unit(v.verdict.gap) + " > " +
+                       in_unit(v.verdict.resolution) + " " + std::string(unit.shown) + ")");
+      continue;
+    }
     if (!headline_verdict_figure(*v.column)) continue;
     switch (v.verdict.verdict) {
-      case Verdict::differ:
-        differ.push_back(v.column->name);
-        break;
       case Verdict::within_error:
         within.push_back(v.column->name);
+        break;
+      case Verdict::unresolved:
+        unresolved.push_back(v.column->name + " (bars +-" + in_unit(v.verdict.resolution) + " " +
+                             std::string(unit.shown) + ")");
         break;
       default:
         open.push_back(v.column->name);
     }
   }
-  const auto list = [](const std::vector<std::string>& names) {
-    std::string text;
-    for (const std::string& name : names) text += (text.empty() ? "" : ", ") + name;
-    return text;
-  };
   std::string text;
-  if (!differ.empty()) text = "the models differ beyond the error bars in " + list(differ);
-  if (!within.empty()) {
-    text += (text.empty() ? "" : "; ") + std::string("no difference beyond the error bars in ") +
-            list(within);
-  }
-  if (differ.empty() && within.empty()) text = "no verdict: no figure has converged";
-  if (!open.empty()) text += "; no verdict (not converged) on " + list(open);
+  const auto add = [&text](const std::vector<std::string>& names, const char* what) {
+    if (!names.empty()) text += (text.empty() ? "" : "; ") + std::string(what) + join(names);
+  };
+  add(differ, "the models differ beyond the error bars in ");
+  add(within, "no difference beyond the error bars in ");
+  add(unresolved, "unresolved (bars wider than the tolerance) in ");
+  add(open, "no verdict (not converged) on ");
+  if (text.empty()) text = "no verdict: no figure has an error bar";
   return text;
 }
 
@@ -313,163 +313,6 @@ std::vector<PairSeries> refinement_pairs(const std::vector<RunRefinement>& refin
     pairs.insert(pairs.end(), run.steps.begin(), run.steps.end());
   }
   return pairs;
-}
-
-nlohmann::json refinement_json(const std::vector<RunRefinement>& refinement,
-                               const std::vector<PairSeries>& pairs) {
-  nlohmann::json j = {{"rule", kRule}, {"order_tolerance", kOrderTolerance}};
-  j["runs"] = nlohmann::json::array();
-  j["pairs"] = nlohmann::json::array();
-  const std::vector<MetricsColumn> columns = metrics_columns(pairs);
-  for (const RunRefinement& run : refinement) {
-    j["runs"].push_back(
-        {{"label", run.label},
-         {"levels", run.levels},
-         {"expected_order", run.expected_order},
-         {"failure", run.failure.empty() ? nlohmann::json(nullptr) : nlohmann::json(run.failure)}});
-  }
-  for (const PairSeries& pair : pairs) {
-    if (pair.metrics.empty()) continue;
-    const std::size_t k = pair.metrics.size() - 1;
-    nlohmann::json entry = {{"a", pair.a}, {"b", pair.b}, {"frame", pair.frames[k]}};
-    entry["figures"] = nlohmann::json::object();
-    for (const FigureVerdict& v : pair_verdicts(pair, find_run(refinement, pair.a),
-                                                find_run(refinement, pair.b), columns, k)) {
-      entry["figures"][v.column->name] = {{"gap", number_or_null(v.verdict.gap)},
-                                          {"unit", v.column->unit().si},
-                                          {"verdict", verdict_name(v.verdict.verdict)},
-                                          {"why", v.verdict.why},
-                                          {"error_a", bar_json(v.a)},
-                                          {"error_b", bar_json(v.b)}};
-    }
-    std::vector<FigureVerdict> last =
-        pair_verdicts(pair, find_run(refinement, pair.a), find_run(refinement, pair.b), columns, k);
-    entry["conclusion"] = pair_conclusion(last);
-    entry["phases"] = nlohmann::json::array();
-    for (const PhaseVerdicts& phase : phase_verdicts(pair, find_run(refinement, pair.a),
-                                                     find_run(refinement, pair.b), columns)) {
-      nlohmann::json p = {{"phase", phase.phase},
-                          {"start_time", phase.start_time},
-                          {"end_time", phase.end_time},
-                          {"end_frame", pair.frames[phase.last]}};
-      for (const FigureVerdict& v : phase.verdicts) {
-        p["figures"][v.column->name] = {{"gap", number_or_null(v.verdict.gap)},
-                                        {"verdict", verdict_name(v.verdict.verdict)},
-                                        {"e_a", number_or_null(v.a.estimate)},
-                                        {"e_b", number_or_null(v.b.estimate)}};
-      }
-      p["conclusion"] = pair_conclusion(phase.verdicts);
-      entry["phases"].push_back(p);
-    }
-    j["pairs"].push_back(entry);
-  }
-  return j;
-}
-
-std::string verdict_table(const std::vector<RunRefinement>& refinement,
-                          const std::vector<PairSeries>& pairs) {
-  if (refinement.empty()) return {};
-  const std::vector<MetricsColumn> columns = metrics_columns(pairs);
-  std::string text;
-  for (const PairSeries& pair : pairs) {
-    if (pair.metrics.empty()) continue;
-    const std::size_t k = pair.metrics.size() - 1;
-    text += format_text("verdict, %s vs %s at t = %.3f s (error bars e from step refinement):\n",
-                        pair.a.c_str(), pair.b.c_str(), pair.times[k]);
-    text += format_text("  %-26s %10s  %-24s %-24s %s\n", "figure", "gap", "e a", "e b", "verdict");
-    for (const FigureVerdict& v : pair_verdicts(pair, find_run(refinement, pair.a),
-                                                find_run(refinement, pair.b), columns, k)) {
-      if (!headline_verdict_figure(*v.column)) continue;
-      const std::string name = v.column->name + " " + std::string(v.column->unit().shown);
-      text += format_text("  %-26s %10s  %-24s %-24s %s\n", name.c_str(),
-                          shown(*v.column, v.verdict.gap).c_str(), bar_text(*v.column, v.a).c_str(),
-                          bar_text(*v.column, v.b).c_str(),
-                          std::string(verdict_name(v.verdict.verdict)).c_str());
-    }
-    const RunRefinement* a = find_run(refinement, pair.a);
-    const RunRefinement* b = find_run(refinement, pair.b);
-    text += "  => " + pair_conclusion(pair_verdicts(pair, a, b, columns, k)) + "\n";
-    std::string phases;
-    for (const PhaseVerdicts& phase : phase_verdicts(pair, a, b, columns)) {
-      for (const FigureVerdict& v : phase.verdicts) {
-        if (v.column->name != "rms") continue;
-        phases += format_text("%s%s %.2f-%.2f s: rms %s mm %s", phases.empty() ? "" : "; ",
-                              phase.phase.c_str(), phase.start_time, phase.end_time,
-                              shown(*v.column, v.verdict.gap).c_str(),
-                              std::string(verdict_name(v.verdict.verdict)).c_str());
-      }
-    }
-    if (!phases.empty()) text += "  phases of " + pair.a + ": " + phases + "\n";
-  }
-  for (const RunRefinement& run : refinement) {
-    if (!run.failure.empty()) text += "  refinement of " + run.label + ": " + run.failure + "\n";
-  }
-  text +=
-      "  rule: a gap differs when it exceeds e a + e b; \"--\": not in the asymptotic range "
-      "(observed order p far from expected), no error bar (report.html says why)\n";
-  return text;
-}
-
-std::string verdict_html(const std::vector<RunRefinement>& refinement,
-                         const std::vector<PairSeries>& pairs) {
-  if (refinement.empty()) return {};
-  const std::vector<MetricsColumn> columns = metrics_columns(pairs);
-  std::string html = "<section id=\"verdict\"><h2>Verdict</h2>\n<p>" + html_escape(kRule) +
-                     "</p>\n<table class=\"data\">\n<tr><th>run</th><th>expected order</th>"
-                     "<th>refinements</th><th>failure</th></tr>\n";
-  for (const RunRefinement& run : refinement) {
-    html += "<tr><td>" + html_escape(run.label) + "</td><td>" + std::to_string(run.expected_order) +
-            "</td><td>" + html_escape(join(run.levels)) + "</td><td>" + html_escape(run.failure) +
-            "</td></tr>\n";
-  }
-  html += "</table>\n";
-  for (const PairSeries& pair : pairs) {
-    if (pair.metrics.empty()) continue;
-    const std::size_t k = pair.metrics.size() - 1;
-    html += "<h3>" + html_escape(pair.a) + " vs " + html_escape(pair.b) +
-            format_text(" at t = %.3f s", pair.times[k]) +
-            "</h3>\n<table class=\"data\">\n<tr><th>figure</th><th>gap</th><th>e " +
-            html_escape(pair.a) + "</th><th>e " + html_escape(pair.b) +
-            "</th><th>verdict</th><th>why</th></tr>\n";
-    for (const FigureVerdict& v : pair_verdicts(pair, find_run(refinement, pair.a),
-                                                find_run(refinement, pair.b), columns, k)) {
-      html += "<tr><td>" + html_escape(v.column->label()) + " (" +
-              html_escape(v.column->unit().shown) + ")</td><td>" + shown(*v.column, v.verdict.gap) +
-              "</td><td>" + html_escape(bar_text(*v.column, v.a)) + "</td><td>" +
-              html_escape(bar_text(*v.column, v.b)) + "</td><td>" +
-              html_escape(verdict_name(v.verdict.verdict)) + "</td><td>" +
-              html_escape(v.verdict.why) + "</td></tr>\n";
-    }
-    html += "</table>\n";
-    const RunRefinement* a = find_run(refinement, pair.a);
-    const RunRefinement* b = find_run(refinement, pair.b);
-    html += "<p><b>" + html_escape(pair_conclusion(pair_verdicts(pair, a, b, columns, k))) +
-            "</b></p>\n";
-    const std::vector<PhaseVerdicts> phases = phase_verdicts(pair, a, b, columns);
-    if (phases.empty()) continue;
-    html += "<p>Per phase of " + html_escape(pair.a) +
-            " (from its kinetic energy and contact), at each phase's last frame: gap, and the "
-            "verdict.</p>\n<table class=\"data\">\n<tr><th>figure</th>";
-    for (const PhaseVerdicts& phase : phases) {
-      html += "<th>" + html_escape(phase.phase) +
-              format_text(" %.2f-%.2f s", phase.start_time, phase.end_time) + "</th>";
-    }
-    html += "</tr>\n";
-    for (std::size_t f = 0; f < phases.front().verdicts.size(); ++f) {
-      const MetricsColumn& column = *phases.front().verdicts[f].column;
-      if (!headline_verdict_figure(column)) continue;
-      html += "<tr><td>" + html_escape(column.name) + " (" + html_escape(column.unit().shown) +
-              ")</td>";
-      for (const PhaseVerdicts& phase : phases) {
-        const FigureVerdict& v = phase.verdicts[f];
-        html += "<td>" + shown(column, v.verdict.gap) + " " +
-                html_escape(verdict_name(v.verdict.verdict)) + "</td>";
-      }
-      html += "</tr>\n";
-    }
-    html += "</table>\n";
-  }
-  return html + "</section>\n";
 }
 
 }  // namespace clothcmp

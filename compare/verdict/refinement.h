@@ -25,6 +25,7 @@
 #include "compare/comparison/compare.h"
 #include "compare/run/solvers.h"
 #include "compare/verdict/observed_order.h"
+#include "compare/verdict/tolerance.h"
 
 namespace clothcmp {
 
@@ -56,23 +57,39 @@ struct ErrorBar {
   bool order_assumed = false;
   double estimate =
       std::numeric_limits<double>::quiet_NaN();  // e (m or J...); NaN unless asymptotic
+  // Set when the bar is a twin's (RunRefinement::twin): its label. twin_refused: the twin
+  // was not close enough at this frame (twin_gap not below kTwinFraction of its d1), so
+  // the run has no bar here.
+  std::string twin;
+  bool twin_refused = false;
+  double twin_gap = std::numeric_limits<double>::quiet_NaN();
 };
 
 // The error bar from the differences of one figure along a ladder: d1 and d2 as measured
 // (signed for a difference of a run's own figure; the order needs d1 and d2 of one sign).
 ErrorBar error_bar(int levels, double d1, double d2, int expected_order);
 
-enum class Verdict { differ, within_error, inconclusive, no_error_bar };
+// differ: gap > e_a + e_b. within_error: gap <= e_a + e_b <= the figure's tolerance
+// (an informative agreement). unresolved: gap <= e_a + e_b but the bars are wider than the
+// tolerance, so they could hide a difference that matters. inconclusive: a run is not in
+// the asymptotic range. no_error_bar: a run was not refined.
+enum class Verdict { differ, within_error, unresolved, inconclusive, no_error_bar };
 std::string_view verdict_name(Verdict verdict);
 
 struct GapVerdict {
-  double gap = std::numeric_limits<double>::quiet_NaN();  // |figure| of the pair
+  double gap = std::numeric_limits<double>::quiet_NaN();         // |figure| of the pair
+  double resolution = std::numeric_limits<double>::quiet_NaN();  // e_a + e_b when both exist
+  double tolerance = std::numeric_limits<double>::infinity();    // the figure's
   Verdict verdict = Verdict::no_error_bar;
   std::string why;  // one line: the rule as applied, or what keeps the verdict out
 };
-// `unit`: how the reasons show the figure's values.
+// `unit`: how the reasons show the figure's values; `tolerance` (SI): an agreement with
+// bars wider than it is unresolved.
 GapVerdict gap_verdict(double gap, const ErrorBar& a, const ErrorBar& b, std::string_view a_label,
-                       std::string_view b_label, const FigureUnit& unit = kMetres);
+                       std::string_view b_label, const FigureUnit& unit = kMetres,
+                       double tolerance = std::numeric_limits<double>::infinity());
+// The verdict as the tables show it: "unresolved (bars +-146 mm)" for unresolved.
+std::string verdict_text(const GapVerdict& verdict, const FigureUnit& unit);
 
 // One compared run's refinement, measured.
 struct RunRefinement {
@@ -81,7 +98,17 @@ struct RunRefinement {
   int expected_order = 1;
   std::vector<PairSeries> steps;  // steps[l]: level l against level l + 1 (level 0 = the run)
   std::string failure;            // a refined run that failed, and when
+  // A twin stands in for the run's own refinement: a cheaper run of the same discrete
+  // model (the matched mycloth run for bullet-deformable) whose ladder `steps` are. The
+  // twin's bar is the run's at a frame only where twin_gap (the run against the twin, at
+  // the run's step) is below kTwinFraction of the twin's self-difference d1.
+  std::string twin;
+  PairSeries twin_gap;
 };
+
+// How close a twin must follow the run, as a fraction of its own self-difference, for its
+// error bar to stand for the run's.
+inline constexpr double kTwinFraction = 0.01;
 
 // Runs `all` (simulated in plan order) compare level against level along every ladder.
 std::vector<RunRefinement> measure_refinement(const RefinementPlan& plan,
@@ -102,9 +129,11 @@ struct FigureVerdict {
   ErrorBar a, b;
   GapVerdict verdict;
 };
+// `tolerances` null: every figure's tolerance infinite (no verdict is unresolved).
 std::vector<FigureVerdict> pair_verdicts(const PairSeries& pair, const RunRefinement* a,
                                          const RunRefinement* b,
-                                         const std::vector<MetricsColumn>& columns, std::size_t k);
+                                         const std::vector<MetricsColumn>& columns, std::size_t k,
+                                         const FigureTolerances* tolerances = nullptr);
 
 // The phases of a pair's run a (fall, impact, settling, rest: core/shape_figures.h's
 // run_phases on its kinetic energy and contact), each judged at its last frame.
@@ -116,31 +145,21 @@ struct PhaseVerdicts {
 };
 std::vector<PhaseVerdicts> phase_verdicts(const PairSeries& pair, const RunRefinement* a,
                                           const RunRefinement* b,
-                                          const std::vector<MetricsColumn>& columns);
+                                          const std::vector<MetricsColumn>& columns,
+                                          const FigureTolerances* tolerances = nullptr);
 
 // The figures the terminal's verdict shows: the shown pair figures and the differences of
 // the fold-insensitive run figures (centre-of-mass height, drape coefficient, dissipated
 // energy, contact).
 bool headline_verdict_figure(const MetricsColumn& column);
 
-// One line for a pair: on which converged figures the two models differ or agree, and
-// which figures gave no verdict. Built only on figures in the asymptotic range.
+// One line for a pair: every figure on which the two models differ beyond their bars
+// (energies included), then the headline figures that agree within informative bars, those
+// unresolved (bars wider than the tolerance) and those with no verdict.
 std::string pair_conclusion(const std::vector<FigureVerdict>& verdicts);
 
 // The refinement runs' self-differences for refinement.csv (metrics.csv's layout, one row
 // per frame and level pair).
 std::vector<PairSeries> refinement_pairs(const std::vector<RunRefinement>& refinement);
-
-// summary.json's "refinement" section: the rule, each run's ladder and its error bars of
-// every cross-solver figure at the last frame.
-nlohmann::json refinement_json(const std::vector<RunRefinement>& refinement,
-                               const std::vector<PairSeries>& pairs);
-
-// The verdict at the last frame of each pair, for the terminal (shown figures) and the report
-// (every cross-solver figure); "" without refinement.
-std::string verdict_table(const std::vector<RunRefinement>& refinement,
-                          const std::vector<PairSeries>& pairs);
-std::string verdict_html(const std::vector<RunRefinement>& refinement,
-                         const std::vector<PairSeries>& pairs);
 
 }  // namespace clothcmp
