@@ -43,8 +43,8 @@ clothcmp_folder(draw
   SOURCES image.cpp html.cpp font.cpp render.cpp plot_layout.cpp plot.cpp work_precision_plot.cpp
   LINKS PkgConfig::OSMESA PkgConfig::FREETYPE PkgConfig::LIBPNG)
 clothcmp_folder(run
-  SOURCES solvers.cpp builtin_solvers.cpp run.cpp output_dir.cpp progress.cpp resources.cpp
-    program.cpp parallel.cpp
+  SOURCES solvers.cpp builtin_solvers.cpp run.cpp run_dir.cpp output_dir.cpp progress.cpp
+    resources.cpp program.cpp parallel.cpp
   DEPENDS figures)
 clothcmp_folder(comparison
   SOURCES compare.cpp report.cpp pictures.cpp warnings.cpp

@@ -21,6 +21,7 @@ set(test_links
   "compare_:clothcmp_compare,clothcmp"
   "cli_:clothcmp_compare,clothcmp"
   "run_test:clothcmp_compare,clothcmp"
+  "run_dir_:clothcmp_compare"
   "report_test:clothcmp_compare,clothcmp"
   "render_test:clothcmp_compare,clothcmp"
   "max_step_:clothcmp_compare"
