@@ -8,6 +8,7 @@
 
 #include "compare/figures/figures.h"
 #include "compare/run/progress.h"
+#include "compare/run/run_dir.h"
 #include "compare/run/solvers.h"
 #include "core/run_files.h"
 #include "core/timing.h"
@@ -268,13 +269,11 @@ struct StoredRun {
 };
 
 // summary.json of a run directory (docs/run-files.md).
-nlohmann::json run_summary(const PreparedRun& prepared, const RunRecord& run,
-                           const std::filesystem::path& dir, const StoredRun& stored) {
+std::string run_summary(const PreparedRun& prepared, const RunRecord& run,
+                        const std::filesystem::path& dir, const StoredRun& stored) {
   namespace fs = std::filesystem;
   const SceneDef& scene = prepared.scene;
   const Model& model = *prepared.model;
-  const std::int64_t last_frame = stored.last_frame;
-  const bool forensics = stored.forensics;
   const FrameSample& final_sample = run.samples.back();
   // The scene as seen from the run directory, so that `render RUN` finds it from anywhere.
   std::error_code error;
@@ -282,29 +281,33 @@ nlohmann::json run_summary(const PreparedRun& prepared, const RunRecord& run,
       scene.source.empty()
           ? fs::path()
           : fs::relative(fs::absolute(scene.source, error), fs::absolute(dir, error), error);
-  return {
-      {"scene", scene_from_run.empty() ? scene.source : scene_from_run.string()},
-      {"label", run.label},
-      {"solver", run.solver},
-      {"spec", run.spec},
-      {"scene_overrides", prepared.spec.scene_patch},
+  RunSummary summary;
+  summary.keys.set();  // a run's summary holds every key
+  summary.scene = scene_from_run.empty() ? scene.source : scene_from_run.string();
+  summary.label = run.label;
+  summary.solver = run.solver;
+  summary.spec = run.spec;
+  summary.scene_overrides = prepared.spec.scene_patch;
+  summary.settings = run.settings;
+  summary.counters = run.counters;
+  summary.vertices = model.vertex_count();
+  summary.frames_stored = stored.frames_stored;
+  summary.steps = run.steps;
+  summary.simulated_seconds = final_sample.time;
+  summary.wall_seconds = run.wall_seconds;
+  summary.microseconds_per_step = run.steps > 0 ? 1e6 * run.wall_seconds / run.steps : 0.0;
+  summary.failure = run.failure;
+  if (stored.forensics) {
+    summary.forensics =
+        SavedForensics{"forensics.bin", static_cast<std::int64_t>(run.forensics.size())};
+  }
+  // What people and scripts read; no command reads it back.
+  const nlohmann::json unread = {
       {"options", prepared.options_json()},
-      {"settings", run.settings},
-      {"counters", run.counters},
-      {"vertices", model.vertex_count()},
       {"springs", model.springs.size()},
       {"triangles", model.triangles.size()},
       {"frames_per_second", 1.0 / model.frame_interval},
-      {"frames", last_frame},
-      {"frames_stored", stored.frames_stored},
-      {"steps", run.steps},
-      {"simulated_seconds", final_sample.time},
-      {"status", run.failure.failed ? "failed" : "ok"},
-      {"failure", failure_json(run.failure)},
-      {"forensics", forensics ? nlohmann::json{{"file", "forensics.bin"},
-                                               {"states", run.forensics.size()},
-                                               {"index", "step"}}
-                              : nlohmann::json(nullptr)},
+      {"frames", stored.last_frame},
       {"stability", stability_json(run)},
       {"final",
        {{"kinetic", final_sample.energies.kinetic},
@@ -314,10 +317,9 @@ nlohmann::json run_summary(const PreparedRun& prepared, const RunRecord& run,
         {"min_height", final_sample.figures.min_height},
         {"max_strain", final_sample.figures.max_strain},
         {"max_penetration", final_sample.figures.max_penetration}}},
-      {"wall_seconds", run.wall_seconds},
-      {"microseconds_per_step", run.steps > 0 ? 1e6 * run.wall_seconds / run.steps : 0.0},
       {"files", {{"states", "states.bin"}, {"frames", "frames.csv"}, {"final_mesh", "final.obj"}}},
   };
+  return summary_text(summary, unread);
 }
 
 }  // namespace
@@ -373,8 +375,7 @@ RunRecord run_command(const PreparedRun& prepared, Solver& solver,
   files.add(dir / "frames.csv", frames_csv(run));
   files.add(dir / "final.obj", mesh_obj(model, last_positions));
 
-  const nlohmann::json summary = run_summary(prepared, run, dir, {last_frame, stored, forensics});
-  files.add(dir / "summary.json", summary.dump(2) + "\n");
+  files.add(dir / "summary.json", run_summary(prepared, run, dir, {last_frame, stored, forensics}));
   files.commit();
   if (!options.obj_sequence && fs::is_directory(dir / "obj")) {
     std::error_code not_empty;  // holds files of someone else's: kept

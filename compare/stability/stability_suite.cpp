@@ -10,6 +10,7 @@
 #include "compare/figures/figures.h"
 #include "compare/run/parallel.h"
 #include "compare/run/progress.h"
+#include "compare/run/run_dir.h"
 #include "core/run_files.h"
 #include "core/shape_figures.h"
 #include "core/text.h"
@@ -45,20 +46,20 @@ void write_lead_up(const std::filesystem::path& dir, const SuiteCase& suite_case
   std::filesystem::create_directories(dir);
   FileSet files;
   add_forensics(files, dir, *run.model, record);
-  const nlohmann::json summary = {
-      {"scene", suite_case.path},
-      {"label", record.label},
-      {"solver", record.solver},
-      {"spec", record.spec},
-      {"scene_overrides", run.spec.scene_patch},
-      {"settings", record.settings},
-      {"status", "failed"},
-      {"failure", failure_json(record.failure)},
-      {"forensics",
-       {{"file", "forensics.bin"}, {"states", record.forensics.size()}, {"index", "step"}}},
-      {"stability", stability_json(record)},
-  };
-  files.add(dir / "summary.json", summary.dump(2) + "\n");
+  RunSummary summary;  // a shorter one than `clothcmp run` writes (docs/run-files.md)
+  summary.add({SummaryKey::scene, SummaryKey::label, SummaryKey::solver, SummaryKey::spec,
+               SummaryKey::scene_overrides, SummaryKey::settings, SummaryKey::status,
+               SummaryKey::forensics});
+  summary.scene = suite_case.path;
+  summary.label = record.label;
+  summary.solver = record.solver;
+  summary.spec = record.spec;
+  summary.scene_overrides = run.spec.scene_patch;
+  summary.settings = record.settings;
+  summary.failure = record.failure;
+  summary.forensics =
+      SavedForensics{"forensics.bin", static_cast<std::int64_t>(record.forensics.size())};
+  files.add(dir / "summary.json", summary_text(summary, {{"stability", stability_json(record)}}));
   files.commit();
 }
 
