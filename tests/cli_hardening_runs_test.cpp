@@ -306,7 +306,7 @@ TEST_F(CliHardeningRuns, ACorruptRunIsBadInputNamingTheFileAndTheDefect) {
        "states.bin", "record 9 (frame 9): checksum mismatch"},
       {"summary_not_json",
        [&](const fs::path& x) { cli_process::write_text(x / "summary.json", "{\"solver\": "); },
-       "summary.json", "expected a clothcmp run summary"},
+       "summary.json", "/: expected valid JSON"},
   };
   for (const Case& c : cases) {
     const fs::path x = dir_ / c.name;

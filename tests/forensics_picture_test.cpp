@@ -208,19 +208,20 @@ TEST(ForensicsPicture, BrokenForensicsAreBadInputNamingTheFileAndField) {
   EXPECT_NE(message_of(s).find("status is \"ok\""), std::string::npos);
   s = summary;
   s.erase("forensics");
-  EXPECT_NE(message_of(s).find("field \"forensics\""), std::string::npos);
+  EXPECT_NE(message_of(s).find("summary.json: /forensics: expected an object"), std::string::npos);
   s = summary;
   s["failure"].erase("rule");
-  EXPECT_NE(message_of(s).find("summary.json: field \"failure.rule\": missing"), std::string::npos);
+  EXPECT_NE(message_of(s).find("summary.json: /failure/rule: expected a string, got nothing"),
+            std::string::npos);
   s = summary;
   s["failure"]["step"] = "many";
-  EXPECT_NE(message_of(s).find("field \"failure.step\": expected an integer"), std::string::npos);
+  EXPECT_NE(message_of(s).find("/failure/step: expected an integer"), std::string::npos);
   s = summary;
   s["failure"]["vertex"] = 100;
-  EXPECT_NE(message_of(s).find("field \"failure.vertex\""), std::string::npos);
+  EXPECT_NE(message_of(s).find("/failure/vertex"), std::string::npos);
   s = summary;
   s["forensics"]["file"] = "../../etc/passwd";
-  EXPECT_NE(message_of(s).find("field \"forensics.file\""), std::string::npos);
+  EXPECT_NE(message_of(s).find("/forensics/file"), std::string::npos);
   s = summary;
   s["failure"]["step"] = 123;
   EXPECT_NE(message_of(s).find("failing step 123"), std::string::npos);

@@ -1,12 +1,12 @@
 // `clothcmp render RUN_DIR...`: draws saved runs side by side again, without simulating;
 // with --forensics, a failed run's lead-up to its failure (compare/stability/forensics_picture.h).
 #include <cstdio>
-#include <fstream>
 #include <memory>
 
 #include "compare/cli/command.h"
 #include "compare/cli/picture_flags.h"
 #include "compare/comparison/compare.h"
+#include "compare/run/run_dir.h"
 #include "compare/stability/forensics_picture.h"
 
 namespace clothcmp::cli {
@@ -21,18 +21,6 @@ struct RenderArguments {
   int count = 6;  // states drawn with --forensics
 };
 
-// A saved run's summary.json, checked to name its scene.
-nlohmann::json summary_of_run(const std::filesystem::path& run_dir) {
-  std::ifstream file(run_dir / "summary.json");
-  const nlohmann::json summary = nlohmann::json::parse(file, nullptr, false);
-  if (summary.is_discarded() || !summary.is_object() || !summary.contains("scene") ||
-      !summary["scene"].is_string()) {
-    throw BadInput((run_dir / "summary.json").string() +
-                   ": expected a clothcmp run summary naming its scene");
-  }
-  return summary;
-}
-
 // Where a run's scene is: summary.json's "scene" is relative to the run directory (older
 // runs wrote it relative to the directory `run` was started in, tried second).
 std::string scene_path_of(const std::filesystem::path& run_dir, const std::string& stored) {
@@ -44,22 +32,16 @@ std::string scene_path_of(const std::filesystem::path& run_dir, const std::strin
   return stored;
 }
 
-// The scene of the first run, with that run's scene overrides, unless --scene names one.
-SceneDef scene_of(const RenderArguments& args) {
+// The scene of the first run (its summary `first`), with that run's scene overrides,
+// unless --scene names one.
+SceneDef scene_of(const RenderArguments& args, const RunSummary& first) {
   if (!args.scene.empty()) return load_scene(args.scene);
-  const nlohmann::json summary = summary_of_run(args.runs.front());
-  const SceneDef scene =
-      load_scene(scene_path_of(args.runs.front(), summary["scene"].get<std::string>()));
+  first.require({SummaryKey::scene});
+  const SceneDef scene = load_scene(scene_path_of(args.runs.front(), first.scene));
   RunSpec spec;
-  spec.origin = (std::filesystem::path(args.runs.front()) / "summary.json").string();
-  std::string label = "run";
-  try {  // a mis-typed field of this untrusted file is bad input, named with the file
-    spec.scene_patch = summary.value("scene_overrides", nlohmann::json::object());
-    label = summary.value("label", label);
-  } catch (const nlohmann::json::exception& error) {
-    throw BadInput(spec.origin + ": expected a clothcmp run summary: " + error.what());
-  }
-  return scene_with_overrides(scene, spec, label);
+  spec.origin = first.file;
+  spec.scene_patch = first.scene_overrides;
+  return scene_with_overrides(scene, spec, first.has(SummaryKey::label) ? first.label : "run");
 }
 
 // --forensics: forensics.png, the run's last states before its failure side by side.
@@ -76,8 +58,9 @@ int render_forensics(const RenderArguments& args, const std::filesystem::path& o
   ForensicsPictureOptions options;
   options.render = args.pictures.options(false).render;
   options.count = args.count;
-  const Model model = build_model(scene_of(args));
-  const Forensics forensics = read_forensics(args.runs.front(), model);
+  const RunSummary summary = read_run_summary(args.runs.front());
+  const Model model = build_model(scene_of(args, summary));
+  const Forensics forensics = read_forensics(args.runs.front(), summary, model);
   check_output_dir(output_dir);
   const OutputLock lock(output_dir);
   const std::filesystem::path png = draw_forensics(model, forensics, options, output_dir);
@@ -96,11 +79,15 @@ int render(const RenderArguments& args, const GlobalFlags& flags) {
                                                : std::filesystem::path(args.output_dir);
   if (args.forensics) return render_forensics(args, output_dir, flags);
   PictureOptions picture_options = args.pictures.options(flags.progress());
-  const SceneDef scene = scene_of(args);
+  std::vector<RunSummary> summaries;  // each read once
+  for (const std::string& dir : args.runs) summaries.push_back(read_run_summary(dir));
+  const SceneDef scene = scene_of(args, summaries.front());
   const Model model = build_model(scene);
   if (picture_options.frames.empty()) picture_options.frames = scene.compare.picture_frames;
   std::vector<SampledRun> runs;
-  for (const std::string& dir : args.runs) runs.push_back(load_run(dir, model));
+  for (std::size_t k = 0; k < args.runs.size(); ++k) {
+    runs.push_back(load_run(args.runs[k], summaries[k], model));
+  }
   check_picture_frames(runs, picture_options.frames,
                        args.pictures.frames.empty() ? "the scene's compare.frames" : "--frames");
   check_output_dir(output_dir);

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
-#include <fstream>
 #include <functional>
 #include <mutex>
 #include <stdexcept>
@@ -14,6 +13,7 @@
 
 #include "compare/run/parallel.h"
 #include "compare/run/progress.h"
+#include "compare/run/run_dir.h"
 #include "compare/run/solvers.h"
 #include "core/run_files.h"
 
@@ -84,58 +84,6 @@ std::vector<SampledRun> run_solvers(const std::vector<PreparedRun>& prepared, in
 
 namespace {
 
-// summary.json's "status" and "failure" (failure_json in compare/run/run.cpp) of a saved run.
-// The file is untrusted: a missing or mis-typed field is bad input naming the field.
-Failure saved_failure(const nlohmann::json& summary, const std::string& file, int vertices) {
-  const auto refuse = [&](const std::string& field, const std::string& expected,
-                          const nlohmann::json* got) {
-    return BadInput(file + ": /" + field + ": expected " + expected + ", got " +
-                    (got ? got->dump() : std::string("nothing")));
-  };
-  const auto status = summary.find("status");
-  if (status == summary.end() || !status->is_string() || (*status != "ok" && *status != "failed")) {
-    throw refuse("status", "\"ok\" or \"failed\"", status == summary.end() ? nullptr : &*status);
-  }
-  const auto found = summary.find("failure");
-  const nlohmann::json* failure = found == summary.end() ? nullptr : &*found;
-  Failure f;
-  if (*status == "ok") {
-    if (failure && !failure->is_null())
-      throw refuse("failure", "null for a run that is ok", failure);
-    return f;
-  }
-  if (!failure || !failure->is_object()) {
-    throw refuse("failure", "an object for a run that failed", failure);
-  }
-  const auto field = [&](const char* key, bool (nlohmann::json::*is)() const, bool nullable,
-                         const char* expected) -> const nlohmann::json& {
-    const auto it = failure->find(key);
-    if (it == failure->end() || !(((*it).*is)() || (nullable && it->is_null()))) {
-      throw refuse(std::string("failure/") + key, expected, it == failure->end() ? nullptr : &*it);
-    }
-    return *it;
-  };
-  f.failed = true;
-  f.time = field("time", &nlohmann::json::is_number, false, "a number (s)").get<double>();
-  f.step =
-      field("step", &nlohmann::json::is_number_integer, false, "an integer").get<std::int64_t>();
-  const nlohmann::json& vertex =
-      field("vertex", &nlohmann::json::is_number_integer, false, "a vertex index or -1");
-  if (vertex.get<std::int64_t>() < -1 || vertex.get<std::int64_t>() >= vertices) {
-    throw refuse("failure/vertex", "a vertex index below " + std::to_string(vertices) + ", or -1",
-                 &vertex);
-  }
-  f.vertex = vertex.get<int>();
-  f.rule = field("rule", &nlohmann::json::is_string, false, "a string").get<std::string>();
-  f.reason = field("reason", &nlohmann::json::is_string, false, "a string").get<std::string>();
-  // NaN and infinities are written as null.
-  const nlohmann::json& value = field("value", &nlohmann::json::is_number, true, "a number");
-  const nlohmann::json& bound = field("bound", &nlohmann::json::is_number, true, "a number");
-  f.value = value.is_null() ? NAN : value.get<double>();
-  f.bound = bound.is_null() ? NAN : bound.get<double>();
-  return f;
-}
-
 // The first vertex of `x` with a non-finite coordinate, or -1.
 int first_non_finite(std::span<const Vec3> x) {
   for (std::size_t i = 0; i < x.size(); ++i) {
@@ -147,51 +95,25 @@ int first_non_finite(std::span<const Vec3> x) {
 }  // namespace
 
 SampledRun load_run(const std::filesystem::path& run_dir, const Model& model) {
-  const std::filesystem::path summary_path = run_dir / "summary.json";
-  std::ifstream summary_file(summary_path);
-  if (!summary_file) throw BadInput(summary_path.string() + ": cannot open");
-  const nlohmann::json summary = nlohmann::json::parse(summary_file, nullptr, false);
-  if (summary.is_discarded() || !summary.is_object() || !summary.contains("solver")) {
-    throw BadInput(summary_path.string() + ": expected a clothcmp run summary");
-  }
+  return load_run(run_dir, read_run_summary(run_dir), model);
+}
+
+SampledRun load_run(const std::filesystem::path& run_dir, const RunSummary& summary,
+                    const Model& model) {
+  summary.require({SummaryKey::solver, SummaryKey::status});
+  summary.check_failure_vertex(model.vertex_count());
   SampledRun run;
-  // Each field of this untrusted file is read with its type checked, and a wrong one is
-  // bad input naming the file and the field.
-  const std::string file = summary_path.string();
-  const auto field = [&](const char* key, bool (nlohmann::json::*is)() const,
-                         const char* expected) -> const nlohmann::json* {
-    const auto it = summary.find(key);
-    if (it == summary.end()) return nullptr;
-    if (!((*it).*is)()) {
-      std::string got = it->is_structured() ? std::string(it->type_name()) : it->dump();
-      if (got.size() > 60) got = got.substr(0, 57) + "...";
-      throw BadInput(file + ": /" + key + ": expected " + expected + ", got " + got);
-    }
-    return &*it;
-  };
-  const auto text = [&](const char* key, const std::string& otherwise) {
-    const nlohmann::json* value = field(key, &nlohmann::json::is_string, "a string");
-    return value ? value->get<std::string>() : otherwise;
-  };
-  const auto object = [&](const char* key) {
-    const nlohmann::json* value = field(key, &nlohmann::json::is_object, "an object");
-    return value ? *value : nlohmann::json::object();
-  };
-  run.record.solver = text("solver", "");
-  run.record.label = text("label", run.record.solver);
-  run.record.spec = text("spec", run.record.solver);
-  run.record.settings = object("settings");
-  run.record.counters = object("counters");
-  if (const auto* wall = field("wall_seconds", &nlohmann::json::is_number, "a number")) {
-    run.record.wall_seconds = wall->get<double>();
-  }
-  if (const auto* steps = field("steps", &nlohmann::json::is_number_integer, "an integer")) {
-    run.record.steps = steps->get<std::int64_t>();
-  }
+  run.record.solver = summary.solver;
+  run.record.label = summary.has(SummaryKey::label) ? summary.label : summary.solver;
+  run.record.spec = summary.has(SummaryKey::spec) ? summary.spec : summary.solver;
+  run.record.settings = summary.settings;
+  run.record.counters = summary.counters;
+  run.record.wall_seconds = summary.wall_seconds;
+  run.record.steps = summary.steps;
+  run.record.failure = summary.failure;
   double dt = 0.0;  // the run's step, s, when its settings say it; 0 if not
   const auto step = run.record.settings.find("dt");
   if (step != run.record.settings.end() && step->is_number()) dt = step->get<double>();
-  run.record.failure = saved_failure(summary, summary_path.string(), model.vertex_count());
 
   const std::filesystem::path states_path = run_dir / "states.bin";
   // Frame by frame into scratch files: the run is never all in memory.

@@ -31,6 +31,7 @@ struct SampledRun {
 };
 
 struct PreparedRun;
+struct RunSummary;
 
 // Throws BadInput unless every run simulates the same mesh at the same frame times as
 // the first (scene overrides may change stiffness, colliders..., not the grid).
@@ -49,6 +50,10 @@ std::vector<SampledRun> run_solvers(const std::vector<PreparedRun>& runs, int th
 // A run saved by `clothcmp run` (all frames, velocities present), read back. Throws
 // BadInput for a directory that is not a complete run of this model.
 SampledRun load_run(const std::filesystem::path& run_dir, const Model& model);
+// The same with its summary already read (read_run_summary of compare/run/run_dir.h),
+// which must hold the solver and the status.
+SampledRun load_run(const std::filesystem::path& run_dir, const RunSummary& summary,
+                    const Model& model);
 
 // Figures of run `b` against run `a` at every frame both reached.
 struct PairSeries {

@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <nlohmann/json.hpp>
+#include <limits>
 #include <optional>
 
 #include "compare/draw/font.h"
+#include "compare/run/run_dir.h"
 #include "core/json_input.h"
 #include "core/text.h"
 
@@ -25,17 +25,6 @@ constexpr Rgb kFailedText{255, 160, 70};      // the failing panel's label and t
 constexpr Rgb kHalo{0, 0, 0};                 // around the mark, so it shows on any colour
 constexpr int kSeparatorWidth = 2;            // px between panels, as side_by_side's
 constexpr double kDrawableCoordinate = 1e12;  // m; beyond it a vertex is not drawn
-
-// ---- summary.json, untrusted ----
-
-// summary.json's messages name a value as a dotted field: field "failure.step".
-constexpr JsonInputOptions kSummaryInput{PathStyle::field};
-
-// A file name inside the run directory: no directory part, no "." or "..".
-bool plain_file_name(const std::string& name) {
-  return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos &&
-         name.find('\0') == std::string::npos;
-}
 
 // ---- framing ----
 
@@ -168,7 +157,7 @@ std::string figure(double value) {
 }
 
 std::string header_text(const Forensics& forensics) {
-  const FailureRecord& f = forensics.failure;
+  const Failure& f = forensics.failure;
   std::string text = (forensics.label.empty() ? std::string("run") : forensics.label) +
                      " failed (" + f.rule + ") at step " + std::to_string(f.step) +
                      format_text(", t = %.4f s", f.time);
@@ -183,43 +172,28 @@ std::string header_text(const Forensics& forensics) {
 }  // namespace
 
 Forensics read_forensics(const fs::path& run_dir, const Model& model) {
-  const fs::path summary_path = run_dir / "summary.json";
-  std::ifstream summary_file(summary_path);
-  if (!summary_file) throw BadInput(summary_path.string() + ": cannot open");
-  const nlohmann::json summary = nlohmann::json::parse(summary_file, nullptr, false);
-  if (summary.is_discarded() || !summary.is_object()) {
-    throw BadInput(summary_path.string() + ": expected a clothcmp run summary (a JSON object)");
+  return read_forensics(run_dir, read_run_summary(run_dir), model);
+}
+
+Forensics read_forensics(const fs::path& run_dir, const RunSummary& summary, const Model& model) {
+  summary.require({SummaryKey::status});
+  if (!summary.failure.failed) {
+    throw BadInput(one_line(summary.file +
+                            ": status is \"ok\", not \"failed\": the run did not fail, so it "
+                            "has no forensics to draw"));
   }
-  const JsonInput input(summary_path.string(), kSummaryInput);
-  const JsonObject top(input, summary, "");
-  const std::string status = top.text("status");
-  if (status != "failed") {
-    throw BadInput(summary_path.string() + ": status is \"" + status +
-                   "\", not \"failed\": the run did not fail, so it has no forensics to draw");
+  if (!summary.forensics) {
+    summary.fail("/forensics", "an object naming the lead-up's file",
+                 std::string(summary.has(SummaryKey::forensics) ? "null" : "nothing") +
+                     " (a failed run without forensics; run it again with a clothcmp that "
+                     "records them)");
   }
-  if (!top.has("forensics")) {
-    input.fail_with(top.path_of("forensics"),
-                    "missing (a failed run without forensics; run it again with a clothcmp that "
-                    "records them)");
-  }
-  Forensics out;
-  if (top.has("label")) out.label = top.text("label");
-  const JsonObject failure = top.object("failure");
   const int n = model.vertex_count();
-  out.failure.time = failure.number("time", NumberRange::any());
-  out.failure.step = failure.integer("step", -1, std::numeric_limits<std::int64_t>::max());
-  out.failure.vertex = static_cast<int>(failure.integer("vertex", -1, n - 1));
-  out.failure.rule = failure.text("rule");
-  out.failure.reason = failure.text("reason");
-  out.failure.value = failure.number_or_null("value");
-  out.failure.bound = failure.number_or_null("bound");
-  const JsonObject forensics = top.object("forensics");
-  const std::string file = forensics.text("file");
-  if (!plain_file_name(file)) {
-    input.fail(forensics.path_of("file"), "a file name in the run directory",
-               describe_json(*forensics.find("file")));
-  }
-  forensics.integer("states", 1, std::numeric_limits<std::int32_t>::max());
+  summary.check_failure_vertex(n);
+  Forensics out;
+  out.label = summary.has(SummaryKey::label) ? summary.label : "";
+  out.failure = summary.failure;
+  const std::string& file = summary.forensics->file;
 
   const fs::path states_path = run_dir / file;
   out.states = read_states(states_path);
@@ -239,8 +213,8 @@ Forensics read_forensics(const fs::path& run_dir, const Model& model) {
   const std::int64_t last = out.states.back().frame;
   if (out.failure.step >= 0 && last != out.failure.step) {
     throw BadInput(states_path.string() + ": expected the states to end with the failing step " +
-                   std::to_string(out.failure.step) + " (" + summary_path.string() +
-                   ", failure.step), but the last is step " + std::to_string(last));
+                   std::to_string(out.failure.step) + " (" + summary.file +
+                   ", /failure/step), but the last is step " + std::to_string(last));
   }
   if (out.failure.step < 0) out.failure.step = last;
   return out;
@@ -303,7 +277,7 @@ render::Image forensics_picture(const Model& model, const Forensics& forensics,
   font.draw(&out, size / 2, (header - size) / 2 + font.ascender(size), header_text(forensics), size,
             kFailedText);
 
-  const FailureRecord& failure = forensics.failure;
+  const Failure& failure = forensics.failure;
   const double radius = std::max(5.0, h / 30.0), thickness = std::max(1.5, h / 200.0);
   for (int i = 0; i < count; ++i) {
     const StoredFrame& state = forensics.states[picks[i]];

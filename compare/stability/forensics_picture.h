@@ -6,7 +6,6 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
-#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -14,24 +13,16 @@
 #include "compare/draw/render.h"
 #include "core/model.h"
 #include "core/run_files.h"
+#include "core/solver.h"
 
 namespace clothcmp {
 
-// summary.json's "failure" of a failed run.
-struct FailureRecord {
-  double time = 0.0;       // s
-  std::int64_t step = -1;  // the failing step; -1: not known
-  int vertex = -1;         // the offending vertex, or -1
-  std::string rule;        // non_finite, energy, strain, escape, penetration...
-  std::string reason;      // one line
-  double value = std::numeric_limits<double>::quiet_NaN();  // the figure measured (NaN: null)
-  double bound = std::numeric_limits<double>::quiet_NaN();  // the bound it broke (NaN: null)
-};
+struct RunSummary;
 
 // A failed run's forensics: its failure and the states before it.
 struct Forensics {
   std::string label;  // the run's label ("" when the summary has none)
-  FailureRecord failure;
+  Failure failure;    // summary.json's "failure"; value and bound NaN where it has null
   std::vector<StoredFrame> states;  // oldest first; `frame` holds the STEP; the last failed
 };
 
@@ -40,6 +31,9 @@ struct Forensics {
 // and the field for a run that did not fail or has no forensics, a missing or mistyped
 // field, a defective file, or states that do not end with the failing step.
 Forensics read_forensics(const std::filesystem::path& run_dir, const Model& model);
+// The same with RUN_DIR's summary already read (read_run_summary of compare/run/run_dir.h).
+Forensics read_forensics(const std::filesystem::path& run_dir, const RunSummary& summary,
+                         const Model& model);
 
 // Indices of min(count, size) states spread evenly over [0, size), the first and the
 // last (size - 1) included; count >= 1.

@@ -1,18 +1,17 @@
 #include "compare/sweep/execute.h"
 
-#include <algorithm>
 #include <atomic>
 #include <exception>
-#include <fstream>
 #include <map>
 #include <memory>
-#include <sstream>
 #include <utility>
 
 #include "compare/comparison/compare.h"
 #include "compare/run/parallel.h"
 #include "compare/run/progress.h"
 #include "compare/run/run.h"
+#include "compare/run/run_dir.h"
+#include "core/json_input.h"
 #include "core/run_files.h"
 #include "core/text.h"
 
@@ -79,92 +78,55 @@ RunOutcome simulate_outcome(const PreparedRun& run, bool keep, const FrameStore*
   return outcome;
 }
 
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-// The run directories under `dirs` by label: each DIR a run directory (with summary.json)
-// or a directory of them.
-std::map<std::string, fs::path> find_run_directories(const std::vector<fs::path>& dirs) {
-  std::map<std::string, fs::path> found;
-  const auto add = [&](const fs::path& dir) {
-    const fs::path summary_path = dir / "summary.json";
-    const nlohmann::json summary = nlohmann::json::parse(read_text(summary_path), nullptr, false);
-    if (summary.is_discarded() || !summary.is_object() || !summary.contains("label") ||
-        !summary["label"].is_string()) {
-      throw BadInput(summary_path.string() + ": expected a clothcmp run summary with a label");
-    }
-    const std::string label = summary["label"].get<std::string>();
-    const auto [at, inserted] = found.emplace(label, dir);
-    if (!inserted) {
-      throw BadInput(summary_path.string() + ": run " + label + " also found in " +
-                     at->second.string());
-    }
-  };
+// The run directories under `dirs` by label, each with its summary: each DIR a run
+// directory (with summary.json) or a directory of them.
+std::map<std::string, RunDirectory> find_run_directories(const std::vector<fs::path>& dirs) {
+  std::map<std::string, RunDirectory> found;
   for (const fs::path& dir : dirs) {
-    std::error_code error;
-    if (!fs::is_directory(dir, error)) throw BadInput(dir.string() + ": expected a run directory");
-    if (fs::exists(dir / "summary.json", error)) {
-      add(dir);
-      continue;
+    for (RunDirectory& run : read_run_directories(dir)) {
+      run.summary.require({SummaryKey::label});
+      const std::string label = run.summary.label;
+      const auto [at, inserted] = found.try_emplace(label, std::move(run));
+      if (!inserted) {
+        throw BadInput(one_line(run.summary.file + ": run " + label + " also found in " +
+                                at->second.dir.string()));
+      }
     }
-    std::vector<fs::path> children;
-    for (const fs::directory_entry& e : fs::directory_iterator(dir, error)) {
-      if (e.is_directory() && fs::exists(e.path() / "summary.json")) children.push_back(e.path());
-    }
-    std::sort(children.begin(), children.end());
-    if (children.empty())
-      throw BadInput(dir.string() + ": expected run directories (with summary.json)");
-    for (const fs::path& child : children) add(child);
   }
   return found;
 }
 
-// What a run directory's summary.json says of the run (spec checked against `run`): its
+// What a run directory's summary says of the run (spec checked against `run`): its
 // status, failure, steps, simulated time and cost.
-void read_summary(const fs::path& summary_path, const SweepRun& run, RunOutcome& o) {
-  const nlohmann::json summary = nlohmann::json::parse(read_text(summary_path), nullptr, false);
-  try {
-    const std::string spec = summary.at("spec").get<std::string>();
-    const std::string expected = to_text(run.spec);
-    if (spec != expected) {
-      throw BadInput(summary_path.string() + ": expected the run " + expected + ", got " + spec);
-    }
-    const std::string status = summary.at("status").get<std::string>();
-    if (status != "ok" && status != "failed") {
-      throw BadInput(summary_path.string() + ": /status: expected \"ok\" or \"failed\", got \"" +
-                     status + "\"");
-    }
-    o.failed = status == "failed";
-    if (o.failed) {
-      const nlohmann::json& f = summary.at("failure");
-      o.failure = failure_text(f.value("rule", std::string("?")), f.value("time", 0.0),
-                               f.value("vertex", -1), f.value("reason", std::string("?")));
-    }
-    o.steps = summary.at("steps").get<std::int64_t>();
-    o.simulated_seconds = summary.at("simulated_seconds").get<double>();
-    const double us = summary.at("microseconds_per_step").get<double>();
-    if (!(us >= 0) || !std::isfinite(us) || o.steps < 0 || !(o.simulated_seconds >= 0)) {
-      throw BadInput(summary_path.string() + ": expected non-negative steps, time and cost");
-    }
-    o.wall_seconds.push_back(us * 1e-6 * static_cast<double>(o.steps));
-  } catch (const nlohmann::json::exception& error) {
-    throw BadInput(summary_path.string() + ": expected a clothcmp run summary: " + error.what());
+void read_summary(const RunSummary& summary, const SweepRun& run, RunOutcome& o) {
+  summary.require({SummaryKey::spec, SummaryKey::status, SummaryKey::steps,
+                   SummaryKey::simulated_seconds, SummaryKey::microseconds_per_step});
+  const std::string expected = to_text(run.spec);
+  if (summary.spec != expected) {
+    const std::string& got = summary.spec;  // shown whole: the difference may be at its end
+    summary.fail("/spec", "the plan's run \"" + expected + "\"",
+                 got.size() <= 1000 ? "\"" + got + "\"" : describe_json(nlohmann::json(got)));
   }
+  o.failed = summary.failure.failed;
+  if (o.failed) {
+    const Failure& f = summary.failure;
+    o.failure = failure_text(f.rule, f.time, f.vertex, f.reason);
+  }
+  o.steps = summary.steps;
+  o.simulated_seconds = summary.simulated_seconds;
+  o.wall_seconds.push_back(summary.microseconds_per_step * 1e-6 * static_cast<double>(o.steps));
 }
 
-// One run read back from `dir`. `keep`: keep its frames; `reference`: its errors against it
-// (null for references).
-RunOutcome read_outcome(const fs::path& dir, const SweepRun& run, const Model& model, bool keep,
-                        const FrameStore* reference) {
+// One run read back from `run`'s directory. `keep`: keep its frames; `reference`: its
+// errors against it (null for references).
+RunOutcome read_outcome(const RunDirectory& saved, const SweepRun& run, const Model& model,
+                        bool keep, const FrameStore* reference) {
+  const fs::path& dir = saved.dir;
   RunOutcome o;
-  read_summary(dir / "summary.json", run, o);
+  read_summary(saved.summary, run, o);
   SampledRun loaded;
   try {
-    loaded = load_run(dir, model);
+    loaded = load_run(dir, saved.summary, model);
   } catch (const BadInput&) {
     throw;
   } catch (const std::exception& error) {
@@ -227,7 +189,7 @@ std::vector<RunOutcome> run_sweep(const SceneDef&, const SweepGrid& grid, int re
 
 std::vector<RunOutcome> collect_sweep(const SceneDef& scene, const SweepGrid& grid,
                                       const std::vector<std::filesystem::path>& dirs) {
-  const std::map<std::string, fs::path> found = find_run_directories(dirs);
+  const std::map<std::string, RunDirectory> found = find_run_directories(dirs);
   for (const SweepRun& run : grid.runs) {
     if (!found.count(run.spec.label)) {
       throw BadInput("--collect: no run directory for " + run.spec.label + " (the plan's runs/" +
