@@ -1,7 +1,9 @@
 // Stage 4: collisions with every collider, as the seed write-up describes. A point that
 // collides is moved to a target on the surface, scaled back towards its previous
 // position by the friction:  x = x_prev + keep (target - x_prev), keep = 1 - friction
-// under CS184's per-step law (Setup holds each collider's keep for the run's law).
+// under CS184's per-step law (Setup holds each collider's keep for the run's law). A plane
+// acts on a crossing (CS184), or also on a point resting within its surface offset
+// (Options::plane_contact).
 #include <algorithm>
 #include <cmath>
 
@@ -22,13 +24,16 @@ void collide_sphere(const clothcmp::SphereDef& sphere, double keep, const Vec3& 
 }
 #endif
 
-// Crossed the plane this step (x and x_prev on opposite sides): target is x projected on
-// the plane, moved back by the surface offset to the side it came from.
-void collide_plane(const clothcmp::PlaneDef& plane, double keep, const Vec3& previous, Vec3& x) {
+// Crossed the plane this step (x and x_prev on opposite sides), or with `resting` ended
+// within the surface offset of it on the side it came from: target is x projected on the
+// plane, moved back by the surface offset to that side.
+void collide_plane(const clothcmp::PlaneDef& plane, double keep, bool resting, const Vec3& previous,
+                   Vec3& x) {
   const double now = plane.normal.dot(x - plane.point);
   const double before = plane.normal.dot(previous - plane.point);
-  if ((now < 0.0) == (before < 0.0)) return;
   const double side = before < 0.0 ? -1.0 : 1.0;
+  const bool crossed = (now < 0.0) != (before < 0.0);
+  if (!crossed && !(resting && side * now < kPlaneSurfaceOffset)) return;
   const Vec3 target = x - (now - side * kPlaneSurfaceOffset) * plane.normal;
   x = previous + keep * (target - previous);
 }
@@ -95,11 +100,13 @@ void collide(const Model& model, const Setup& setup, State& state) {
     }
 #endif
   }
+  const bool resting = setup.options.plane_contact == PlaneContact::resting;
   for (std::size_t c = 0; c < model.planes.size(); ++c) {
     const double keep = setup.plane_keep[c];
     for (std::size_t i = 0; i < n; ++i) {
       if (!model.pinned[i]) {
-        collide_plane(model.planes[c], keep, state.previous_position[i], state.position[i]);
+        collide_plane(model.planes[c], keep, resting, state.previous_position[i],
+                      state.position[i]);
       }
     }
   }

@@ -30,6 +30,13 @@ enum class LinearSolver { conjugate_gradient, cholesky };
 // node contacts on velocities (collide_bullet.cpp), symplectic_euler only, for --matched.
 enum class ContactRule { cs184, bullet_deformable };
 
+// When the cs184 rule's plane acts on a point. crossing: CS184's, only when the point
+// crossed it this step; the point ends kPlaneSurfaceOffset above, so one at rest is thrown
+// up and hops, touching on a share of the steps that depends on the step. resting: also
+// when the point is within that offset on the side it came from, so a point resting on
+// the plane is in contact (friction, no throw) on every step, at any step size.
+enum class PlaneContact { crossing, resting };
+
 // CS184's SURFACE_OFFSET: a point that meets a plane ends this far on the side it came
 // from (collide.cpp; implicit_euler's contacts end their step there too).
 inline constexpr double kPlaneSurfaceOffset = 0.0001;  // m
@@ -55,6 +62,9 @@ struct Options {
   // equal to per_step at the scene's step.
   StepLaw friction_model = StepLaw::per_step;
   double friction_reference_dt = 1.0 / 2700.0;  // s, the scene's step
+  // With per_second friction, resting makes a plane's friction per second hold too: a
+  // comparison's refined runs use it (compare/run/solvers.cpp, refined_spec).
+  PlaneContact plane_contact = PlaneContact::crossing;
 
   // implicit_euler: Newton iterations on backward Euler (Baraff and Witkin 1998).
   int newton_iterations = 4;       // at most, per step
@@ -92,6 +102,13 @@ struct Options {
   Vec3 self_collision_box = Vec3::Ones();  // m, hash box size: 3 width/nw, 3 height/nh, max of both
 };
 Options options_from(const clothcmp::SceneDef& scene);
+
+// Whether the plane contacts of a run with these options mean the same at every step, so
+// that refining its step measures step error, not changed physics: the cs184 rule with
+// per_second friction and resting plane contacts, or Bullet's rule (Coulomb friction on
+// velocities, in contact on every step a point rests on the plane). False for CS184's
+// own (per_step friction, crossing).
+bool step_consistent_plane_contact(const Options& options);
 
 // The enabled springs of one kind and one grid direction: every grid point (x, y) with
 // x in [x_begin, x_end) and y in [y_begin, nh) is tied to the point `offset` indices

@@ -31,6 +31,12 @@ Options options_from(const clothcmp::SceneDef& scene) {
   return options;
 }
 
+bool step_consistent_plane_contact(const Options& options) {
+  if (options.contact_rule == ContactRule::bullet_deformable) return true;
+  return options.friction_model == StepLaw::per_second &&
+         options.plane_contact == PlaneContact::resting;
+}
+
 namespace {
 
 // The factor (1 - f) of CS184's contact rule at the run's step.
@@ -148,6 +154,8 @@ class MyClothSolver final : public clothcmp::Solver {
     if (o.contact_rule == ContactRule::bullet_deformable) {
       j["contact_sdf_voxel"] = o.contact_sdf_voxel;
       j["contact_margin"] = o.contact_margin;
+    } else {
+      j["plane_contact"] = o.plane_contact == PlaneContact::resting ? "resting" : "crossing";
     }
     if (o.damping_model == StepLaw::per_step) {
       j["damping_percent"] = o.damping_percent;

@@ -5,9 +5,11 @@
 // - sliding: v = v* + D n - mu D t, sticking: v = -b n, with D = -(v*.n + b), b = max(g, 0)/dt;
 // - a vertex inside gets a position-only push s = n min(0.06 (-g) / dt, 0.1);
 // - a contact that separates (v*.n + b > 0) changes no velocity, but its push is taken
-//   from the velocity, as Bullet's solve leaves it.
+//   from the velocity, as Bullet's solve leaves it;
+// - a point sliding on a plane loses the same speed at any step (Coulomb friction).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "core/model.h"
@@ -115,6 +117,34 @@ TEST(BulletContact, PinnedPointsAreLeftAlone) {
   floor.model.pinned = {1};
   const mycloth::State s = floor.after(Vec3(0, 0, 0), Vec3(0, -1, 0));
   expect_near(s.velocity[0], Vec3(0, -1, 0), 0);
+}
+
+// The speed lost by a point on the floor sliding at 1 m/s for 1 s under gravity, friction
+// 0.01, no damping, stepped whole (symplectic Euler, then the contact).
+double slide_loss(int steps_per_frame) {
+  Floor floor;
+  floor.model.planes[0].friction = 0.01;
+  floor.options.damping_percent = 0.0;
+  floor.options.steps_per_frame = steps_per_frame;
+  floor.options.dt = floor.model.frame_interval / steps_per_frame;
+  const mycloth::Setup setup = mycloth::make_setup(floor.model, floor.options);
+  mycloth::State state = mycloth::make_state(floor.model, floor.options);
+  state.velocity[0] = Vec3(1.0, 0.0, 0.0);
+  const long steps = std::lround(1.0 / setup.dt);
+  for (long s = 0; s < steps; ++s) mycloth::step(floor.model, setup, state);
+  return 1.0 - state.velocity[0].x();
+}
+
+// Bullet's rule is Coulomb friction on velocities, and a point resting on the floor is in
+// contact on every step, so a slide loses the same speed at any step: a refined run's
+// contacts mean what the run's own do (mycloth::step_consistent_plane_contact). Coulomb's
+// mu g t is 0.098 m/s. Measured: 0.098 m/s at 30 and at 60 steps per frame (to 5e-14), the
+// same to the last bit. Bounds: mu g t to 1e-9 m/s; under 1 % change.
+TEST(BulletContact, ASlideLosesTheSameSpeedAtHalfTheStep) {
+  const double coarse = slide_loss(30);
+  const double fine = slide_loss(60);
+  EXPECT_NEAR(coarse, 0.01 * 9.8, 1e-9);
+  EXPECT_LT(std::fabs(fine / coarse - 1.0), 0.01);
 }
 
 }  // namespace

@@ -3,7 +3,8 @@
 // - sphere: a point inside moves towards the surface point in the direction of x from
 //   the centre, x = x_prev + keep (target - x_prev), keep = 1 - friction per step;
 // - plane: only when x and x_prev lie on opposite sides; the target is x projected on the
-//   plane, moved SURFACE_OFFSET = 1e-4 m back to the side the point came from;
+//   plane, moved SURFACE_OFFSET = 1e-4 m back to the side the point came from; with
+//   resting plane contacts also when x ends within SURFACE_OFFSET on that side;
 // - pinned points are untouched; spheres in order, then planes in order;
 // - per_second friction: keep = (1 - f)^(dt / dt_scene), so the fraction of tangential
 //   motion lost per second of sliding contact does not depend on the step.
@@ -185,6 +186,42 @@ TEST(PlaneRule, FrictionScalesTheMoveFromXPrev) {
   EXPECT_GT(result.y(), 0.5);
 }
 
+mycloth::Options resting_options() {
+  mycloth::Options options = plain_options();
+  options.plane_contact = mycloth::PlaneContact::resting;
+  return options;
+}
+
+// Resting contacts: a point that ends within the surface offset of the plane, on the side
+// it came from, has the same target as a crossing; one beyond the offset is left alone.
+TEST(PlaneRule, RestingAlsoActsWithinTheSurfaceOffsetOnTheSideItCameFrom) {
+  clothcmp::Model model = points(std::vector<Vec3>(5, Vec3::Zero()));
+  model.planes = {{Vec3(0.0, 0.5, 0.0), Vec3::UnitY(), 0.0}};
+  // Above and within the offset (from above, and from exactly on the plane); below and
+  // within it, from below; just beyond the offset above; through from above.
+  const std::vector<Vec3> previous = {Vec3(0.1, 0.6, 0.2), Vec3(0.2, 0.5, 0.0), Vec3(0.3, 0.4, 0.1),
+                                      Vec3(0.1, 0.6, 0.0), Vec3(0.1, 0.6, 0.2)};
+  const std::vector<Vec3> x = {Vec3(0.15, 0.5 + 0.5 * kSurfaceOffset, 0.25), Vec3(0.25, 0.5, 0.0),
+                               Vec3(0.35, 0.5 - 0.5 * kSurfaceOffset, 0.1),
+                               Vec3(0.1, 0.5 + 1.5 * kSurfaceOffset, 0.0), Vec3(0.15, 0.4, 0.25)};
+  const std::vector<Vec3> result = collide_once(model, previous, x, resting_options());
+  expect_near(result[0], Vec3(0.15, 0.5 + kSurfaceOffset, 0.25), kRounding);
+  expect_near(result[1], Vec3(0.25, 0.5 + kSurfaceOffset, 0.0), kRounding);
+  expect_near(result[2], Vec3(0.35, 0.5 - kSurfaceOffset, 0.1), kRounding);
+  EXPECT_EQ(result[3], x[3]);
+  EXPECT_EQ(result[4], collide_once(model, previous, x)[4]);  // a crossing: CS184's
+  // CS184's crossing rule leaves the points within the offset where they are.
+  const std::vector<Vec3> crossing = collide_once(model, previous, x);
+  for (const int i : {0, 1, 2, 3}) EXPECT_EQ(crossing[i], x[i]) << i;
+
+  // Friction scales the move from x_prev as on a crossing.
+  clothcmp::Model rough = points({Vec3::Zero()});
+  rough.planes = {{Vec3(0.0, 0.5, 0.0), Vec3::UnitY(), 0.5}};
+  const Vec3 before(0.1, 0.5 + kSurfaceOffset, 0.2), after(0.3, 0.5 + 0.2 * kSurfaceOffset, 0.2);
+  const Vec3 held = collide_once(rough, {before}, {after}, resting_options())[0];
+  expect_near(held, before + 0.5 * (Vec3(0.3, 0.5 + kSurfaceOffset, 0.2) - before), kRounding);
+}
+
 TEST(Colliders, PinnedPointsAreUntouched) {
   clothcmp::Model model = points({Vec3::Zero(), Vec3::Zero()});
   model.pinned = {1, 0};
@@ -314,10 +351,12 @@ struct Slide {
   long steps = 0;
 };
 
-Slide slide(const clothcmp::Model& model, StepLaw law, int steps_per_frame) {
+Slide slide(const clothcmp::Model& model, StepLaw law, int steps_per_frame,
+            mycloth::PlaneContact contact = mycloth::PlaneContact::crossing) {
   mycloth::Options options = plain_options();
   options.damping_percent = 0.0;
   options.friction_model = law;
+  options.plane_contact = contact;
   options.friction_reference_dt = model.frame_interval / 30;
   options.steps_per_frame = steps_per_frame;
   options.dt = model.frame_interval / steps_per_frame;
@@ -363,24 +402,70 @@ TEST(PerSecondFriction, SlidingOnASphereLosesTheSameFractionAtHalfTheStep) {
   EXPECT_GT(cs184_fine.lost / cs184_coarse.lost - 1.0, 0.5);
 }
 
-// KNOWN LIMITATION, disabled until the plane's contact rule changes (the matched contact
-// rule of the next issue): on a plane the same slide is not in contact on every step.
-// The plane rule acts only on a crossing and puts the point 1e-4 m above the plane,
-// which throws it up with a speed of about 1e-4 m / dt; it hops, and touches on 27 of the
-// 2700 steps at the scene's step but 12 of 5400 at half the step. Measured fraction lost,
-// per_second: 0.2696 % and 0.0600 %, -78 %; per_step: 0.2696 % and 0.1399 %, -48 %.
-// So the per-second law does not make plane friction independent of the step.
-TEST(PerSecondFriction, DISABLED_SlidingOnAPlaneLosesTheSameFractionAtHalfTheStep) {
+// The same slide on a plane, starting at rest on it (at the surface offset). With
+// CS184's crossing rule it is not in contact on every step: the plane acts only on a
+// crossing and puts the point 1e-4 m above, which throws it up at about 1e-4 m / dt, so it
+// hops (below). With resting contacts it stays at the offset, in contact on every step at
+// either step. Measured, per_second and resting: 23.6631 % lost at 30 and at 60 steps per
+// frame, a relative change of 5e-12 (the ideal 1 - (1 - 1e-4)^2700 to 1e-12; crossing
+// instead: 27 and 12 contacts, 0.2696 % and 0.0600 %, -78 %). Bound: under 1 %.
+TEST(PerSecondFriction, SlidingOnAPlaneLosesTheSameFractionAtHalfTheStep) {
   clothcmp::Model model = points({Vec3(0.0, kSurfaceOffset, 0.0)});
   model.planes = {{Vec3::Zero(), Vec3::UnitY(), 1e-4}};
-  const Slide coarse = slide(model, StepLaw::per_second, 30);
-  const Slide fine = slide(model, StepLaw::per_second, 60);
-  RecordProperty("contacts_30", std::to_string(coarse.contacts));
-  RecordProperty("contacts_60", std::to_string(fine.contacts));
-  EXPECT_GT(coarse.lost, 0.0);
+  const auto resting = mycloth::PlaneContact::resting;
+  const Slide coarse = slide(model, StepLaw::per_second, 30, resting);
+  const Slide fine = slide(model, StepLaw::per_second, 60, resting);
+  RecordProperty("lost_30", clothcmp::format_double(coarse.lost));
+  RecordProperty("lost_60", clothcmp::format_double(fine.lost));
+  EXPECT_EQ(coarse.contacts, coarse.steps);
+  EXPECT_EQ(fine.contacts, fine.steps);
+  EXPECT_GT(coarse.lost, 0.2);
   EXPECT_LT(std::fabs(fine.lost / coarse.lost - 1.0), 0.01)
       << "lost " << coarse.lost << " at 30 steps per frame (" << coarse.contacts << " contacts), "
       << fine.lost << " at 60 (" << fine.contacts << " contacts)";
+}
+
+// CS184's plane (per_step friction, crossing) is unchanged: stepped by the stage, the slide
+// above is the plane rule as written out (plane_rule) bit for bit at every step, and it
+// hops as measured before resting contacts existed: in contact on 27 of the 2700 steps at
+// 30 steps per frame, 0.2696 % lost; at 60, 14 of 5400 and 0.1399 %.
+TEST(PerSecondFriction, CS184sPlaneStillHopsOnACrossingOnly) {
+  clothcmp::Model model = points({Vec3(0.0, kSurfaceOffset, 0.0)});
+  model.planes = {{Vec3::Zero(), Vec3::UnitY(), 1e-4}};
+  const Slide coarse = slide(model, StepLaw::per_step, 30);
+  const Slide fine = slide(model, StepLaw::per_step, 60);
+  EXPECT_EQ(coarse.contacts, 27);
+  EXPECT_EQ(fine.contacts, 14);
+  EXPECT_NEAR(coarse.lost, 0.002696, 5e-7);
+  EXPECT_NEAR(fine.lost, 0.001399, 5e-7);
+
+  mycloth::Options options = plain_options();
+  options.damping_percent = 0.0;
+  const mycloth::Setup setup = mycloth::make_setup(model, options);
+  mycloth::State state = mycloth::make_state(model, options);
+  state.previous_position[0] = state.position[0] - Vec3(setup.dt, 0.0, 0.0);
+  for (int s = 0; s < 2700; ++s) {
+    mycloth::accumulate_forces(model, setup, state);
+    mycloth::integrate_verlet(model, setup, state);
+    const Vec3 expected =
+        plane_rule(model.planes[0], 1.0 - 1e-4, state.previous_position[0], state.position[0]);
+    mycloth::collide(model, setup, state);
+    ASSERT_EQ(state.position[0], expected) << "step " << s;
+  }
+}
+
+// The run's options say whether its refinement on a plane measures step error alone.
+TEST(PerSecondFriction, StepConsistentPlaneContactNeedsBothPerSecondLawAndResting) {
+  mycloth::Options options;
+  EXPECT_FALSE(mycloth::step_consistent_plane_contact(options));  // CS184's
+  options.friction_model = StepLaw::per_second;
+  EXPECT_FALSE(mycloth::step_consistent_plane_contact(options));  // still hops
+  options.plane_contact = mycloth::PlaneContact::resting;
+  EXPECT_TRUE(mycloth::step_consistent_plane_contact(options));
+  options.friction_model = StepLaw::per_step;
+  EXPECT_FALSE(mycloth::step_consistent_plane_contact(options));  // friction per step
+  options.contact_rule = mycloth::ContactRule::bullet_deformable;
+  EXPECT_TRUE(mycloth::step_consistent_plane_contact(options));
 }
 
 }  // namespace
