@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -98,6 +99,12 @@ TEST(PlanRefinement, EachLevelHalvesTheStepWithPerSecondLaws) {
             2 * plan.runs[1].options.at("substeps_per_frame").get<int>());
   EXPECT_EQ(plan.runs[3].options.at("damping_model"), "per_second");
   EXPECT_EQ(plan.runs[3].options.at("friction_model"), "per_second");
+  EXPECT_EQ(plan.runs[3].options.at("plane_contact"), "resting");
+  // CS184's run's own plane rule is not step-consistent, its refinements' are; Bullet's
+  // paths do not say.
+  EXPECT_EQ(step_consistent_plane_contact(plan.runs[0]), false);
+  EXPECT_EQ(step_consistent_plane_contact(plan.runs[3]), true);
+  EXPECT_EQ(step_consistent_plane_contact(plan.runs[4]), std::nullopt);
   // The drag rate removes the per-step percentage at the compared run's step.
   const double dt = plan.runs[0].options.at("dt").get<double>();
   const double keep = std::exp(-plan.runs[3].options.at("damping_rate").get<double>() * dt);

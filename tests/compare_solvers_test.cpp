@@ -150,12 +150,15 @@ TEST(SolverRegistry, BadSpecificationsAreBadInput) {
   }
   for (const char* text : {"mycloth:contact_in_solve=true", "mycloth:cg_tolerance=1e-6",
                            "mycloth:integrator=xpbd:linear_solver=cholesky",
-                           "mycloth:integrator=implicit_euler:xpbd_iterations=3"}) {
+                           "mycloth:integrator=implicit_euler:xpbd_iterations=3",
+                           // resting plane contacts under CS184's per-step friction
+                           "mycloth:plane_contact=resting"}) {
     EXPECT_THROW(prepared(text, scene), BadInput) << text;
   }
   for (const char* text :
        {"mycloth:integrator=implicit_euler:contact_in_solve=true:cg_iterations=50",
-        "mycloth:integrator=xpbd:xpbd_iterations=3"}) {
+        "mycloth:integrator=xpbd:xpbd_iterations=3",
+        "mycloth:friction_model=per_second:plane_contact=resting"}) {
     EXPECT_NO_THROW(prepared(text, scene)) << text;
   }
   EXPECT_THROW(clothcmp::prepare_runs({clothcmp::parse_run_spec("mycloth", "a"),

@@ -29,6 +29,8 @@ constexpr std::string_view kLinearSolverNames[] = {"cg", "cholesky"};
 
 constexpr std::string_view kContactRuleNames[] = {"cs184", "bullet_deformable"};
 
+constexpr std::string_view kPlaneContactNames[] = {"crossing", "resting"};
+
 constexpr std::string_view kDeformableModeNames[] = {"explicit", "implicit"};
 
 std::size_t choice_index(const json& value, std::span<const std::string_view> choices) {
@@ -149,6 +151,13 @@ std::vector<OptionSpec> mycloth_options() {
                      "per_step: CS184's contact rule at every step; per_second: the friction "
                      "scaled to the step so the loss per second of contact is the scene's",
                      [](const SceneDef& s) { return step_law_name(s.mycloth.friction_model); }));
+  o.push_back(only_with(choice("plane_contact", kPlaneContactNames,
+                               "crossing: CS184's, a plane acts on a point that crossed it and "
+                               "leaves it 0.1 mm above, so a point at rest hops; resting: also "
+                               "on a point within that 0.1 mm, so one at rest is in contact on "
+                               "every step (the rule of refined runs)",
+                               [](const SceneDef&) { return "crossing"; }),
+                        "friction_model", "per_second"));
   o.push_back(boolean("deformation_cap", "CS184's 10 % stretch limit (Provot 1995)",
                       [](const SceneDef& s) { return s.mycloth.deformation_cap; }));
   o.push_back(number("deformation_cap_ratio", "", 1.0, true, 100.0,
@@ -210,7 +219,7 @@ std::vector<OptionSpec> mycloth_options() {
   return o;
 }
 
-std::unique_ptr<Solver> make_mycloth(const PreparedRun& run) {
+mycloth::Options mycloth_options_of(const PreparedRun& run) {
   const OptionValues& v = run.options;
   mycloth::Options o = mycloth::options_from(run.scene);
   o.integrator = static_cast<Integrator>(choice_index(v.at("integrator"), kIntegratorNames));
@@ -220,6 +229,9 @@ std::unique_ptr<Solver> make_mycloth(const PreparedRun& run) {
   o.damping_percent = v.at("damping").get<double>();
   o.damping_rate = v.at("damping_rate").get<double>();
   o.friction_model = static_cast<StepLaw>(choice_index(v.at("friction_model"), kStepLawNames));
+  o.plane_contact = choice_index(v.at("plane_contact"), kPlaneContactNames) == 1
+                        ? mycloth::PlaneContact::resting
+                        : mycloth::PlaneContact::crossing;
   o.deformation_cap = v.at("deformation_cap").get<bool>();
   o.deformation_cap_ratio = v.at("deformation_cap_ratio").get<double>();
   o.self_collision = v.at("self_collision").get<bool>();
@@ -237,7 +249,11 @@ std::unique_ptr<Solver> make_mycloth(const PreparedRun& run) {
   o.cg_iterations = v.at("cg_iterations").get<int>();
   o.cg_tolerance = v.at("cg_tolerance").get<double>();
   o.xpbd_iterations = v.at("xpbd_iterations").get<int>();
-  return mycloth::make_solver(*run.model, o);
+  return o;
+}
+
+std::unique_ptr<Solver> make_mycloth(const PreparedRun& run) {
+  return mycloth::make_solver(*run.model, mycloth_options_of(run));
 }
 
 // Every integrator's positions are first order in a scene: symplectic and implicit Euler
@@ -302,6 +318,9 @@ SolverEntry mycloth_entry() {
   e.options = mycloth_options();
   e.steps_option = "steps_per_frame";
   e.make = make_mycloth;
+  e.step_consistent_planes = [](const PreparedRun& run) {
+    return mycloth::step_consistent_plane_contact(mycloth_options_of(run));
+  };
   e.expected_order = mycloth_order;
   e.cost_hint = mycloth_cost;
   e.bytes_per_vertex = mycloth_bytes;

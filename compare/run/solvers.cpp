@@ -357,7 +357,14 @@ RunSpec refined_spec(const PreparedRun& run, int factor) {
     set("damping_rate", percent >= 100.0 ? 1e9 : -std::log1p(-percent / 100.0) / dt);
   }
   if (run.options.contains("friction_model")) set("friction_model", "per_second");
+  // A plane holds a point at rest in contact on every step, at every step (mycloth.h).
+  if (run.options.contains("plane_contact")) set("plane_contact", "resting");
   return spec;
+}
+
+std::optional<bool> step_consistent_plane_contact(const PreparedRun& run) {
+  if (!run.entry->step_consistent_planes) return std::nullopt;
+  return run.entry->step_consistent_planes(run);
 }
 
 int expected_order(const PreparedRun& run) { return run.entry->expected_order(run.options); }

@@ -86,6 +86,10 @@ struct SolverEntry {
   // The order in the step at which a run's positions converge on a smooth motion (no
   // contact, no cap): what step refinement expects to observe (compare/verdict/refinement.h).
   std::function<int(const OptionValues&)> expected_order;
+  // Whether refining the step of a run keeps its plane contacts' physics (friction per
+  // second of contact, and a point resting on a plane in contact on every step), so that
+  // its refinement on a plane scene measures step error only; nullptr: not known.
+  std::function<bool(const PreparedRun&)> step_consistent_planes;
   // Rough cost in ns per vertex per step on one core, to hand the dearest runs out first
   // when runs share threads. Scheduling only: no result depends on it.
   std::function<double(const OptionValues&)> cost_hint;
@@ -167,8 +171,15 @@ std::unique_ptr<Solver> make_solver(const PreparedRun& run);
 
 // The spec of `run` with its step divided by `factor` and laws that mean the same at every
 // step (mycloth's per_second damping and friction, with the rate equal to the run's own
-// at its own step), labelled "<label>-x<factor>", for step refinement.
+// at its own step, and its resting plane contacts), labelled "<label>-x<factor>", for
+// step refinement.
 RunSpec refined_spec(const PreparedRun& run, int factor);
+
+// SolverEntry::step_consistent_planes of the run's solver: true when refining its step
+// changes no plane contact physics (mycloth with per_second friction and resting plane
+// contacts, as its refined runs have), false for CS184's own rule (per_step friction,
+// crossing), nullopt when the solver does not say (the Bullet paths).
+std::optional<bool> step_consistent_plane_contact(const PreparedRun& run);
 
 // A run's expected convergence order and its rough cost of one simulated step of the
 // whole cloth, in ns (SolverEntry::expected_order, cost_hint).
