@@ -222,3 +222,27 @@ TEST_F(CliAnswer, ASceneWithoutACompareSectionIsRefined) {
 }
 
 }  // namespace
+
+namespace {
+
+// On a plane the refined mycloth runs keep a resting point in contact, which CS184's own
+// rule does not: the verdict says that the run's d1 mixes in that change of rule.
+TEST_F(CliAnswer, APlaneRunsRefinementSaysWhatItsBarsMix) {
+  json scene = json::parse(read_text(fs::path(CLOTHCMP_SOURCE_DIR) / "scenes/drape_plane.json"));
+  scene["cloth"]["num_width_points"] = 12;
+  scene["cloth"]["num_height_points"] = 12;
+  scene["simulation"]["duration"] = 0.5;
+  const fs::path out = dir_ / "out";
+  const Result r = clothcmp({"compare", write_scene("plane.json", scene).string(), "-o",
+                             out.string(), "--no-pictures", "--solvers",
+                             "mycloth,mycloth:integrator=symplectic_euler:label=euler"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("refinement of mycloth: its refined runs keep a point resting on the plane"),
+            std::string::npos)
+      << r.out;
+  const json s = json::parse(read_text(out / "summary.json"));
+  for (const json& run : s.at("refinement").at("runs"))
+    EXPECT_FALSE(run.at("plane_note").is_null());
+}
+
+}  // namespace

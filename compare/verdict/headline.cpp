@@ -114,6 +114,7 @@ std::string bars_line(const VerdictSources& sources, const PairSeries& pair,
       item += ", halving its step moves " + first->column->name + " by " +
               value_text(*first->column, std::abs(bar->self_difference));
     }
+    if (!run->plane_note.empty()) item += " (on the plane its d1 mixes in a change of physics)";
     items.push_back(item);
   }
   return "bars: " + join(items, "; ");

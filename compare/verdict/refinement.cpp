@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <set>
 
 #include "core/shape_figures.h"
@@ -155,6 +156,28 @@ std::string verdict_text(const GapVerdict& verdict, const FigureUnit& unit) {
   return text;
 }
 
+namespace {
+
+// What a run's refinement on planes mixes with its step error (RunRefinement::plane_note).
+std::string plane_note(const PreparedRun& run, const PreparedRun& refined) {
+  if (run.model == nullptr || run.model->planes.empty()) return {};
+  const std::optional<bool> base = step_consistent_plane_contact(run);
+  const std::optional<bool> halved = step_consistent_plane_contact(refined);
+  if (halved == false) {
+    return "its refined runs' plane contacts are not step-consistent (a resting point hops, "
+           "and friction acts on fewer steps as the step shrinks): its bars on the plane mix "
+           "step error with changed physics";
+  }
+  if (base == false && halved == true) {
+    return "its refined runs keep a point resting on the plane in contact "
+           "(plane_contact=resting), which CS184's crossing rule does not: its d1 includes "
+           "that change of rule";
+  }
+  return {};
+}
+
+}  // namespace
+
 std::vector<RunRefinement> measure_refinement(const RefinementPlan& plan,
                                               const std::vector<SampledRun>& all, int threads) {
   std::vector<RunRefinement> refinement;
@@ -172,6 +195,7 @@ std::vector<RunRefinement> measure_refinement(const RefinementPlan& plan,
             refined.record.label + format_text(" stopped at t = %.6f s: ", f.time) + f.reason;
       }
     }
+    if (ladder.size() > 1) run.plane_note = plane_note(plan.runs[i], plan.runs[ladder[1]]);
     for (std::size_t l = 0; l + 1 < ladder.size(); ++l) {
       const SampledRun& coarse = all[ladder[l]];
       const std::vector<SampledRun> two = {coarse, all[ladder[l + 1]]};

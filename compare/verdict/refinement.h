@@ -98,6 +98,9 @@ struct RunRefinement {
   int expected_order = 1;
   std::vector<PairSeries> steps;  // steps[l]: level l against level l + 1 (level 0 = the run)
   std::string failure;            // a refined run that failed, and when
+  // On a scene with planes, when the refined runs' plane contacts are not those of the run
+  // (or not step-consistent themselves): what the self-differences mix with step error.
+  std::string plane_note;
   // A twin stands in for the run's own refinement: a cheaper run of the same discrete
   // model (the matched mycloth run for bullet-deformable) whose ladder `steps` are. The
   // twin's bar is the run's at a frame only where twin_gap (the run against the twin, at

@@ -130,6 +130,8 @@ nlohmann::json refinement_json(const VerdictSources& sources,
          {"levels", run.levels},
          {"expected_order", run.expected_order},
          {"twin", run.twin.empty() ? nlohmann::json(nullptr) : nlohmann::json(run.twin)},
+         {"plane_note",
+          run.plane_note.empty() ? nlohmann::json(nullptr) : nlohmann::json(run.plane_note)},
          {"failure", run.failure.empty() ? nlohmann::json(nullptr) : nlohmann::json(run.failure)}});
   }
   for (const PairSeries& pair : pairs) {
@@ -186,6 +188,9 @@ std::string verdict_table(const VerdictSources& sources, const std::vector<PairS
   }
   for (const RunRefinement& run : sources.refinement) {
     if (!run.failure.empty()) text += "  refinement of " + run.label + ": " + run.failure + "\n";
+    if (!run.plane_note.empty()) {
+      text += "  refinement of " + run.label + ": " + run.plane_note + "\n";
+    }
   }
   text +=
       "  rule: a gap differs when it exceeds e a + e b; within error when e a + e b is within "
@@ -200,12 +205,14 @@ std::string verdict_html(const VerdictSources& sources, const std::vector<PairSe
   const std::vector<MetricsColumn> columns = metrics_columns(pairs);
   std::string html = "<section id=\"verdict\"><h2>Verdict</h2>\n<p>" + html_escape(kVerdictRule) +
                      "</p>\n<table class=\"data\">\n<tr><th>run</th><th>expected order</th>"
-                     "<th>refinements</th><th>failure</th></tr>\n";
+                     "<th>refinements</th><th>failure or note</th></tr>\n";
   for (const RunRefinement& run : sources.refinement) {
     const std::string levels =
         run.twin.empty() ? join(run.levels) : "its twin " + run.twin + ": " + join(run.levels);
     html += "<tr><td>" + html_escape(run.label) + "</td><td>" + std::to_string(run.expected_order) +
-            "</td><td>" + html_escape(levels) + "</td><td>" + html_escape(run.failure) +
+            "</td><td>" + html_escape(levels) + "</td><td>" +
+            html_escape(run.failure + (run.failure.empty() || run.plane_note.empty() ? "" : "; ") +
+                        run.plane_note) +
             "</td></tr>\n";
   }
   html += "</table>\n";
