@@ -22,6 +22,8 @@ pre{margin:0;font-size:12px;white-space:pre-wrap}
 .cards{display:flex;flex-wrap:wrap;gap:12px;align-items:flex-start}
 .card{border:1px solid #ddd;padding:6px 10px;flex:1 1 320px;max-width:560px}
 .card h3{font-size:1em;margin:4px 0 6px}
+.conclusion{border:2px solid #4a6fa5;border-radius:4px;padding:4px 14px;margin:12px 0}
+.conclusion li{margin:2px 0}
 .swatch{display:inline-block;width:12px;height:12px;margin-right:6px;border-radius:2px;
   vertical-align:-1px}
 figure{margin:12px 0}

@@ -220,7 +220,7 @@ std::string headlines_text(const std::vector<PairHeadline>& headlines) {
 }
 
 std::string headlines_html(const std::vector<PairHeadline>& headlines) {
-  std::string html = "<section id=\"summary-card\" class=\"card\"><h2>Summary</h2>\n";
+  std::string html = "<section id=\"summary-card\" class=\"conclusion\"><h2>Conclusion</h2>\n";
   for (const PairHeadline& h : headlines) {
     html += "<h3>" + html_escape(h.title) + "</h3>\n<ul>\n";
     for (const std::string& line : h.lines) html += "<li>" + html_escape(line) + "</li>\n";
