@@ -133,10 +133,16 @@ std::string model_line(const MatchedReport& matched, const PairSeries& pair) {
   std::stable_sort(terms.begin(), terms.end(), [](const auto& x, const auto& y) {
     return std::abs(x.first) > std::abs(y.first);
   });
-  std::vector<std::string> items;
+  // A term that moves the gap by less than a micrometre (rounding) is listed apart.
+  std::vector<std::string> items, none;
   for (const auto& [contribution, name] : terms) {
-    items.push_back(name + format_text(" %+.3g", figure.unit.scale * contribution));
+    if (std::abs(contribution) < 1e-6) {
+      none.push_back(name);
+    } else {
+      items.push_back(name + format_text(" %+.3g", figure.unit.scale * contribution));
+    }
   }
+  if (!none.empty()) items.push_back("no effect: " + join(none));
   return format_text(
              "model: the terms of CS184's model Bullet lacks, each alone (%s %s at %.3g s): ",
              figure.name.c_str(), std::string(figure.unit.shown).c_str(), matched.times.back()) +
