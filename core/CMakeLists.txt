@@ -17,6 +17,7 @@ add_library(clothcmp_core STATIC
   step_bound.cpp
   tube.cpp
   baseline_states.cpp
+  figure_table.cpp
 )
 target_include_directories(clothcmp_core PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(ZLIB REQUIRED)

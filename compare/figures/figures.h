@@ -1,9 +1,9 @@
 #pragma once
-// Every figure clothcmp reports is one row of a table here: its name (the CSV column and
-// summary.json key), its label and unit for people, how the report and the terminal show
-// it, and how it is computed. metrics.csv, frames.csv, summary.json, report.html and the
-// closing table of `clothcmp compare` all iterate these tables, so adding a figure is
-// adding a row. The formulas are in docs/metrics.md (code: core/metrics.h).
+// The figures `clothcmp compare` and `clothcmp run` report: per figure of the one table
+// (core/figure_table.h: its name, label and unit), how the report and the terminal show it
+// and how it is computed. metrics.csv, frames.csv, summary.json, report.html and the closing
+// table of `clothcmp compare` all iterate these tables, so adding a figure is adding a row
+// there and here. The formulas are in docs/metrics.md (code: core/metrics.h).
 //
 // Two tables: pair figures, of one frame of a pair of runs (PairMetrics), and run
 // figures, of one frame of one run (energies and the state's figures). A run figure row
@@ -16,27 +16,19 @@
 #include <vector>
 
 #include "core/energy.h"
+#include "core/figure_table.h"
 #include "core/metrics.h"
 
 namespace clothcmp {
 
-// The unit of a figure's value in the files, and how people are shown it.
-struct FigureUnit {
-  std::string_view si;     // the value's unit in CSV and JSON: "m", "J", "1" (a ratio)
-  std::string_view shown;  // the unit of the report and the terminal: "mm", "J", "%"
-  double scale = 1.0;      // shown value = scale * value
-};
-inline constexpr FigureUnit kMetres{"m", "mm", 1e3};
-inline constexpr FigureUnit kJoules{"J", "J", 1.0};
-inline constexpr FigureUnit kRatio{"1", "%", 100.0};
-inline constexpr FigureUnit kVertexIndex{"vertex", "vertex", 1.0};
-
 // The part of the report a figure belongs to.
 enum class FigureGroup { distance, energy, contact, strain, shape };
 
-// What people read about a figure. In `name` and `label`, "{}" stands for the instance of
-// an expanded row: the collider's index or the spring kind's name.
+// What people read about a figure. `id` is its row of the one table; name, label, unit and
+// is_index are that row's (figure_text). In `name` and `label`, "{}" stands for the instance
+// of an expanded row: the collider's index or the spring kind's name.
 struct FigureText {
+  FigureId id = FigureId::rms;
   std::string_view name;   // CSV column and summary.json key, e.g. "penetration_sphere{}"
   std::string_view label;  // e.g. "penetration into sphere {}"
   FigureUnit unit;
@@ -45,6 +37,11 @@ struct FigureText {
   bool is_index = false;      // an index (a vertex), not a value: written as an integer,
                               // not plotted, no maximum over time
 };
+// The text of the table's row `id`, in the report's `group`, plotted against `quantity`.
+constexpr FigureText figure_text(FigureId id, FigureGroup group, std::string_view quantity) {
+  const Figure& row = figure(id);
+  return {id, row.name, row.label, row.unit, group, quantity, row.is_index};
+}
 
 // A figure of one frame of a pair of runs a and b.
 struct PairFigure {
@@ -90,6 +87,9 @@ struct RunFigure {
 // The tables, in the order of the CSV columns.
 const std::vector<PairFigure>& pair_figures();
 const std::vector<RunFigure>& run_figures();
+// The row of the table's figure `id`, or null when compare does not report it.
+const PairFigure* find_pair_figure(FigureId id);
+const RunFigure* find_run_figure(FigureId id);
 
 // One run figure column: a row of run_figures() with its instance.
 struct RunColumn {

@@ -119,8 +119,9 @@ std::vector<PhaseVerdicts> phase_verdicts(const PairSeries& pair, const RunRefin
                                           const std::vector<MetricsColumn>& columns);
 
 // The figures the terminal's verdict shows: the shown pair figures and the differences of
-// the fold-insensitive run figures (centre-of-mass height, drape coefficient, dissipated
-// energy, contact).
+// the run figures of the cloth's shape and of what it lost (centre-of-mass height, drape
+// coefficient, contact, dissipated energy), which, like every run figure, are
+// fold-insensitive.
 bool headline_verdict_figure(const MetricsColumn& column);
 
 // One line for a pair: on which converged figures the two models differ or agree, and
