@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/figure_table.h"
 #include "core/run_spec.h"
 #include "core/text.h"
 #include "core/vec.h"
@@ -104,12 +105,14 @@ struct BulletDef {
 enum class ToleranceClass { exact, tight, measured, report_only };
 const char* tolerance_class_name(ToleranceClass tolerance);  // "exact", ..., "report-only"
 
-// The figures a baseline keeps per run and per pair of runs, and the picture.
-inline constexpr std::string_view kRunFigures[] = {"com_x",   "com_y",           "com_z",
-                                                   "kinetic", "elastic",         "gravitational",
-                                                   "total",   "max_penetration", "max_strain"};
-inline constexpr std::string_view kPairFigures[] = {"vertex_rms", "vertex_max", "chamfer",
-                                                    "centre_offset"};
+// The figures a baseline keeps per run and per pair of runs (rows of the one table,
+// core/figure_table.h), and the checks of a whole run and of the picture.
+inline constexpr FigureId kRegressRunFigures[] = {
+    FigureId::com_x,   FigureId::com_y,           FigureId::com_z,
+    FigureId::kinetic, FigureId::elastic,         FigureId::gravitational,
+    FigureId::total,   FigureId::max_penetration, FigureId::max_strain};
+inline constexpr FigureId kRegressPairFigures[] = {FigureId::rms, FigureId::max, FigureId::chamfer,
+                                                   FigureId::centre_offset};
 inline constexpr std::string_view kWholeRunFigures[] = {"final_state", "status", "picture"};
 
 // Settings of `clothcmp regress` (the scene's compare.regress section).
@@ -123,7 +126,8 @@ struct RegressDef {
   double picture_max_outside = 1e-3;   // fraction of pixels allowed outside it
   int picture_width = 320;             // px per panel of the stored picture
   int picture_height = 240;
-  // Figure name ("elastic") or "LABEL/figure" -> class; absent: the figure's default.
+  // Figure name ("elastic") or "LABEL/figure" -> class; absent: the figure's default. An old
+  // figure name (kOldFigureNames) is read as the figure's name now.
   std::vector<std::pair<std::string, ToleranceClass>> classes;
 };
 

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <iterator>
+#include <optional>
 #include <span>
 #include <string_view>
 
@@ -296,17 +298,27 @@ void read_runs(const JsonObject& compare, CompareDef& out) {
   }
 }
 
-// A figure name of a baseline: one of the known figures, alone or after "LABEL/".
-bool known_figure(std::string_view key) {
+// A key of a scene's regress classes as regress names it now: FIGURE or LABEL/FIGURE with
+// FIGURE one of the figures a baseline keeps (an old name read as its figure's name now) or
+// a check of a whole run; nullopt for any other key.
+std::optional<std::string> regress_class_key(std::string_view key) {
   const std::size_t slash = key.rfind('/');
-  const std::string_view figure = slash == std::string_view::npos ? key : key.substr(slash + 1);
-  if (slash == 0) return false;
-  for (const auto& list : {std::span<const std::string_view>(kRunFigures),
-                           std::span<const std::string_view>(kPairFigures),
-                           std::span<const std::string_view>(kWholeRunFigures)}) {
-    if (std::find(list.begin(), list.end(), figure) != list.end()) return true;
+  if (slash == 0) return std::nullopt;
+  const std::string_view owner = slash == std::string_view::npos ? "" : key.substr(0, slash + 1);
+  const std::string_view name = slash == std::string_view::npos ? key : key.substr(slash + 1);
+  if (std::find(std::begin(kWholeRunFigures), std::end(kWholeRunFigures), name) !=
+      std::end(kWholeRunFigures)) {
+    return std::string(key);
   }
-  return false;
+  const Figure* figure = find_figure(name);
+  if (figure == nullptr) return std::nullopt;
+  for (const auto& kept : {std::span<const FigureId>(kRegressRunFigures),
+                           std::span<const FigureId>(kRegressPairFigures)}) {
+    if (std::find(kept.begin(), kept.end(), figure->id) != kept.end()) {
+      return std::string(owner) + std::string(figure->name);
+    }
+  }
+  return std::nullopt;
 }
 
 RegressDef read_regress(const JsonObject& regress) {
@@ -326,12 +338,13 @@ RegressDef read_regress(const JsonObject& regress) {
     if (!classes->is_object()) regress.input().fail(path, "an object", describe_json(*classes));
     for (auto it = classes->begin(); it != classes->end(); ++it) {
       const std::string key_path = path + "/" + json_pointer_token(it.key());
-      if (!known_figure(it.key())) {
+      const std::optional<std::string> key = regress_class_key(it.key());
+      if (!key) {
         regress.input().fail(key_path, "a figure name (FIGURE or LABEL/FIGURE, docs/regress.md)",
                              "\"" + it.key() + "\"");
       }
       const std::size_t chosen = regress.input().choice(*it, key_path, kToleranceClasses);
-      out.classes.emplace_back(it.key(), static_cast<ToleranceClass>(chosen));
+      out.classes.emplace_back(*key, static_cast<ToleranceClass>(chosen));
     }
   }
   return out;

@@ -128,12 +128,7 @@ RegressResult small_result() {
       {"mycloth", "com_y", "m", {0.5, 0.5, 0.5, 0.5, 0.5}, 0.05, {}},
       {"mycloth", "max_penetration", "m", {kNaN, kNaN, 0.001, 0.002, kNaN}, 0.0, {}},
       {"bullet-classic", "elastic", "J", {0.0, 1.5, 2.5, 3.5}, 0.0, {}},
-      {"mycloth vs bullet-classic",
-       "vertex_rms",
-       "m",
-       {0.0, 0.01, 0.02, 0.03},
-       0.002,
-       {"b1", "b2"}},
+      {"mycloth vs bullet-classic", "rms", "m", {0.0, 0.01, 0.02, 0.03}, 0.002, {"b1", "b2"}},
   };
   r.picture_frame = 6;
   r.picture = gradient(32, 16);
@@ -659,7 +654,7 @@ TEST(RegressCheck, FigureClassPrefersLabelFigureOverFigureOverDefaults) {
   EXPECT_EQ(figure_class(s, "mycloth", "status"), ToleranceClass::measured);
   EXPECT_EQ(figure_class(s, "all runs", "picture"), ToleranceClass::measured);
   EXPECT_EQ(figure_class(s, "mycloth", "elastic"), ToleranceClass::tight);
-  EXPECT_EQ(figure_class(s, "a vs b", "vertex_rms"), ToleranceClass::tight);
+  EXPECT_EQ(figure_class(s, "a vs b", "rms"), ToleranceClass::tight);
   // "figure" listed before "LABEL/figure": the label's entry still wins for its label.
   s.classes = {{"elastic", ToleranceClass::report_only},
                {"mycloth/elastic", ToleranceClass::measured},
@@ -865,7 +860,7 @@ TEST(Spread, AddSpreadTakesTheLargestDifferenceOverCommonFrames) {
   EXPECT_DOUBLE_EQ(penetration, std::abs(0.0015 - 0.001));
   EXPECT_DOUBLE_EQ(result.find("bullet-classic/elastic")->spread, 0.1);
   EXPECT_EQ(result.find("mycloth/com_y")->spread, 0.05);  // equal values: never lowered
-  EXPECT_EQ(result.find("mycloth vs bullet-classic/vertex_rms")->spread, 0.002);
+  EXPECT_EQ(result.find("mycloth vs bullet-classic/rms")->spread, 0.002);
   for (const FigureSeries& s : result.series) {
     EXPECT_EQ(s.spread_builds, std::vector<std::string>{build_id(other.provenance)}) << s.name();
   }

@@ -138,13 +138,15 @@ TEST_F(RegressTest, ASpringForceChangeBelowTheTightToleranceOfItsFiguresPasses) 
 
 TEST_F(RegressTest, EachRunAndTheDistanceBetweenThemHaveTheirOwnFigures) {
   for (const RunResult& run : reference().runs) {
-    for (std::string_view figure : kRunFigures) {
+    for (const FigureId id : kRegressRunFigures) {
+      const std::string_view figure = clothcmp::figure(id).name;
       EXPECT_NE(reference().find(run.label + "/" + std::string(figure)), nullptr)
           << run.label << "/" << figure;
     }
   }
   for (const char* pair : {"mycloth vs bullet-classic", "mycloth vs bullet-deformable"}) {
-    for (std::string_view figure : kPairFigures) {
+    for (const FigureId id : kRegressPairFigures) {
+      const std::string_view figure = clothcmp::figure(id).name;
       const FigureSeries* s = reference().find(std::string(pair) + "/" + std::string(figure));
       ASSERT_NE(s, nullptr) << pair << "/" << figure;
       EXPECT_EQ(s->values.size(), reference().frames.size());
@@ -152,7 +154,7 @@ TEST_F(RegressTest, EachRunAndTheDistanceBetweenThemHaveTheirOwnFigures) {
   }
   // The distance at the last frame is not zero: the two solvers differ, and the stored
   // band is what holds that difference in place.
-  EXPECT_GT(reference().find("mycloth vs bullet-deformable/vertex_rms")->values.back(), 1e-4);
+  EXPECT_GT(reference().find("mycloth vs bullet-deformable/rms")->values.back(), 1e-4);
 }
 
 }  // namespace

@@ -4,12 +4,13 @@
 #include "compare/regress/baseline.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "bullet_ref/bullet_ref.h"
 #include "compare/draw/render.h"
+#include "compare/figures/figures.h"
 #include "compare/regress/image_diff.h"
 #include "core/metrics.h"
 #include "core/run_files.h"
@@ -36,33 +37,29 @@ std::vector<std::int64_t> sampled_frames(std::int64_t last, int every) {
   return frames;
 }
 
-// Every run figure of one frame, in kRunFigures' order.
-std::array<double, std::size(kRunFigures)> figures_of_run(const SampledRun& run, const Model& model,
-                                                          std::size_t frame) {
+// A run figure of regress at one frame: the centre of mass's axes here (compare does not
+// report them), every other one as compare's row computes it from the run's record.
+double run_figure_value(FigureId id, const SampledRun& run, const Model& model, std::size_t frame) {
   const FrameSample& sample = run.record.samples[frame];
-  const Vec3 com = centre_of_mass(model, run.positions[frame]);
-  return {com.x(),
-          com.y(),
-          com.z(),
-          sample.energies.kinetic,
-          sample.energies.elastic,
-          sample.energies.gravitational,
-          sample.energies.total(),
-          sample.figures.max_penetration,
-          sample.figures.max_strain};
+  if (id == FigureId::com_x || id == FigureId::com_y || id == FigureId::com_z) {
+    const Vec3 com = centre_of_mass(model, run.positions[frame]);
+    return id == FigureId::com_x ? com.x() : id == FigureId::com_y ? com.y() : com.z();
+  }
+  const RunFigure* row = find_run_figure(id);
+  if (row == nullptr || row->source == RunSource::metrics) {
+    throw std::logic_error("regress cannot compute the run figure " + std::string(figure(id).name));
+  }
+  const double initial_total = run.record.samples.front().energies.total();
+  return row->value({sample.energies, initial_total, &sample.figures, nullptr}, 0);
 }
 
-const char* unit_of_run_figure(std::string_view figure) {
-  if (figure.starts_with("com_") || figure == "max_penetration") return "m";
-  if (figure == "max_strain") return "1";
-  return "J";
-}
-
-double figure_of_pair(const PairMetrics& metrics, std::string_view figure) {
-  if (figure == "vertex_rms") return metrics.vertex.rms;
-  if (figure == "vertex_max") return metrics.vertex.max;
-  if (figure == "chamfer") return metrics.surface.chamfer;
-  return metrics.centre_offset;
+double pair_figure_value(FigureId id, const PairMetrics& metrics) {
+  const PairFigure* row = find_pair_figure(id);
+  if (row == nullptr) {
+    throw std::logic_error("regress cannot compute the pair figure " +
+                           std::string(figure(id).name));
+  }
+  return row->value(metrics);
 }
 
 render::Image side_by_side_picture(const Model& model, const std::vector<SampledRun>& runs,
@@ -166,27 +163,30 @@ MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions&
       r.states.push_back({f, std::vector<Vec3>(x.begin(), x.end())});
     }
     const Model& run_model = run.model ? *run.model : model;
-    const std::size_t first = result.series.size();
-    for (std::string_view figure : kRunFigures) {
-      result.series.push_back(
-          {r.label, std::string(figure), unit_of_run_figure(figure), {}, 0.0, {}});
-    }
-    for (std::int64_t f : result.frames) {
-      if (f > r.last_frame) break;
-      const auto values = figures_of_run(run, run_model, static_cast<std::size_t>(f));
-      for (std::size_t i = 0; i < values.size(); ++i)
-        result.series[first + i].values.push_back(values[i]);
+    for (const FigureId id : kRegressRunFigures) {
+      FigureSeries s{
+          r.label, std::string(figure(id).name), std::string(figure(id).unit.si), {}, 0.0, {}};
+      for (std::int64_t f : result.frames) {
+        if (f > r.last_frame) break;
+        s.values.push_back(run_figure_value(id, run, run_model, static_cast<std::size_t>(f)));
+      }
+      result.series.push_back(std::move(s));
     }
     result.runs.push_back(std::move(r));
   }
   for (const PairSeries& pair : pairs) {
-    for (std::string_view figure : kPairFigures) {
-      FigureSeries s{pair.a + " vs " + pair.b, std::string(figure), "m", {}, 0.0, {}};
+    for (const FigureId id : kRegressPairFigures) {
+      FigureSeries s{pair.a + " vs " + pair.b,
+                     std::string(figure(id).name),
+                     std::string(figure(id).unit.si),
+                     {},
+                     0.0,
+                     {}};
       std::size_t k = 0;
       for (std::int64_t f : result.frames) {
         while (k < pair.frames.size() && pair.frames[k] < f) ++k;
         if (k == pair.frames.size() || pair.frames[k] != f) break;
-        s.values.push_back(figure_of_pair(pair.metrics[k], figure));
+        s.values.push_back(pair_figure_value(id, pair.metrics[k]));
       }
       result.series.push_back(std::move(s));
     }

@@ -37,7 +37,8 @@ std::string build_id(const Provenance& provenance);
 // One figure over the sampled frames.
 struct FigureSeries {
   std::string owner;   // a run's label, or "A vs B" for a pair of runs
-  std::string figure;  // one of kRunFigures or kPairFigures (core/scene.h)
+  std::string figure;  // the name of one of kRegressRunFigures or kRegressPairFigures
+                       // (core/scene.h); a baseline's old name is read as the name now
   std::string unit;
   std::vector<double> values;  // at RegressResult::frames, as far as the owner reached
   // How far another build's values lie outside this build's tube (add_spread), the

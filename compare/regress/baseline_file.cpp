@@ -12,6 +12,7 @@
 #include <set>
 
 #include "compare/regress/baseline.h"
+#include "core/figure_table.h"
 #include "core/json_input.h"
 #include "core/run_files.h"
 
@@ -299,7 +300,7 @@ void read_figures(const JsonObject& top, RegressResult& r) {
     const JsonObject f(top.input(), figures[i], top.path_of("figures") + "/" + std::to_string(i));
     FigureSeries s;
     s.owner = f.text("owner");
-    s.figure = f.text("figure");
+    s.figure = std::string(current_figure_name(f.text("figure")));  // an old name as now
     s.unit = f.text("unit");
     s.spread = f.number("spread", NumberRange::at_least(0.0));
     s.spread_builds = texts(f, "spread_builds");
