@@ -1,5 +1,5 @@
 // The one figure vocabulary (core/figure_table.h): every figure has a unique name and a unit;
-// compare's columns and regress's figures are its rows; the names
+// compare's columns, regress's figures and the sweep's measures are its rows; the names
 // regress used before (kOldFigureNames) read as the table's, in a scene's tolerances and in
 // a stored baseline, which then compares equal to the same baseline written with the names
 // of now.
@@ -14,6 +14,7 @@
 #include "compare/figures/figures.h"
 #include "compare/regress/baseline.h"
 #include "compare/regress/regress.h"
+#include "compare/sweep/measure.h"
 #include "core/figure_table.h"
 #include "core/scene.h"
 #include "tests/scratch_dir.h"
@@ -119,6 +120,31 @@ TEST(FigureTable, RegressFiguresAreTableFiguresOfTheirKind) {
   for (const FigureId id : kRegressRunFigures) {
     EXPECT_EQ(figure(id).of, FigureOf::run) << figure(id).name;
   }
+}
+
+TEST(FigureTable, SweepMeasuresAreTableFiguresReadAtATime) {
+  std::set<std::string_view> names;
+  for (const ErrorMeasure m : kAllMeasures) {
+    const MeasureDefinition& d = measure_definition(m);
+    const Figure& f = figure(d.figure);
+    EXPECT_EQ(d.measure, m);
+    EXPECT_TRUE(names.insert(d.name).second) << d.name;
+    EXPECT_STREQ(measure_name(m), std::string(d.name).c_str());
+    EXPECT_EQ(std::string(measure_unit(m)), f.unit.shown) << d.name;
+    EXPECT_EQ(measure_scale(m), f.unit.scale) << d.name;
+    EXPECT_EQ(fold_insensitive(m), f.fold_insensitive) << d.name;
+  }
+  EXPECT_EQ(measure_description(ErrorMeasure::rms_mean), "time-averaged RMS vertex distance");
+  EXPECT_EQ(measure_description(ErrorMeasure::chamfer_last), "Chamfer distance at the last frame");
+  EXPECT_EQ(measure_description(ErrorMeasure::centre_height),
+            "time-averaged centre-of-mass height difference");
+  EXPECT_EQ(measure_description(ErrorMeasure::drape_last),
+            "drape coefficient difference at the last frame");
+  EXPECT_EQ(measure_description(ErrorMeasure::rms_settling),
+            "RMS vertex distance at the end of the settling");
+  EXPECT_FALSE(fold_insensitive(ErrorMeasure::rms_mean));
+  EXPECT_TRUE(fold_insensitive(ErrorMeasure::chamfer_last));
+  EXPECT_TRUE(fold_insensitive(ErrorMeasure::centre_height));
 }
 
 TEST(FigureTable, SceneToleranceOfAnOldNameIsReadAsTheNameOfNow) {

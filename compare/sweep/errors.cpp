@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <utility>
+#include <limits>
 
 #include "core/metrics.h"
 
@@ -10,34 +10,6 @@ namespace clothcmp {
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 }  // namespace
-
-double ErrorFigures::value(ErrorMeasure measure) const {
-  return const_cast<ErrorFigures&>(*this).at(measure);
-}
-
-double& ErrorFigures::at(ErrorMeasure measure) {
-  switch (measure) {
-    case ErrorMeasure::rms_mean:
-      return rms_mean;
-    case ErrorMeasure::rms_last:
-      return rms_last;
-    case ErrorMeasure::chamfer_last:
-      return chamfer_last;
-    case ErrorMeasure::centre_height:
-      return centre_height;
-    case ErrorMeasure::drape_last:
-      return drape_last;
-    case ErrorMeasure::rms_fall:
-      return rms_fall;
-    case ErrorMeasure::rms_impact:
-      return rms_impact;
-    case ErrorMeasure::rms_settling:
-      return rms_settling;
-    case ErrorMeasure::rms_rest:
-      break;
-  }
-  return rms_rest;
-}
 
 ErrorAccumulator::ErrorAccumulator(const Model& model, const FrameStore* reference)
     : model_(model), reference_(reference) {}
@@ -90,15 +62,12 @@ RunPhases sweep_phases(const Model& model, std::span<const double> times,
 
 void set_phase_errors(ErrorFigures& figures, std::span<const double> rms_series,
                       const RunPhases& phases) {
-  const std::pair<ErrorMeasure, FrameRange> named[] = {
-      {ErrorMeasure::rms_fall, phases.fall},
-      {ErrorMeasure::rms_impact, phases.impact},
-      {ErrorMeasure::rms_settling, phases.settling},
-      {ErrorMeasure::rms_rest, phases.rest}};
-  for (const auto& [measure, range] : named) {
+  for (const MeasureDefinition& m : kMeasures) {
+    if (m.at != MeasuredAt::end_of_phase) continue;
+    const FrameRange& range = phases.*m.phase_range;
     const bool known = std::isfinite(figures.rms_mean) && !range.empty() &&
                        static_cast<std::size_t>(range.end - 1) < rms_series.size();
-    figures.at(measure) = known ? rms_series[range.end - 1] : kNaN;
+    figures.*m.value = known ? rms_series[range.end - 1] : kNaN;
   }
 }
 

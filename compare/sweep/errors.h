@@ -3,7 +3,6 @@
 // against a converged run"), and the phases of a reference run where the rms_<phase>
 // figures are read.
 #include <cstdint>
-#include <limits>
 #include <span>
 #include <vector>
 
@@ -14,25 +13,10 @@
 
 namespace clothcmp {
 
-// Distances of one run's frames to a reference's, accumulated frame by frame so a run
-// need not be kept, and the largest displacement from frame 0.
-// Every figure is NaN when unknown (a failed run, a missing phase).
-struct ErrorFigures {
-  static constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
-  double rms_mean = kUnknown;       // m, mean over frames 1..N of the RMS vertex distance
-  double rms_last = kUnknown;       // m, RMS vertex distance at the last frame
-  double chamfer_last = kUnknown;   // m, Chamfer distance at the last frame (fold-insensitive)
-  double centre_height = kUnknown;  // m, mean over frames 1..N of |centre-of-mass height
-                                    // difference| (fold-insensitive)
-  double drape_last = kUnknown;     // |drape coefficient difference| at the last frame
-                                    // (a fraction; fold-insensitive)
-  double rms_fall = kUnknown;       // m, RMS vertex distance at the last frame of each phase
-  double rms_impact = kUnknown;     //    of the reference run (set_phase_errors)
-  double rms_settling = kUnknown;
-  double rms_rest = kUnknown;
-  double value(ErrorMeasure measure) const;
-  double& at(ErrorMeasure measure);
-};
+// Distances of one run's frames to a reference's (ErrorFigures, compare/sweep/measure.h),
+// accumulated frame by frame so a run need not be kept: each measure of the whole run is its
+// figure (kMeasures) averaged over frames 1..N or taken at frame N; the RMS series it keeps
+// is what the phase measures read.
 class ErrorAccumulator {
  public:
   // `reference`: positions at every frame (may be null or short: the figures are NaN).

@@ -1,71 +1,41 @@
 #include "compare/sweep/measure.h"
 
-#include <string_view>
 #include <vector>
 
 #include "core/text.h"
 
 namespace clothcmp {
 
-const char* measure_name(ErrorMeasure measure) {
-  switch (measure) {
-    case ErrorMeasure::rms_mean:
-      return "rms_mean";
-    case ErrorMeasure::rms_last:
-      return "rms_last";
-    case ErrorMeasure::chamfer_last:
-      return "chamfer_last";
-    case ErrorMeasure::centre_height:
-      return "centre_height";
-    case ErrorMeasure::drape_last:
-      return "drape_last";
-    case ErrorMeasure::rms_fall:
-      return "rms_fall";
-    case ErrorMeasure::rms_impact:
-      return "rms_impact";
-    case ErrorMeasure::rms_settling:
-      return "rms_settling";
-    case ErrorMeasure::rms_rest:
-      return "rms_rest";
-  }
-  return "?";
+double ErrorFigures::value(ErrorMeasure measure) const {
+  return this->*measure_definition(measure).value;
 }
 
-const char* measure_description(ErrorMeasure measure) {
-  switch (measure) {
-    case ErrorMeasure::rms_mean:
-      return "time-averaged RMS vertex distance";
-    case ErrorMeasure::rms_last:
-      return "RMS vertex distance at the last frame";
-    case ErrorMeasure::chamfer_last:
-      return "Chamfer distance at the last frame";
-    case ErrorMeasure::centre_height:
-      return "time-averaged centre-of-mass height difference";
-    case ErrorMeasure::drape_last:
-      return "drape coefficient difference at the last frame";
-    case ErrorMeasure::rms_fall:
-      return "RMS vertex distance at the end of the fall";
-    case ErrorMeasure::rms_impact:
-      return "RMS vertex distance at the end of the impact";
-    case ErrorMeasure::rms_settling:
-      return "RMS vertex distance at the end of the settling";
-    case ErrorMeasure::rms_rest:
-      return "RMS vertex distance at the end of the rest";
-  }
-  return "?";
-}
+double& ErrorFigures::at(ErrorMeasure measure) { return this->*measure_definition(measure).value; }
 
-bool fold_insensitive(ErrorMeasure measure) {
-  return measure == ErrorMeasure::chamfer_last || measure == ErrorMeasure::centre_height ||
-         measure == ErrorMeasure::drape_last;
+const char* measure_name(ErrorMeasure measure) { return measure_definition(measure).name.data(); }
+
+std::string measure_description(ErrorMeasure measure) {
+  const MeasureDefinition& m = measure_definition(measure);
+  const Figure& f = figure(m.figure);
+  std::string text(f.label);
+  if (f.of == FigureOf::run) text += " difference";
+  switch (m.at) {
+    case MeasuredAt::mean_over_frames:
+      return "time-averaged " + text;
+    case MeasuredAt::last_frame:
+      return text + " at the last frame";
+    case MeasuredAt::end_of_phase:
+      return text + " at the end of the " + std::string(m.phase);
+  }
+  return text;
 }
 
 const char* measure_unit(ErrorMeasure measure) {
-  return measure == ErrorMeasure::drape_last ? "%" : "mm";
+  return figure(measure_definition(measure).figure).unit.shown.data();
 }
 
 double measure_scale(ErrorMeasure measure) {
-  return measure == ErrorMeasure::drape_last ? 100.0 : 1e3;
+  return figure(measure_definition(measure).figure).unit.scale;
 }
 
 std::string with_unit(ErrorMeasure measure, double value) {
@@ -74,9 +44,9 @@ std::string with_unit(ErrorMeasure measure, double value) {
 
 ErrorMeasure parse_measure(const std::string& name, const std::string& origin) {
   std::vector<std::string_view> names;
-  for (ErrorMeasure m : kAllMeasures) {
-    if (name == measure_name(m)) return m;
-    names.push_back(measure_name(m));
+  for (const MeasureDefinition& m : kMeasures) {
+    if (name == m.name) return m.measure;
+    names.push_back(m.name);
   }
   throw BadInput(origin + ": expected one of " + join(names) + ", got \"" + name + "\"");
 }

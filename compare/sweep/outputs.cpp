@@ -36,10 +36,15 @@ std::string heading(ErrorMeasure measure, const char* suffix = "") {
   return std::string(measure_name(measure)) + suffix + " (" + measure_unit(measure) + ")";
 }
 
-// The discrepancy columns of the printed table (the HTML page shows every measure).
-constexpr ErrorMeasure kDiscrepancyColumns[] = {
-    ErrorMeasure::rms_mean, ErrorMeasure::rms_last, ErrorMeasure::chamfer_last,
-    ErrorMeasure::centre_height, ErrorMeasure::drape_last};
+// The discrepancy columns of the printed table, the measures of the whole run (the HTML
+// page shows every measure).
+std::vector<ErrorMeasure> discrepancy_columns() {
+  std::vector<ErrorMeasure> columns;
+  for (const MeasureDefinition& m : kMeasures) {
+    if (m.at != MeasuredAt::end_of_phase) columns.push_back(m.measure);
+  }
+  return columns;
+}
 
 std::string shown_order(double order) {
   return std::isfinite(order) ? format_text("%.2f", order) : "-";
@@ -468,12 +473,13 @@ std::string sweep_table(const SweepResult& result) {
   }
   text += "model discrepancy between references (a floor under any cross-solver gap):\n";
   text += format_text("  %-30s %-30s", "a", "b");
-  for (ErrorMeasure m : kDiscrepancyColumns) text += format_text(" %10s", heading(m).c_str());
+  const std::vector<ErrorMeasure> columns = discrepancy_columns();
+  for (ErrorMeasure m : columns) text += format_text(" %10s", heading(m).c_str());
   text += "\n";
   for (const SweepDiscrepancy& d : result.discrepancies) {
     text += format_text("  %-30s %-30s", result.families[d.a].name.c_str(),
                         result.families[d.b].name.c_str());
-    for (ErrorMeasure m : kDiscrepancyColumns)
+    for (ErrorMeasure m : columns)
       text += format_text(" %10s", shown(m, d.figures.value(m)).c_str());
     text += "\n";
   }

@@ -33,18 +33,9 @@ std::string order_text(double order) {
 
 // The phase a phase measure reads when the reference run does not have it, else null.
 const char* missing_phase(const SweepReference& ref, ErrorMeasure measure) {
-  switch (measure) {
-    case ErrorMeasure::rms_fall:
-      return ref.phases.fall.empty() ? "fall" : nullptr;
-    case ErrorMeasure::rms_impact:
-      return ref.phases.impact.empty() ? "impact" : nullptr;
-    case ErrorMeasure::rms_settling:
-      return ref.phases.settling.empty() ? "settling" : nullptr;
-    case ErrorMeasure::rms_rest:
-      return ref.phases.rest.empty() ? "rest" : nullptr;
-    default:
-      return nullptr;
-  }
+  const MeasureDefinition& m = measure_definition(measure);
+  if (m.at != MeasuredAt::end_of_phase || !(ref.phases.*m.phase_range).empty()) return nullptr;
+  return m.phase.data();
 }
 
 // Why a family is left out of a verdict on a measure, in full (the notes) and in short (the
@@ -267,7 +258,7 @@ std::string verdict_line(const SweepResult& result, const SweepVerdict& verdict,
     return "no configuration finished with a measurable error on " + result.scene_name + left_out;
   }
   std::string text =
-      format_text("for %s <= %s on %s ", measure_description(measure),
+      format_text("for %s <= %s on %s ", measure_description(measure).c_str(),
                   with_unit(measure, verdict.threshold).c_str(), result.scene_name.c_str());
   if (verdict.fastest < 0) {
     const double smallest =

@@ -17,6 +17,8 @@ struct SweepResult;
 // measure does not qualify (sweep_verdict).
 inline constexpr std::array<ErrorMeasure, 3> kFallbackMeasures = {
     ErrorMeasure::centre_height, ErrorMeasure::drape_last, ErrorMeasure::chamfer_last};
+static_assert(fold_insensitive(kFallbackMeasures[0]) && fold_insensitive(kFallbackMeasures[1]) &&
+              fold_insensitive(kFallbackMeasures[2]));
 
 struct SweepVerdict {
   double threshold = 0.0;  // in the measure's stored unit (m, or a fraction)
