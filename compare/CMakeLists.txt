@@ -55,7 +55,7 @@ clothcmp_folder(verdict
   DEPENDS comparison)
 clothcmp_folder(sweep
   SOURCES measure.cpp settings.cpp grid.cpp errors.cpp orders.cpp same_model.cpp verdict.cpp
-    pareto.cpp result.cpp assemble.cpp execute.cpp plan.cpp outputs.cpp
+    pareto.cpp result.cpp twin.cpp assemble.cpp execute.cpp plan.cpp outputs.cpp
   DEPENDS verdict)
 clothcmp_folder(stability
   SOURCES stability_suite.cpp max_step.cpp max_step_plot.cpp forensics_picture.cpp

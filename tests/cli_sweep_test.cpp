@@ -124,6 +124,34 @@ TEST_F(CliSweep, MatchedFamilyFollowsBulletAndItsCostRatioIsReported) {
   EXPECT_FALSE(fs::exists(dir_ / "none"));
 }
 
+// A reduced drape with a mycloth family and bullet-deformable: the matched twin (on by
+// default) runs Bullet's discrete model reference_factor times finer than Bullet's own
+// reference, follows Bullet's finest run, and its converged reference is Bullet's, so the
+// verdict compares the two at equal error on a converged measure.
+TEST_F(CliSweep, BulletQualifiesThroughItsTwinsReference) {
+  const std::string scene = std::string(CLOTHCMP_SOURCE_DIR) + "/tests/data/sweep_twin.json";
+  const fs::path out = dir_ / "twin";
+  const Result r = clothcmp({"sweep", scene, "-o", out.string(), "-q", "--threads", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("twin: at 160 steps per frame mycloth-matched is"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("faster than the fastest Bullet run at that error"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("model discrepancy between their references"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("bullet-deformable left out"), std::string::npos) << r.out;
+  const json s = json::parse(read_text(out / "sweep.json"));
+  ASSERT_EQ(s.at("twins").size(), 1u);
+  EXPECT_TRUE(s.at("twins").at(0).at("follows").get<bool>());
+  const json& used = s.at("verdict").at("families_used");
+  EXPECT_NE(std::find(used.begin(), used.end(), json("bullet-deformable")), used.end()) << used;
+  for (const json& ref : s.at("references")) {
+    if (ref.at("family") != "bullet-deformable") continue;
+    EXPECT_EQ(ref.at("twin"), "mycloth-matched");
+    EXPECT_EQ(ref.at("label"), "mycloth-matched-s1280");
+    EXPECT_EQ(ref.at("steps_per_frame"), 8 * 160);
+  }
+}
+
 TEST_F(CliSweep, PlanThroughGnuParallelCollectsToTheSameErrors) {
   if (!fs::exists("/usr/bin/parallel")) GTEST_SKIP() << "GNU parallel is not installed";
   const fs::path in_process = dir_ / "in_process", planned = dir_ / "planned",

@@ -27,6 +27,7 @@ struct SweepArguments {
   std::string plan;
   std::vector<std::string> collect;
   bool matched = false;
+  bool no_matched = false;
 };
 
 std::filesystem::path own_binary() {
@@ -50,7 +51,9 @@ int sweep(const SweepArguments& args, const GlobalFlags& flags) {
     settings.measure = parse_measure(args.measure, "--measure");
     settings.measure_given = true;
   }
+  if (args.matched && args.no_matched) throw BadInput("--matched and --no-matched: give one");
   if (args.matched) settings.matched = true;
+  if (args.no_matched) settings.matched = false;
   if (!args.collect.empty()) settings.repeats = 1;
 
   const std::filesystem::path output_dir = args.output_dir.empty()
@@ -115,6 +118,8 @@ int sweep(const SweepArguments& args, const GlobalFlags& flags) {
     for (const SameModel& same : result.same) {
       std::printf("same model: %s\n", same_model_text(result, same).c_str());
     }
+    for (const SweepTwin& twin : result.twins)
+      std::printf("twin: %s\n", twin_summary(result, twin).c_str());
     std::printf("%s\n", result.verdict.text.c_str());
   }
   return kDone;
@@ -164,8 +169,12 @@ Command add_sweep(CLI::App& app, GlobalFlags& flags) {
       ->delimiter(',');
   cmd->add_flag("--matched", args->matched,
                 "Beside each bullet-deformable family, mycloth running its model over the same "
-                "ladder (mycloth-matched, as compare --matched): the same errors, and the costs "
-                "of the same work");
+                "ladder (mycloth-matched, as compare --matched): the same errors, the costs of "
+                "the same work, and a reference finer by --reference-factor that is Bullet's "
+                "too. The default whenever there is a bullet-deformable family; given, there "
+                "must be one");
+  cmd->add_flag("--no-matched", args->no_matched,
+                "No mycloth-matched family: bullet-deformable keeps its own reference");
   add_quiet_flag(cmd, flags, "No progress bar or tables; only the verdict");
   add_resource_flags(cmd, flags);
   return {cmd, [args, &flags] { return sweep(*args, flags); }};

@@ -37,7 +37,7 @@ ErrorFigures errors_of(const RunOutcome& outcome, const RunPhases& phases) {
 
 const RunOutcome& reference_outcome(const SweepGrid& grid, const std::vector<RunOutcome>& outcomes,
                                     int family) {
-  return outcomes[grid.find(family, grid.families[family].reference_steps)];
+  return outcomes[grid.reference_run(family)];
 }
 
 // The phases of each family's reference, where the rms_<phase> figures are read.
@@ -98,17 +98,20 @@ void set_rung_orders(std::vector<SweepPoint>& points) {
 SweepReference family_reference(const SweepGrid& grid, const std::vector<RunOutcome>& outcomes,
                                 const std::vector<RunPhases>& phases,
                                 const std::vector<SweepPoint>& points, int f) {
-  const SweepFamily& family = grid.families[f];
+  // A family with a twin takes the twin's reference and check (compare/sweep/twin.h).
+  const int owner = grid.families[f].twin >= 0 ? grid.families[f].twin : f;
+  const SweepFamily& family = grid.families[owner];
   SweepReference ref;
   ref.family = f;
+  ref.twin = owner == f ? -1 : owner;
   ref.steps = family.reference_steps;
-  const int r = grid.find(ref.family, ref.steps);
+  const int r = grid.reference_run(f);
   ref.label = grid.runs[r].spec.label;
   ref.failed = outcomes[r].failed;
   ref.failure = outcomes[r].failure;
   ref.cost = cost_of(outcomes[r]);
   ref.check_steps = family.check_steps;
-  const int c = family.check_steps > 0 ? grid.find(ref.family, family.check_steps) : -1;
+  const int c = family.check_steps > 0 ? grid.find(owner, family.check_steps) : -1;
   ref.change = c >= 0 && !outcomes[c].failed && !ref.failed ? errors_of(outcomes[c], phases[f])
                                                             : ErrorFigures{};
   ref.phases = phases[f];
@@ -124,17 +127,27 @@ SweepReference family_reference(const SweepGrid& grid, const std::vector<RunOutc
   return ref;
 }
 
-// Every pair of families' references against each other.
+// Every pair of families' references against each other; a Bullet family and its twin,
+// which share one reference, by the twin check's gap at the Bullet family's finest step.
 std::vector<SweepDiscrepancy> discrepancies(const SweepGrid& grid,
                                             const std::vector<RunOutcome>& outcomes,
                                             const std::vector<RunPhases>& phases,
-                                            const Model& model) {
+                                            const Model& model,
+                                            const std::vector<SweepTwin>& twins) {
   std::vector<SweepDiscrepancy> out;
   for (std::size_t a = 0; a < grid.families.size(); ++a) {
     for (std::size_t b = a + 1; b < grid.families.size(); ++b) {
       SweepDiscrepancy d;
       d.a = static_cast<int>(a);
       d.b = static_cast<int>(b);
+      const auto twin = std::find_if(twins.begin(), twins.end(), [&](const SweepTwin& t) {
+        return (t.bullet == d.a && t.mycloth == d.b) || (t.bullet == d.b && t.mycloth == d.a);
+      });
+      if (twin != twins.end()) {
+        d.figures = twin->gap;
+        out.push_back(d);
+        continue;
+      }
       const RunOutcome& ra = reference_outcome(grid, outcomes, d.a);
       const RunOutcome& rb = reference_outcome(grid, outcomes, d.b);
       if (ra.failed || rb.failed) {
@@ -182,7 +195,8 @@ SweepResult assemble_sweep(const SweepScene& scene, const SweepGrid& grid,
     result.references.push_back(
         family_reference(grid, outcomes, phases, result.points, static_cast<int>(f)));
   }
-  result.discrepancies = discrepancies(grid, outcomes, phases, model);
+  result.twins = sweep_twins(grid, outcomes, model);
+  result.discrepancies = discrepancies(grid, outcomes, phases, model, result.twins);
   result.orders = family_orders(result);
   result.same = same_models(result);
   result.verdict = sweep_verdict(result);

@@ -27,15 +27,17 @@ std::string failure_text(const std::string& rule, double time, int vertex,
                      reason.c_str());
 }
 
-bool is_reference(const SweepGrid& grid, std::size_t r) {
-  return grid.runs[r].steps == grid.families[grid.runs[r].family].reference_steps;
-}
+bool is_reference(const SweepGrid& grid, std::size_t r) { return grid.is_reference_run(r); }
 
-// The frames of run r's family's reference.
+// The frames of run r's family's reference (its twin's for a Bullet family with one).
 const FrameStore* reference_frames(const SweepGrid& grid, const std::vector<RunOutcome>& outcomes,
                                    std::size_t r) {
-  const SweepRun& run = grid.runs[r];
-  return &outcomes[grid.find(run.family, grid.families[run.family].reference_steps)].frames;
+  return &outcomes[grid.reference_run(grid.runs[r].family)].frames;
+}
+
+// Ladder runs are timed `repeats` times; checks and twin runs give figures only, once.
+int repeats_of(const SweepGrid& grid, std::size_t r, int repeats) {
+  return grid.runs[r].role == SweepRole::ladder ? repeats : 1;
 }
 
 // What an outcome takes from its run's frames, simulated or read back: the times and
@@ -156,7 +158,8 @@ std::vector<RunOutcome> run_sweep(const SceneDef&, const SweepGrid& grid, int re
   std::int64_t total = 0;
   for (std::size_t r = 0; r < n; ++r) {
     (is_reference(grid, r) ? first : second).push_back(r);
-    total += (grid.prepared[r].model->frame_count + 1) * (is_reference(grid, r) ? 1 : repeats);
+    total += (grid.prepared[r].model->frame_count + 1) *
+             (is_reference(grid, r) ? 1 : repeats_of(grid, r, repeats));
   }
   ProgressThread bar("sweep", total, progress);
   std::atomic<std::int64_t>& frames_done = bar.done();
@@ -167,13 +170,16 @@ std::vector<RunOutcome> run_sweep(const SceneDef&, const SweepGrid& grid, int re
   });
   std::vector<std::pair<std::size_t, int>> tasks;  // run, repeat
   for (int rep = 0; rep < repeats; ++rep) {
-    for (std::size_t r : second) tasks.emplace_back(r, rep);
+    for (std::size_t r : second) {
+      if (rep < repeats_of(grid, r, repeats)) tasks.emplace_back(r, rep);
+    }
   }
   std::vector<RunOutcome> timed(tasks.size());
   parallel_tasks(tasks.size(), threads, [&](std::size_t k) {
     const std::size_t r = tasks[k].first;
+    const bool keep = tasks[k].second == 0 && grid.keeps_frames(r);
     timed[k] =
-        simulate_outcome(grid.prepared[r], false, reference_frames(grid, outcomes, r), frames_done);
+        simulate_outcome(grid.prepared[r], keep, reference_frames(grid, outcomes, r), frames_done);
   });
   // Repeat 0 gives the figures (every repeat is the same run, bit for bit); all give times.
   for (std::size_t k = 0; k < tasks.size(); ++k) {
@@ -206,8 +212,8 @@ std::vector<RunOutcome> collect_sweep(const SceneDef& scene, const SweepGrid& gr
   }
   for (std::size_t r = 0; r < grid.runs.size(); ++r) {
     if (is_reference(grid, r)) continue;
-    outcomes[r] = read_outcome(found.at(grid.runs[r].spec.label), grid.runs[r], model, false,
-                               reference_frames(grid, outcomes, r));
+    outcomes[r] = read_outcome(found.at(grid.runs[r].spec.label), grid.runs[r], model,
+                               grid.keeps_frames(r), reference_frames(grid, outcomes, r));
   }
   return outcomes;
 }

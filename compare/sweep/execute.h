@@ -10,9 +10,9 @@
 
 namespace clothcmp {
 
-// Runs the grid in process: references and checks first, then every configuration
-// `repeats` times, on up to `threads` threads, one run per thread. Errors do not depend on
-// `threads`, costs do.
+// Runs the grid in process: references first, then every ladder configuration `repeats`
+// times and every check and twin run once, on up to `threads` threads, one run per thread.
+// Errors do not depend on `threads`, costs do.
 std::vector<RunOutcome> run_sweep(const SceneDef& scene, const SweepGrid& grid, int repeats,
                                   int threads, bool progress);
 

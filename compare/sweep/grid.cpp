@@ -27,6 +27,29 @@ int SweepGrid::find(int family, int steps) const {
   return -1;
 }
 
+int SweepGrid::reference_run(int family) const {
+  const int owner = families[family].twin >= 0 ? families[family].twin : family;
+  return find(owner, families[owner].reference_steps);
+}
+
+bool SweepGrid::is_reference_run(std::size_t run) const {
+  return static_cast<int>(run) == reference_run(runs[run].family);
+}
+
+std::pair<int, int> SweepGrid::twin_runs(int bullet_family) const {
+  const SweepFamily& b = families[bullet_family];
+  if (b.twin < 0) return {-1, -1};
+  return {find(bullet_family, b.reference_steps), find(b.twin, b.reference_steps)};
+}
+
+bool SweepGrid::keeps_frames(std::size_t run) const {
+  if (is_reference_run(run)) return true;
+  const SweepFamily& family = families[runs[run].family];
+  const int bullet = family.twin_of >= 0 ? family.twin_of : runs[run].family;
+  const auto [own, twin] = twin_runs(bullet);
+  return static_cast<int>(run) == own || static_cast<int>(run) == twin;
+}
+
 namespace {
 
 const SolverEntry& entry_of(const RunSpec& spec) {
@@ -52,7 +75,8 @@ std::string value_text(const nlohmann::json& value) {
   return value.is_string() ? value.get<std::string>() : value.dump();
 }
 
-// --matched: after each bullet-deformable family, mycloth with its model over its ladder.
+// After each bullet-deformable family, mycloth with its model over its ladder (unless
+// --no-matched); asked for with --matched, there must be one.
 void add_matched_families(std::vector<RunSpec>& specs, const SweepSettings& settings) {
   std::vector<RunSpec> out;
   int count = 0;
@@ -80,7 +104,8 @@ void add_matched_families(std::vector<RunSpec>& specs, const SweepSettings& sett
     matched.options.emplace_back("steps_per_frame", ladder);
     out.push_back(std::move(matched));
   }
-  if (count == 0) throw BadInput("--matched: expected a bullet-deformable family to match");
+  if (count == 0 && settings.matched.value_or(false))
+    throw BadInput("--matched: expected a bullet-deformable family to match");
   specs = std::move(out);
 }
 
@@ -159,7 +184,24 @@ void add_family_runs(SweepGrid& grid, int f, const std::string& origin) {
   };
   for (int steps : family.ladder) add(steps, SweepRole::ladder);
   if (family.check_steps > 0) add(family.check_steps, SweepRole::check);
-  add(family.reference_steps, SweepRole::reference);
+  if (family.twin_of >= 0) add(grid.families[family.twin_of].reference_steps, SweepRole::twin);
+  add(family.reference_steps, family.twin >= 0 ? SweepRole::twin : SweepRole::reference);
+}
+
+// Pairs each bullet-deformable family with the matched family after it (--matched): the
+// twin's reference goes reference_factor times finer than the Bullet family's, whose own
+// check run it replaces.
+void pair_twins(std::vector<SweepFamily>& families, int reference_factor) {
+  for (std::size_t f = 0; f + 1 < families.size(); ++f) {
+    SweepFamily& bullet = families[f];
+    SweepFamily& twin = families[f + 1];
+    if (bullet.base.solver != "bullet-deformable" || twin.base.origin != "--matched") continue;
+    bullet.twin = static_cast<int>(f + 1);
+    bullet.check_steps = 0;
+    twin.twin_of = static_cast<int>(f);
+    twin.reference_steps = reference_factor * bullet.reference_steps;
+    twin.check_steps = twin.reference_steps / 2;
+  }
 }
 
 }  // namespace
@@ -173,7 +215,7 @@ SweepGrid make_grid(const SceneDef& scene, const SweepSettings& settings) {
       specs.push_back(parse_run_spec(text, "default sweep"));
     }
   }
-  if (settings.matched) add_matched_families(specs, settings);
+  if (settings.matched.value_or(true)) add_matched_families(specs, settings);
   SweepGrid grid;
   std::set<std::string> names;
   for (const RunSpec& given : specs) {
@@ -182,14 +224,16 @@ SweepGrid make_grid(const SceneDef& scene, const SweepSettings& settings) {
       throw BadInput(given.origin + ": the family " + family.name + " is asked for twice");
     }
     grid.families.push_back(std::move(family));
-    add_family_runs(grid, static_cast<int>(grid.families.size()) - 1, given.origin);
   }
+  pair_twins(grid.families, settings.reference_factor);
+  for (std::size_t f = 0; f < grid.families.size(); ++f)
+    add_family_runs(grid, static_cast<int>(f), specs[f].origin);
   std::vector<RunSpec> all;
   for (const SweepRun& run : grid.runs) all.push_back(run.spec);
   grid.prepared = prepare_runs(all, scene);
   check_comparable(grid.prepared);
   for (const SweepRun& run : grid.runs) {
-    if (run.steps == grid.families[run.family].reference_steps) {
+    if (run.steps == grid.families[run.family].reference_steps) {  // its own finest
       grid.families[run.family].expected_order =
           expected_order(grid.prepared[&run - &grid.runs[0]]);
     }

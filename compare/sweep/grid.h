@@ -4,6 +4,7 @@
 // converged reference, the same run at a step several times finer than its finest
 // (docs/sweep.md, "Families and ladders").
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "compare/run/solvers.h"
@@ -29,9 +30,17 @@ struct SweepFamily {
   int check_steps = 0;       // reference_steps / 2 (0 when odd): shows the reference converged
   bool bullet = false;       // a Bullet path (the verdict compares mycloth with Bullet)
   int expected_order = 1;    // the integrator's order (compare/run/solvers.h's expected_order)
+  // A bullet-deformable family beside its mycloth-matched family: `twin` is that family,
+  // whose reference (reference_factor x this family's reference_steps, cheap) is this
+  // family's; this family's run at reference_steps (its finest) and the twin's at the same
+  // step show the twin follows it (compare/sweep/twin.h). -1 when none.
+  int twin = -1;
+  int twin_of = -1;  // of the matched family: the Bullet family it is the twin of
 };
 
-enum class SweepRole { ladder, check, reference };
+// twin: a run at the Bullet family's reference_steps, of the Bullet family or its twin,
+// kept to show the twin follows it.
+enum class SweepRole { ladder, check, reference, twin };
 
 // One run of the grid (a family at one step). A step both in the ladder and the check is
 // one run.
@@ -47,6 +56,12 @@ struct SweepGrid {
   std::vector<SweepRun> runs;             // by family: ladder ascending, then check, then reference
   std::vector<PreparedRun> prepared;      // one per run, checked against the registry
   int find(int family, int steps) const;  // index into runs, -1 when absent
+  // The run whose frames `family`'s errors are against: its reference, or its twin's.
+  int reference_run(int family) const;
+  bool is_reference_run(std::size_t run) const;  // some family's reference_run
+  // The two runs of the twin check (compare/sweep/twin.h), {-1, -1} without a twin.
+  std::pair<int, int> twin_runs(int bullet_family) const;
+  bool keeps_frames(std::size_t run) const;  // a reference or a twin-check run
 };
 // The grid of `settings` on `scene`. mycloth families run the step-independent laws
 // (damping_model and friction_model per_second); asking for per_step is bad input. Throws

@@ -153,6 +153,8 @@ nlohmann::json references_json(const SweepResult& result) {
     for (ErrorMeasure m : kAllMeasures) converged[measure_name(m)] = r.converged(m);
     references.push_back({{"family", result.families[r.family].name},
                           {"label", r.label},
+                          {"twin", r.twin >= 0 ? nlohmann::json(result.families[r.twin].name)
+                                               : nlohmann::json(nullptr)},
                           {"steps_per_frame", r.steps},
                           {"status", r.failed ? "failed" : "ok"},
                           {"failure", r.failure},
@@ -423,6 +425,7 @@ nlohmann::json sweep_json(const SweepResult& result) {
           {"observed_orders", orders_json(result)},
           {"discrepancies", discrepancies_json(result)},
           {"same_model", same_model_json(result)},
+          {"twins", twins_json(result)},
           {"verdict", verdict_json(result)}};
 }
 
@@ -458,7 +461,10 @@ std::string sweep_table(const SweepResult& result) {
   }
   text += "references (change when the step is doubled) and the phases of their runs:\n";
   for (const SweepReference& r : result.references) {
-    text += format_text("  %-34s %5d", r.label.c_str(), r.steps);
+    // A Bullet family's reference from its twin: named for the family that takes it.
+    const std::string name =
+        r.twin < 0 ? r.label : result.families[r.family].name + " <- " + r.label;
+    text += format_text("  %-34s %5d", name.c_str(), r.steps);
     for (ErrorMeasure m : kAllMeasures)
       text += format_text(" %9s", shown(m, r.change.value(m)).c_str());
     text += format_text(" %s\n", r.failed          ? ("FAILED: " + r.failure).c_str()
@@ -477,6 +483,7 @@ std::string sweep_table(const SweepResult& result) {
       text += format_text(" %10s", shown(m, d.figures.value(m)).c_str());
     text += "\n";
   }
+  for (const SweepTwin& twin : result.twins) text += "twin: " + twin_summary(result, twin) + "\n";
   for (const std::string& note : result.verdict.notes) text += "note: " + note + "\n";
   for (const SameModel& same : result.same)
     text += "same model: " + same_model_text(result, same) + "\n";

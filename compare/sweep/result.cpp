@@ -16,4 +16,11 @@ const SweepReference* reference_of(const SweepResult& result, int family) {
   return nullptr;
 }
 
+const SweepTwin* twin_of(const SweepResult& result, int family) {
+  for (const SweepTwin& t : result.twins) {
+    if (t.bullet == family) return &t;
+  }
+  return nullptr;
+}
+
 }  // namespace clothcmp

@@ -10,6 +10,7 @@
 #include "compare/sweep/orders.h"
 #include "compare/sweep/same_model.h"
 #include "compare/sweep/settings.h"
+#include "compare/sweep/twin.h"
 #include "compare/sweep/verdict.h"
 #include "core/shape_figures.h"
 
@@ -48,6 +49,9 @@ struct SweepReference {
   ErrorFigures smallest;  // the smallest error of the family's ladder, per measure
   double cost = 0.0;      // wall s per simulated s (one run)
   RunPhases phases;       // of the reference run: where the rms_<phase> figures are taken
+  // The family whose reference run this is: its twin's (compare/sweep/twin.h), or -1 for
+  // its own.
+  int twin = -1;
   // change <= kConvergedFraction x smallest for the measure.
   bool converged(ErrorMeasure measure) const;
 };
@@ -67,7 +71,8 @@ struct SweepResult {
   std::vector<SweepReference> references;
   std::vector<FamilyOrders> orders;  // one per family (family_orders)
   std::vector<SweepDiscrepancy> discrepancies;
-  std::vector<SameModel> same;  // same_models(): pairs that follow one discrete motion
+  std::vector<SameModel> same;   // same_models(): pairs that follow one discrete motion
+  std::vector<SweepTwin> twins;  // Bullet families whose reference is their twin's
   SweepVerdict verdict;
   bool collected = false;  // from run directories (costs from one run each)
   int vertices = 0;
@@ -76,5 +81,7 @@ struct SweepResult {
 
 // The reference of `family`, or null.
 const SweepReference* reference_of(const SweepResult& result, int family);
+// The twin check of Bullet family `family`, or null when it has no twin.
+const SweepTwin* twin_of(const SweepResult& result, int family);
 
 }  // namespace clothcmp

@@ -37,9 +37,11 @@ struct SweepSettings {
   // --measure or the section's `measure` given: the verdict keeps it even when it does not
   // converge; otherwise it may switch to a fold-insensitive measure (sweep_verdict).
   bool measure_given = false;
-  // --matched: beside each bullet-deformable family, mycloth running its model
-  // (compare/verdict/matched.h) over the same ladder, "mycloth-matched".
-  bool matched = false;
+  // Beside each bullet-deformable family, mycloth running its model
+  // (compare/verdict/matched.h) over the same ladder, "mycloth-matched", whose finer
+  // reference is the Bullet family's (compare/sweep/twin.h). Unset: on when there is a
+  // bullet-deformable family; true (--matched): there must be one; false: off (--no-matched).
+  std::optional<bool> matched;
 };
 // The settings of a scene's `sweep` section (defaults for what it leaves out). Throws
 // BadInput naming the section's key.

@@ -27,4 +27,5 @@
 #include "compare/sweep/result.h"
 #include "compare/sweep/same_model.h"
 #include "compare/sweep/settings.h"
+#include "compare/sweep/twin.h"
 #include "compare/sweep/verdict.h"

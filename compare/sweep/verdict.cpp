@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "compare/sweep/result.h"
+#include "compare/verdict/refinement.h"
 #include "core/text.h"
 
 namespace clothcmp {
@@ -54,19 +55,51 @@ struct LeftOut {
   std::string brief;
 };
 
+// The --reference-factor that would bring a reference's change under the rule, at the
+// expected order: the change goes as (reference step)^order, and a twin's reference step
+// as 1 / factor^2 (twin.h). NaN when there is nothing to scale.
+double factor_needed(const SweepResult& result, const SweepReference& ref, double ratio) {
+  const int owner = ref.twin >= 0 ? ref.twin : ref.family;
+  const double order = result.families[owner].expected_order * (ref.twin >= 0 ? 2.0 : 1.0);
+  if (!(ratio > 1) || !std::isfinite(ratio) || !(order > 0)) return kNaN;
+  return std::ceil(result.settings.reference_factor * std::pow(ratio, 1.0 / order));
+}
+
 // The reference did not converge on `measure`: its change from the check run, against the
-// family's smallest error.
-std::string not_converged_text(const SweepReference& ref, ErrorMeasure measure) {
+// family's smallest error, and the --reference-factor that would make it.
+std::string not_converged_text(const SweepResult& result, const SweepReference& ref,
+                               ErrorMeasure measure) {
   const double c = ref.change.value(measure);
+  const std::string whose = ref.twin < 0 ? std::string("its reference")
+                                         : "its twin reference (" + result.families[ref.twin].name +
+                                               format_text(" at %d steps per frame)", ref.steps);
   if (!std::isfinite(c)) {
-    return std::string("its reference did not converge: no ") + measure_name(measure) +
-           " change from its check run";
+    return whose + " did not converge: no " + measure_name(measure) + " change from its check run";
   }
+  const double s = ref.smallest.value(measure);
+  const double ratio = c / (kConvergedFraction * s);
+  std::string text = format_text(
+      "%s did not converge on the %s (halving its step moves it %s, %.3gx the %g x the "
+      "family's smallest error %s allowed)",
+      whose.c_str(), measure_name(measure), with_unit(measure, c).c_str(), ratio,
+      kConvergedFraction, with_unit(measure, s).c_str());
+  const double factor = factor_needed(result, ref, ratio);
+  if (std::isfinite(factor)) {
+    text +=
+        format_text("; at the expected order, --reference-factor %g (now %d) would bring it under",
+                    factor, result.settings.reference_factor);
+  }
+  return text;
+}
+
+// The twin's reference does not stand for the Bullet family's: the twin check failed.
+std::string twin_text(const SweepResult& result, const SweepTwin& twin) {
   return format_text(
-      "its reference did not converge on the %s (halving its step moves it %s, more "
-      "than %g x the family's smallest error %s)",
-      measure_name(measure), with_unit(measure, c).c_str(), kConvergedFraction,
-      with_unit(measure, ref.smallest.value(measure)).c_str());
+      "its twin %s does not follow it: at %d steps per frame their runs are %s apart "
+      "(rms_mean), %.3g of the twin's own error there %s (at most %g)",
+      result.families[twin.mycloth].name.c_str(), twin.steps,
+      with_unit(ErrorMeasure::rms_mean, twin.gap.rms_mean).c_str(), twin.fraction,
+      with_unit(ErrorMeasure::rms_mean, twin.self_difference.rms_mean).c_str(), kTwinFraction);
 }
 
 LeftOut why_left_out(const SweepResult& result, const std::vector<FamilyOrders>& orders, int family,
@@ -74,12 +107,18 @@ LeftOut why_left_out(const SweepResult& result, const std::vector<FamilyOrders>&
   const SweepReference* ref = reference_of(result, family);
   if (!ref) return {"it has no reference", "its reference failed"};  // short: as when failed
   if (ref->failed) return {"its reference failed (" + ref->failure + ")", "its reference failed"};
+  if (const SweepTwin* twin = ref->twin >= 0 ? twin_of(result, family) : nullptr;
+      twin && !twin->follows) {
+    return {twin_text(result, *twin), "its twin does not follow it"};
+  }
   if (const char* phase = missing_phase(*ref, measure)) {
     const std::string text = std::string("its reference run has no ") + phase + " phase";
     return {text, text};
   }
   if (!ref->converged(measure)) {
-    return {not_converged_text(*ref, measure), "its reference did not converge"};
+    return {not_converged_text(result, *ref, measure), ref->twin >= 0
+                                                           ? "its twin reference did not converge"
+                                                           : "its reference did not converge"};
   }
   for (const FamilyOrders& fo : orders) {
     if (fo.family != family) continue;
@@ -252,6 +291,29 @@ std::string same_model_brief(const SweepResult& result) {
   return text;
 }
 
+// Beside a verdict comparing two families: the model discrepancy between their references
+// (each family's errors are against its own), and whose reference a twin gave.
+std::string discrepancy_brief(const SweepResult& result, const SweepVerdict& verdict, int a,
+                              int b) {
+  std::string text;
+  for (const SweepDiscrepancy& d : result.discrepancies) {
+    if (!((d.a == a && d.b == b) || (d.a == b && d.b == a))) continue;
+    text += format_text("; model discrepancy between their references: %s",
+                        with_unit(verdict.measure, d.figures.value(verdict.measure)).c_str());
+  }
+  for (int f : {a, b}) {
+    const SweepReference* ref = reference_of(result, f);
+    const SweepTwin* twin = twin_of(result, f);
+    if (!ref || !twin || ref->twin < 0) continue;
+    text += format_text(
+        " (%s's reference is its twin %s's at %d steps per frame, which follows it: %.2g of "
+        "the twin's own error at %d, at most %g)",
+        result.families[f].name.c_str(), result.families[twin->mycloth].name.c_str(), ref->steps,
+        twin->fraction, twin->steps, kTwinFraction);
+  }
+  return text;
+}
+
 // The printed line; `left_out` is its part on the families left out and the measure.
 std::string verdict_line(const SweepResult& result, const SweepVerdict& verdict,
                          const SmallestErrors& best, const std::string& left_out) {
@@ -290,6 +352,7 @@ std::string verdict_line(const SweepResult& result, const SweepVerdict& verdict,
         "simulated second)",
         verdict.ratio, other, result.families[slow.family].name.c_str(),
         step_text(result, slow.steps).c_str(), slow.cost);
+    text += discrepancy_brief(result, verdict, fast.family, slow.family);
   } else {
     const double best_other = fast_bullet ? best.mycloth : best.bullet;
     text += format_text("; no qualifying %s run reaches that error", other);
