@@ -40,7 +40,8 @@ endfunction()
 
 clothcmp_folder(figures SOURCES figures.cpp)
 clothcmp_folder(draw
-  SOURCES image.cpp html.cpp font.cpp render.cpp plot_layout.cpp plot.cpp work_precision_plot.cpp
+  SOURCES image.cpp html.cpp font.cpp render.cpp plot_axis.cpp plot_overlap.cpp plot_layout.cpp plot.cpp
+    work_precision_plot.cpp
   LINKS PkgConfig::OSMESA PkgConfig::FREETYPE PkgConfig::LIBPNG)
 clothcmp_folder(run
   SOURCES solvers.cpp builtin_solvers.cpp run.cpp run_dir.cpp output_dir.cpp progress.cpp

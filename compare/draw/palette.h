@@ -46,6 +46,14 @@ inline render::Rgb palette_colour(Palette palette, std::size_t index) {
   return colours[index % colours.size()];
 }
 
+// Light fills of the x ranges shaded behind a plot's series (a run's phases), in turn: blue,
+// orange, green and grey tints, each distinct from white and from its neighbours.
+inline constexpr std::array<render::Rgb, 4> kShadeColours = {
+    {{0xe8, 0xf0, 0xfa}, {0xfc, 0xee, 0xdf}, {0xe6, 0xf4, 0xe4}, {0xee, 0xee, 0xee}}};
+inline render::Rgb shade_colour(std::size_t index) {
+  return kShadeColours[index % kShadeColours.size()];
+}
+
 // Plot ink.
 inline constexpr render::Rgb kInk{40, 40, 40};            // axes, text, rings
 inline constexpr render::Rgb kGridColour{220, 220, 220};  // grid lines

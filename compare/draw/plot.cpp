@@ -43,7 +43,7 @@ struct SvgStyle {
   }
   std::string stroke(const Shape& s) const {
     return " stroke=\"" + hex_colour(s.colour) + "\" stroke-width=\"" + width(s.size) + "\"" +
-           (s.dashed ? " stroke-dasharray=\"6 4\"" : "");
+           (s.dash[0] > 0 ? format_text(" stroke-dasharray=\"%g %g\"", s.dash[0], s.dash[1]) : "");
   }
 };
 
@@ -115,6 +115,19 @@ std::string svg_shape(const SvgStyle& style, const Shape& s) {
              (style.page ? "" : " fill=\"none\"" + style.stroke(s)) + "/>\n";
     case Shape::text:
       return svg_text(style, s);
+    case Shape::shade:
+      return format_text("<rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" fill=\"%s\">",
+                         s.x1, s.y1, s.x2, s.y2, hex_colour(s.colour).c_str()) +
+             style.tooltip(s.title) + "</rect>\n";
+    case Shape::area: {
+      std::string points;
+      for (const auto& [x, y] : s.points) {
+        points += (points.empty() ? "" : " ") + format_text("%.1f,%.1f", x, y);
+      }
+      return "<polygon fill=\"" + hex_colour(s.colour) +
+             format_text("\" fill-opacity=\"%g\" points=\"", s.opacity) + points + "\">" +
+             style.tooltip(s.title) + "</polygon>\n";
+    }
   }
   return "";
 }
@@ -130,7 +143,7 @@ void blend(render::Image& image, int x, int y, const Rgb& colour, double coverag
   }
 }
 
-// A line `s.size` px wide, anti-aliased, dashes 6 px on and 4 off from its start.
+// A line `s.size` px wide, anti-aliased, dashed (s.dash) from its start.
 void raster_line(render::Image& image, const Shape& s, double opacity = 1.0) {
   const double dx = s.x2 - s.x1, dy = s.y2 - s.y1;
   const double length2 = dx * dx + dy * dy;
@@ -145,7 +158,7 @@ void raster_line(render::Image& image, const Shape& s, double opacity = 1.0) {
       const double cx = x + 0.5, cy = y + 0.5;
       double t = length2 > 0 ? ((cx - s.x1) * dx + (cy - s.y1) * dy) / length2 : 0.0;
       t = std::clamp(t, 0.0, 1.0);
-      if (s.dashed && std::fmod(t * length, 10.0) > 6.0) continue;
+      if (s.dash[0] > 0 && std::fmod(t * length, s.dash[0] + s.dash[1]) > s.dash[0]) continue;
       const double d = std::hypot(cx - (s.x1 + t * dx), cy - (s.y1 + t * dy));
       blend(image, x, y, s.colour, (half + 0.5 - d) * opacity);
     }
@@ -173,6 +186,28 @@ void raster_polyline(render::Image& image, const Shape& s) {
     segment.x2 = s.points[i][0];
     segment.y2 = s.points[i][1];
     raster_line(image, segment, s.opacity);
+  }
+}
+
+// A polygon filled (even-odd) at each pixel whose centre it holds, `opacity` opaque.
+void raster_fill(render::Image& image, const std::vector<std::array<double, 2>>& points,
+                 const Rgb& colour, double opacity) {
+  if (points.size() < 3) return;
+  for (int y = 0; y < image.height; ++y) {
+    const double cy = y + 0.5;
+    std::vector<double> crossings;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const auto& a = points[i];
+      const auto& b = points[(i + 1) % points.size()];
+      if ((a[1] <= cy) == (b[1] <= cy)) continue;
+      crossings.push_back(a[0] + (cy - a[1]) / (b[1] - a[1]) * (b[0] - a[0]));
+    }
+    std::sort(crossings.begin(), crossings.end());
+    for (std::size_t i = 0; i + 1 < crossings.size(); i += 2) {
+      const int from = static_cast<int>(std::ceil(crossings[i] - 0.5));
+      const int to = static_cast<int>(std::floor(crossings[i + 1] - 0.5));
+      for (int x = from; x <= to; ++x) blend(image, x, y, colour, opacity);
+    }
   }
 }
 
@@ -225,6 +260,15 @@ render::Image plot_image(const Plot& plot, const std::filesystem::path& font_pat
         for (const Shape& stroke : cross_strokes(s)) raster_line(image, stroke);
         break;
       case Shape::rect:  // the page style's frame only
+        break;
+      case Shape::shade:
+        raster_fill(
+            image,
+            {{s.x1, s.y1}, {s.x1 + s.x2, s.y1}, {s.x1 + s.x2, s.y1 + s.y2}, {s.x1, s.y1 + s.y2}},
+            s.colour, 1.0);
+        break;
+      case Shape::area:
+        raster_fill(image, s.points, s.colour, s.opacity);
         break;
       case Shape::text:
         raster_text(image, font, s);

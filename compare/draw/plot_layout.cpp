@@ -4,7 +4,8 @@
 #include <cmath>
 #include <limits>
 
-#include "core/text.h"
+#include "compare/draw/plot_axis.h"
+#include "compare/draw/plot_overlap.h"
 
 namespace clothcmp::plot_shapes {
 
@@ -43,7 +44,7 @@ void Layout::add_text(double x, double y, std::string content, Role role, double
 }
 
 Shape& Layout::add_line(double ax, double ay, double bx, double by, double width, Rgb colour,
-                        Role role, bool dashed) {
+                        Role role, Dash dash) {
   Shape& s = shapes.emplace_back();
   s.role = role;
   s.x1 = ax;
@@ -52,7 +53,7 @@ Shape& Layout::add_line(double ax, double ay, double bx, double by, double width
   s.y2 = by;
   s.size = width;
   s.colour = colour;
-  s.dashed = dashed;
+  s.dash = dash;
   return s;
 }
 
@@ -70,162 +71,55 @@ Shape& Layout::add_shape(Shape::Kind kind, double x, double y, double size, Rgb 
 
 namespace {
 
-// ---- axes ------------------------------------------------------------------------------
-
-// Heckbert's "nice numbers" (Graphics Gems, 1990): 1, 2 or 5 times a power of ten.
-double nice_number(double x, bool round) {
-  const double exponent = std::floor(std::log10(x));
-  const double fraction = x / std::pow(10.0, exponent);
-  double nice;
-  if (round) {
-    nice = fraction < 1.5 ? 1.0 : fraction < 3.0 ? 2.0 : fraction < 7.0 ? 5.0 : 10.0;
-  } else {
-    nice = fraction <= 1.0 ? 1.0 : fraction <= 2.0 ? 2.0 : fraction <= 5.0 ? 5.0 : 10.0;
-  }
-  return nice * std::pow(10.0, exponent);
-}
-
-// The smallest and largest of the values added; empty (lo > hi) when none was.
-struct Range {
-  double lo = std::numeric_limits<double>::infinity();
-  double hi = -std::numeric_limits<double>::infinity();
-  void add(double v) {
-    lo = std::min(lo, v);
-    hi = std::max(hi, v);
-  }
-  bool empty() const { return !(lo <= hi); }
-};
-
-// An axis as drawn: its extent, its ticks and where values go in px.
-struct Axis {
-  AxisScale scale = AxisScale::linear;
-  double lo = 0.0;  // linear: values; log: exponents of ten
-  double hi = 1.0;
-  double step = 0.2;        // linear: between ticks
-  bool spans_data = false;  // linear: hi is the data's end, not a tick
-  double start = 0.0;       // px: left, or top of a vertical axis
-  double end = 1.0;         // px: right, or bottom
-  bool vertical = false;    // values grow upwards
-
-  double to_px(double v) const {
-    const double length = end - start;
-    if (scale == AxisScale::linear) {
-      return vertical ? start + (hi - v) / (hi - lo) * length
-                      : start + (v - lo) / (hi - lo) * length;
-    }
-    const double along = (std::log10(v) - lo) / (hi - lo) * length;
-    return vertical ? end - along : start + along;
-  }
-
-  std::vector<double> ticks() const {
-    std::vector<double> values;
-    if (scale == AxisScale::log) {
-      for (int d = static_cast<int>(lo); d <= static_cast<int>(hi); ++d) {
-        values.push_back(std::pow(10.0, d));
-      }
-      return values;
-    }
-    const int n = static_cast<int>(std::lround((hi - lo) / step));
-    for (int i = 0; i <= n; ++i) {
-      double v = lo + i * step;
-      if (std::abs(v) < 1e-9 * step) v = 0.0;
-      if (spans_data && v > hi + 1e-9 * step) break;
-      values.push_back(v);
-    }
-    return values;
-  }
-
-  // Log: %g. Linear: as many decimals as the step needs, or %.3g for extreme scales.
-  std::string label(double v) const {
-    if (scale == AxisScale::log) return format_text("%g", v);
-    const double magnitude = std::max(std::abs(lo), std::abs(hi));
-    if (step < 1e-4 || magnitude >= 1e6) return format_text("%.3g", v);
-    const int decimals = std::max(0, -static_cast<int>(std::floor(std::log10(step) + 1e-9)));
-    return format_text("%.*f", decimals, v);
-  }
-};
-
-// A linear axis from a nice tick below `lo` to one above `hi`.
-void nice_extent(Axis& axis, double lo, double hi) {
-  // A constant (or constant to rounding) series gets a band around its value.
-  if (!(hi - lo > 1e-9 * std::max(std::abs(lo), std::abs(hi)))) {
-    const double pad = lo == 0.0 ? 1.0 : 0.1 * std::abs(lo);
-    lo -= pad;
-    hi += pad;
-  }
-  axis.step = nice_number(nice_number(hi - lo, false) / 4.0, true);
-  axis.lo = std::floor(lo / axis.step) * axis.step;
-  axis.hi = std::ceil(hi / axis.step) * axis.step;
-}
-
-Axis make_axis(const PlotAxis& plot_axis, Range data, double start, double end, bool vertical) {
-  Axis axis;
-  axis.scale = plot_axis.scale;
-  axis.start = start;
-  axis.end = end;
-  axis.vertical = vertical;
-  if (plot_axis.scale == AxisScale::log) {
-    // The decades covering the data, or 10^0 to 10^1 without any.
-    axis.lo = 0.0;
-    axis.hi = 1.0;
-    if (data.lo > 0 && std::isfinite(data.lo) && data.hi > 0 && std::isfinite(data.hi)) {
-      axis.lo = std::floor(std::log10(data.lo));
-      axis.hi = std::ceil(std::log10(data.hi));
-      if (axis.hi <= axis.lo) axis.hi = axis.lo + 1;
-    }
-    return axis;
-  }
-  if (data.empty()) data.lo = data.hi = 0.0;
-  if (!plot_axis.spans_data) {
-    nice_extent(axis, data.lo, data.hi);
-    return axis;
-  }
-  const double lo = std::min(data.lo, 0.0);
-  nice_extent(axis, lo, data.hi);
-  axis.lo = lo;
-  axis.hi = data.hi > lo ? data.hi : lo + 1.0;
-  axis.spans_data = true;
-  return axis;
-}
-
-// Whether the axis can show `v`.
-bool shows(const PlotAxis& axis, double v) {
-  return std::isfinite(v) && (axis.scale == AxisScale::linear || v > 0);
-}
-
-// Whether the point is drawn where it is (not a gap, not a cross along the top).
-bool placed(const Plot& plot, const PlotPoint& p) {
-  return !p.failed && shows(plot.x, p.x) && shows(plot.y, p.y);
-}
-
-// ---- layout ----------------------------------------------------------------------------
-
 // The plot area, px.
 struct Frame {
   double left, right, top, bottom;
 };
 
-// Page style: 560 px wide, the plot area 220 px high below the legend rows.
+// Page style: 560 px wide, the plot area 220 px high below the legend rows, a row below
+// the x label for the log axis's note.
 constexpr double kPageWidth = 560, kPageLeft = 72, kPageRight = 16, kPagePlotHeight = 220,
-                 kPageBottom = 46, kPageLegendRow = 18;
+                 kPageBottom = 46, kPageLegendRow = 18, kPageNoteRow = 16;
 // Figure style: 900 x 560 px, the legend in the right margin.
 constexpr double kFigureWidth = 900, kFigureHeight = 560, kFigureLeft = 80, kFigureRight = 250,
                  kFigureTop = 50, kFigureBottom = 60;
+// Error bands: the series' colour, this opaque.
+constexpr double kBandOpacity = 0.2;
+// Rows of the shaded ranges' labels along the top of the plot area, px apart.
+constexpr double kShadeLabelRow = 14;
+constexpr int kShadeLabelRows = 3;
 
-std::string legend_name(const PlotSeries& series) {
-  return series.failed ? series.name + " (failed)" : series.name;
+// The series' legend entry: its name, then whether it failed and what it lies over.
+std::string legend_name(const Plot& plot, std::size_t index, const Overlap& overlap) {
+  const PlotSeries& series = plot.series[index];
+  std::string notes = series.failed ? "failed" : "";
+  if (!overlap.under.empty()) {
+    std::string names;
+    for (const std::size_t under : overlap.under) {
+      names += (names.empty() ? "" : ", ") + plot.series[under].name;
+    }
+    notes += (notes.empty() ? "" : "; ") + std::string("over ") + names;
+  }
+  return notes.empty() ? series.name : series.name + " (" + notes + ")";
 }
+
+Dash series_dash(const PlotSeries& series, const Overlap& overlap) {
+  if (overlap.depth > 0) return overlap_dash(overlap.depth);
+  return series.dashed ? kSeriesDash : kSolid;
+}
+
+bool has_band(const PlotPoint& p) { return std::isfinite(p.lower) && std::isfinite(p.upper); }
 
 // Rough width of text in px at the plots' 12 px font, enough to lay out a legend.
 double text_width(const std::string& text) { return 6.8 * static_cast<double>(text.size()); }
 
-// Page style: where each series' legend entry goes (its text's baseline), flowing left to
-// right and wrapping at the plot's width.
-std::vector<std::array<double, 2>> flow_legend(const Plot& plot) {
+// Page style: where each legend entry goes (its text's baseline), flowing left to right and
+// wrapping at the plot's width.
+std::vector<std::array<double, 2>> flow_legend(const std::vector<std::string>& names) {
   std::vector<std::array<double, 2>> spots;
   double cursor = kPageLeft, row_y = 38.0;
-  for (const PlotSeries& series : plot.series) {
-    const double w = 30.0 + text_width(legend_name(series));
+  for (const std::string& name : names) {
+    const double w = 30.0 + text_width(name);
     if (cursor > kPageLeft && cursor + w > kPageWidth - kPageRight) {
       cursor = kPageLeft;
       row_y += kPageLegendRow;
@@ -234,6 +128,74 @@ std::vector<std::array<double, 2>> flow_legend(const Plot& plot) {
     cursor += w + 12.0;
   }
   return spots;
+}
+
+// The values the axes are made from. A trace's points count where both their values are
+// shown, with their error bands; marks' values each on its own (a failed point's x, where
+// it is crossed, but not its y).
+struct PlotData {
+  AxisData x, y;
+};
+PlotData plot_data(const Plot& plot) {
+  PlotData data;
+  for (const PlotSeries& series : plot.series) {
+    const bool marks = series.drawing == SeriesDrawing::marks;
+    for (const PlotPoint& p : series.points) {
+      if (marks ? shows(plot.x, p.x) : placed(plot, p)) data.x.add_value(p.x);
+      if (marks ? !p.failed && shows(plot.y, p.y) : placed(plot, p)) data.y.add_value(p.y);
+      if (!marks && placed(plot, p) && has_band(p)) {
+        data.y.bands.add(p.lower);
+        data.y.bands.add(p.upper);
+      }
+    }
+  }
+  return data;
+}
+
+// An automatic y axis that chose log: "log scale", and what it puts on its floor.
+std::string log_note(const Plot& plot, const Axis& y) {
+  if (!y.automatic || y.scale != AxisScale::log) return "";
+  bool clipped = false, zero = false;
+  for (const PlotSeries& series : plot.series) {
+    for (const PlotPoint& p : series.points) {
+      if (!placed(plot, p) || !y.clips(p.y)) continue;
+      clipped = true;
+      zero = zero || p.y <= 0;
+    }
+  }
+  return y.note(clipped, zero);
+}
+
+// The shaded x ranges, clipped to the plot area, and their labels along its top: each
+// centred on its range (kept inside the area), on the first row where it clears the
+// labels before it.
+void add_shading(Layout& layout, const Plot& plot, const Frame& f, const Axis& x) {
+  struct Label {
+    double centre;
+    const std::string* text;
+  };
+  std::vector<Label> labels;
+  for (std::size_t i = 0; i < plot.shaded.size(); ++i) {
+    const ShadedRange& range = plot.shaded[i];
+    const double from = std::clamp(x.to_px(range.from), f.left, f.right);
+    const double to = std::clamp(x.to_px(range.to), f.left, f.right);
+    if (!(to - from >= 0.5)) continue;  // outside the axis, empty or not finite
+    Shape& shade = layout.add_shape(Shape::shade, from, f.top, 1, shade_colour(i), range.label);
+    shade.x2 = to - from;
+    shade.y2 = f.bottom - f.top;
+    labels.push_back({(from + to) / 2, &range.label});
+  }
+  std::array<double, kShadeLabelRows> row_end;
+  row_end.fill(-std::numeric_limits<double>::infinity());
+  for (const Label& label : labels) {
+    const double half = text_width(*label.text) / 2;
+    const double centre = std::max(f.left + 3 + half, std::min(label.centre, f.right - 3 - half));
+    int row = 0;
+    while (row + 1 < kShadeLabelRows && centre - half < row_end[row] + 4) ++row;
+    row_end[row] = centre + half;
+    layout.add_text(centre, f.top + 13 + row * kShadeLabelRow, *label.text, Role::tick, 12,
+                    Anchor::middle);
+  }
 }
 
 // Title, grid, ticks, the frame and the axis labels. The figure style draws the x ticks
@@ -280,16 +242,45 @@ void add_axes(Layout& layout, const Plot& plot, const Frame& f, const Axis& x, c
   if (!has_data) layout.add_text(middle_x, middle_y, "no data", Role::label, 12, Anchor::middle);
 }
 
+// A trace's error band: a translucent polygon per run of points with a finite band, from
+// its lower limits forward to its upper ones back (a lone point 3 px wide), inside the
+// plot area.
+void add_error_band(Layout& layout, const Plot& plot, const PlotSeries& series, const Axis& x,
+                    const Axis& y, const Frame& f) {
+  std::vector<std::array<double, 3>> run;  // px: x, lower, upper
+  const auto flush = [&] {
+    if (run.empty()) return;
+    if (run.size() == 1) {
+      const std::array<double, 3> lone = run[0];
+      run = {{lone[0] - 1.5, lone[1], lone[2]}, {lone[0] + 1.5, lone[1], lone[2]}};
+    }
+    Shape& band = layout.add_shape(Shape::area, 0, 0, 1, series.colour, series.name);
+    band.opacity = kBandOpacity;
+    for (const auto& p : run) band.points.push_back({p[0], p[1]});
+    for (auto p = run.rbegin(); p != run.rend(); ++p) band.points.push_back({(*p)[0], (*p)[2]});
+    run.clear();
+  };
+  for (const PlotPoint& p : series.points) {
+    if (!placed(plot, p) || !has_band(p)) {
+      flush();
+      continue;
+    }
+    const auto inside = [&](double v) { return std::clamp(y.to_px(v), f.top, f.bottom); };
+    run.push_back({x.to_px(p.x), inside(p.lower), inside(p.upper)});
+  }
+  flush();
+}
+
 // A trace: a polyline per unbroken stretch of points, a dot for a lone point, and a cross
 // at the last point shown if the run failed.
-void add_trace(Layout& layout, const Plot& plot, const PlotSeries& series, const Axis& x,
+void add_trace(Layout& layout, const Plot& plot, const PlotSeries& series, Dash dash, const Axis& x,
                const Axis& y) {
   std::vector<std::array<double, 2>> stretch;
   const auto flush = [&] {
     if (stretch.size() == 1) {
       layout.add_shape(Shape::disc, stretch[0][0], stretch[0][1], 2.5, series.colour, series.name);
     } else if (stretch.size() > 1) {
-      Shape& line = layout.add_line(0, 0, 0, 0, 1.8, series.colour, Role::none, series.dashed);
+      Shape& line = layout.add_line(0, 0, 0, 0, 1.8, series.colour, Role::none, dash);
       line.kind = Shape::polyline;
       line.points = std::move(stretch);
       line.opacity = 0.9;
@@ -318,6 +309,7 @@ void add_trace(Layout& layout, const Plot& plot, const PlotSeries& series, const
 void add_marks(Layout& layout, std::vector<Shape>& rings, const Plot& plot,
                const PlotSeries& series, const Axis& x, const Axis& y, const Frame& f) {
   const double failed_y = f.top - 4;
+  const Dash dash = series.dashed ? kSeriesDash : kSolid;
   double last_x = NAN, last_y = NAN;
   for (const PlotPoint& p : series.points) {
     if (!shows(plot.x, p.x)) continue;
@@ -328,7 +320,7 @@ void add_marks(Layout& layout, std::vector<Shape>& rings, const Plot& plot,
     }
     const double py = y.to_px(p.y);
     if (std::isfinite(last_x)) {
-      layout.add_line(last_x, last_y, px, py, 1.8, series.colour, Role::none, series.dashed);
+      layout.add_line(last_x, last_y, px, py, 1.8, series.colour, Role::none, dash);
     }
     const Shape dot = layout.add_shape(Shape::disc, px, py, 3.5, series.colour, p.tooltip);
     if (p.ringed) {
@@ -344,12 +336,13 @@ void add_marks(Layout& layout, std::vector<Shape>& rings, const Plot& plot,
 }
 
 // Figure style: the legend down the right margin, then the marks' ring and cross.
-void add_column_legend(Layout& layout, const Plot& plot, const Frame& f) {
+void add_column_legend(Layout& layout, const Plot& plot, const std::vector<std::string>& names,
+                       const std::vector<Dash>& dashes, const Frame& f) {
   double ly = f.top + 10;
   const double lx = f.right + 20;
-  for (const PlotSeries& series : plot.series) {
-    layout.add_line(lx, ly, lx + 24, ly, 2, series.colour, Role::none, series.dashed);
-    layout.add_text(lx + 30, ly + 4, legend_name(series), Role::legend, 12);
+  for (std::size_t i = 0; i < plot.series.size(); ++i) {
+    layout.add_line(lx, ly, lx + 24, ly, 2, plot.series[i].colour, Role::none, dashes[i]);
+    layout.add_text(lx + 30, ly + 4, names[i], Role::legend, 12);
     ly += 20;
   }
   if (!plot.marks_legend) return;
@@ -361,41 +354,65 @@ void add_column_legend(Layout& layout, const Plot& plot, const Frame& f) {
   layout.add_text(lx + 30, ly + 4, "failed (top edge)", Role::legend, 12);
 }
 
+// The plot area and the page's size: the page style's area starts below its legend rows.
+Frame place_frame(const Plot& plot, const std::vector<std::array<double, 2>>& legend, bool note,
+                  Layout& layout) {
+  if (plot.style == PlotStyle::figure) {
+    layout.width = kFigureWidth;
+    layout.height = kFigureHeight;
+    return {kFigureLeft, kFigureWidth - kFigureRight, kFigureTop, kFigureHeight - kFigureBottom};
+  }
+  const double top = (legend.empty() ? 30.0 : legend.back()[1] + 12.0) + 6.0;
+  layout.width = kPageWidth;
+  layout.height = top + kPagePlotHeight + kPageBottom + (note ? kPageNoteRow : 0.0);
+  return {kPageLeft, kPageWidth - kPageRight, top, top + kPagePlotHeight};
+}
+
 }  // namespace
 
 Layout layout_plot(const Plot& plot) {
   const bool page = plot.style == PlotStyle::page;
-  std::vector<std::array<double, 2>> legend;
-  if (page) legend = flow_legend(plot);
+  const PlotData data = plot_data(plot);
+  // The axes' extents, and which traces lie over which, need only the plot area's size;
+  // the legend, which says what lies over what, then places the area.
+  Axis x = make_axis(
+      plot.x, data.x, 0,
+      page ? kPageWidth - kPageLeft - kPageRight : kFigureWidth - kFigureLeft - kFigureRight,
+      false);
+  Axis y = make_axis(plot.y, data.y, 0,
+                     page ? kPagePlotHeight : kFigureHeight - kFigureTop - kFigureBottom, true);
+  const std::vector<Overlap> overlaps = trace_overlaps(plot, x, y);
+  std::vector<std::string> names;
+  std::vector<Dash> dashes;
+  for (std::size_t i = 0; i < plot.series.size(); ++i) {
+    names.push_back(legend_name(plot, i, overlaps[i]));
+    dashes.push_back(series_dash(plot.series[i], overlaps[i]));
+  }
+  const std::vector<std::array<double, 2>> legend =
+      page ? flow_legend(names) : std::vector<std::array<double, 2>>{};
+  const std::string note = log_note(plot, y);
   Layout layout;
-  Frame f{kFigureLeft, kFigureWidth - kFigureRight, kFigureTop, kFigureHeight - kFigureBottom};
-  layout.width = kFigureWidth;
-  layout.height = kFigureHeight;
-  if (page) {
-    const double top = (legend.empty() ? 30.0 : legend.back()[1] + 12.0) + 6.0;
-    f = {kPageLeft, kPageWidth - kPageRight, top, top + kPagePlotHeight};
-    layout.width = kPageWidth;
-    layout.height = f.bottom + kPageBottom;
-  }
+  const Frame f = place_frame(plot, legend, !note.empty(), layout);
+  x.start = f.left;
+  x.end = f.right;
+  y.start = f.top;
+  y.end = f.bottom;
 
-  // A trace's points count where both their values are shown; marks' values each on its
-  // own (a failed point's x, where it is crossed, but not its y).
-  Range x_data, y_data;
+  add_shading(layout, plot, f, x);
+  add_axes(layout, plot, f, x, y, !data.y.values.empty());
+  if (!note.empty()) {
+    // Page: under the x label; figure: above the plot area's right end.
+    layout.add_text(page ? (f.left + f.right) / 2 : f.right, page ? f.bottom + 54 : f.top - 8, note,
+                    Role::label, 12, page ? Anchor::middle : Anchor::end);
+  }
   for (const PlotSeries& series : plot.series) {
-    const bool marks = series.drawing == SeriesDrawing::marks;
-    for (const PlotPoint& p : series.points) {
-      if (marks ? shows(plot.x, p.x) : placed(plot, p)) x_data.add(p.x);
-      if (marks ? !p.failed && shows(plot.y, p.y) : placed(plot, p)) y_data.add(p.y);
-    }
+    if (series.drawing == SeriesDrawing::trace) add_error_band(layout, plot, series, x, y, f);
   }
-  const Axis x = make_axis(plot.x, x_data, f.left, f.right, false);
-  const Axis y = make_axis(plot.y, y_data, f.top, f.bottom, true);
-  add_axes(layout, plot, f, x, y, !y_data.empty());
-
   std::vector<Shape> rings;
-  for (const PlotSeries& series : plot.series) {
+  for (std::size_t i = 0; i < plot.series.size(); ++i) {
+    const PlotSeries& series = plot.series[i];
     if (series.drawing == SeriesDrawing::trace) {
-      add_trace(layout, plot, series, x, y);
+      add_trace(layout, plot, series, dashes[i], x, y);
     } else {
       add_marks(layout, rings, plot, series, x, y, f);
     }
@@ -403,14 +420,14 @@ Layout layout_plot(const Plot& plot) {
   layout.shapes.insert(layout.shapes.end(), rings.begin(), rings.end());
 
   if (!page) {
-    add_column_legend(layout, plot, f);
+    add_column_legend(layout, plot, names, dashes, f);
     return layout;
   }
   for (std::size_t i = 0; i < legend.size(); ++i) {
-    const PlotSeries& series = plot.series[i];
     const auto [lx, ly] = legend[i];
-    layout.add_line(lx, ly - 4.0, lx + 22.0, ly - 4.0, 3, series.colour, Role::none, series.dashed);
-    layout.add_text(lx + 28.0, ly, legend_name(series), Role::legend, 12);
+    layout.add_line(lx, ly - 4.0, lx + 22.0, ly - 4.0, 3, plot.series[i].colour, Role::none,
+                    dashes[i]);
+    layout.add_text(lx + 28.0, ly, names[i], Role::legend, 12);
   }
   return layout;
 }
