@@ -22,6 +22,7 @@ set(test_links
   "cli_:clothcmp_compare,clothcmp"
   "run_test:clothcmp_compare,clothcmp"
   "run_dir_:clothcmp_compare"
+  "report_plots_:clothcmp_compare"  # the plot module and report_html, no binary
   "report_test:clothcmp_compare,clothcmp"
   "render_test:clothcmp_compare,clothcmp"
   "max_step_:clothcmp_compare"

@@ -2,15 +2,18 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <span>
 #include <tuple>
+#include <utility>
 
 #include "compare/draw/html.h"
 #include "compare/draw/palette.h"
 #include "compare/draw/plot.h"
 #include "compare/figures/figures.h"
 #include "core/metrics.h"
+#include "core/shape_figures.h"
 
 namespace clothcmp {
 
@@ -81,12 +84,43 @@ std::string with_unit(const std::string& label, const FigureUnit& unit) {
   return label + " (" + std::string(unit.shown) + ")";
 }
 
-// A plot of a figure against time, for the page; `text` gives its title and y label.
-Plot time_plot(std::string_view title, const FigureText& text) {
+// The phases of a run (core/shape_figures.h's run_phases on its kinetic energy and its
+// contact with every collider, as phase_verdicts reads them), as x ranges of time: each
+// from its first frame to the next phase's first, the last to the last frame.
+std::vector<ShadedRange> phase_ranges(const RunSeries& run) {
+  std::vector<double> kinetic, contact;
+  for (const StateMetrics& state : run.states) {
+    kinetic.push_back(state.energies.kinetic);
+    double touching = 0.0;
+    for (const double f : state.sphere_contact) touching += f;
+    for (const double f : state.plane_contact) touching += f;
+    contact.push_back(touching);
+  }
+  if (run.times.empty()) return {};
+  const RunPhases phases = run_phases(run.times, kinetic, contact);
+  const std::pair<const char*, FrameRange> named[] = {{"fall", phases.fall},
+                                                      {"impact", phases.impact},
+                                                      {"settling", phases.settling},
+                                                      {"rest", phases.rest}};
+  const auto time_at = [&run](int frame) {
+    return run.times[std::min<std::size_t>(static_cast<std::size_t>(frame), run.times.size() - 1)];
+  };
+  std::vector<ShadedRange> ranges;
+  for (const auto& [name, range] : named) {
+    if (!range.empty()) ranges.push_back({time_at(range.begin), time_at(range.end), name});
+  }
+  return ranges;
+}
+
+// A plot of a figure against time, for the page, shaded with `phases`; `text` gives its
+// title and y label.
+Plot time_plot(std::string_view title, const FigureText& text,
+               const std::vector<ShadedRange>& phases) {
   Plot plot;
   plot.title = capitalised(title);
   plot.x = {"time (s)", AxisScale::linear, true};
-  plot.y = {with_unit(std::string(text.quantity), text.unit)};
+  plot.y = {with_unit(std::string(text.quantity), text.unit), AxisScale::automatic};
+  plot.shaded = phases;
   return plot;
 }
 
@@ -107,9 +141,10 @@ PlotSeries time_trace(const std::string& name, render::Rgb colour, const std::ve
 
 // One plot of a run figure column, a line per run.
 Plot run_plot(const RunColumn& column, const std::vector<RunSeries>& series,
-              const std::vector<std::string>& labels, const std::vector<SampledRun>& runs) {
+              const std::vector<std::string>& labels, const std::vector<SampledRun>& runs,
+              const std::vector<ShadedRange>& phases) {
   const FigureText& text = column.row->text;
-  Plot plot = time_plot(column.label, text);
+  Plot plot = time_plot(column.label, text, phases);
   for (std::size_t r = 0; r < series.size(); ++r) {
     std::vector<double> values;
     for (std::size_t k = 0; k < series[r].states.size(); ++k) {
@@ -121,19 +156,54 @@ Plot run_plot(const RunColumn& column, const std::vector<RunSeries>& series,
   return plot;
 }
 
-// One plot of a pair figure, a line per pair.
+// The band of a pair figure's trace: value -+ half-width (in the shown unit), the lower
+// limit at least 0 (a distance is never negative), where the half-width is finite.
+void set_error_band(PlotSeries& trace, const std::vector<double>& half_widths, double scale) {
+  for (std::size_t k = 0; k < std::min(trace.points.size(), half_widths.size()); ++k) {
+    PlotPoint& point = trace.points[k];
+    const double half = scale * half_widths[k];
+    if (!std::isfinite(half) || !std::isfinite(point.y)) continue;
+    point.lower = std::max(0.0, point.y - half);
+    point.upper = point.y + half;
+  }
+}
+
+// What the plots are drawn with besides the runs: the first run's phases, each pair's
+// error bands.
+struct PlotContext {
+  std::vector<ShadedRange> phases;
+  const std::vector<PairErrorBands>* error_bands = nullptr;
+};
+
+// One plot of a pair figure, a line per pair, with its error band where there is one.
 Plot pair_plot(const PairFigure& figure, const std::vector<PairSeries>& pairs,
-               const std::vector<std::string>& pair_labels, const std::vector<SampledRun>& runs) {
+               const std::vector<std::string>& pair_labels, const std::vector<SampledRun>& runs,
+               const PlotContext& context) {
   const FigureText& text = figure.text;
-  Plot plot = time_plot(text.label, text);
+  Plot plot = time_plot(text.label, text, context.phases);
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     std::vector<double> values;
     for (const PairMetrics& m : pairs[p].metrics)
       values.push_back(text.unit.scale * figure.value(m));
-    plot.series.push_back(
+    PlotSeries& trace = plot.series.emplace_back(
         time_trace(pair_labels[p], pair_colour(pairs[p], p, runs), pairs[p].times, values, false));
+    if (p >= context.error_bands->size()) continue;
+    const PairErrorBands& bands = (*context.error_bands)[p];
+    if (const auto band = bands.find(std::string(text.name)); band != bands.end()) {
+      set_error_band(trace, band->second, text.unit.scale);
+    }
   }
   return plot;
+}
+
+// Whether a plot draws an error band anywhere.
+bool has_error_band(const Plot& plot) {
+  for (const PlotSeries& series : plot.series) {
+    for (const PlotPoint& p : series.points) {
+      if (std::isfinite(p.lower) && std::isfinite(p.upper)) return true;
+    }
+  }
+  return false;
 }
 
 // The report's sections of plots: each shows the plotted figures of its group (pair
@@ -298,9 +368,19 @@ std::string pictures_section(const std::vector<ReportImage>& images, const std::
   return html;
 }
 
+// What the shading means: said once, above the first section's plots.
+std::string shading_note(const std::vector<ShadedRange>& phases, const std::string& run) {
+  if (phases.empty()) return "";
+  return "<p>Shaded behind every plot: the phases of " + html_escape(run) +
+         " (fall, impact, settling, rest), read from its kinetic energy and contact. A "
+         "plot of values that are never negative and span more than two decades has a log "
+         "axis.</p>\n";
+}
+
 std::string plots_section(const std::vector<SampledRun>& runs, const std::vector<PairSeries>& pairs,
                           const std::vector<RunSeries>& series,
-                          const std::vector<std::string>& labels) {
+                          const std::vector<std::string>& labels,
+                          const std::vector<PairErrorBands>& error_bands) {
   std::vector<std::string> names;
   for (const PairSeries& p : pairs) names.push_back(p.b + " vs " + p.a);
   const std::vector<std::string> pair_labels = unique_labels(names);
@@ -308,23 +388,35 @@ std::string plots_section(const std::vector<SampledRun>& runs, const std::vector
   const StateMetrics layout =
       !series.empty() && !series[0].states.empty() ? series[0].states.front() : StateMetrics{};
   const std::vector<RunColumn> run_figure_columns = run_columns(RunView::metrics, layout);
+  const PlotContext context{series.empty() ? std::vector<ShadedRange>{} : phase_ranges(series[0]),
+                            &error_bands};
+  std::string note = labels.empty() ? "" : shading_note(context.phases, labels[0]);
 
   std::string html;
   for (const PlotSection& section : kPlotSections) {
     std::string plots;
+    bool bands = false;
     if (!pairs.empty()) {
       for (const PairFigure& figure : pair_figures()) {
         if (figure.shown && figure.text.group == section.group) {
-          plots += plot_svg(pair_plot(figure, pairs, pair_labels, runs));
+          const Plot plot = pair_plot(figure, pairs, pair_labels, runs, context);
+          bands = bands || has_error_band(plot);
+          plots += plot_svg(plot);
         }
       }
     }
     for (const RunColumn& column : run_figure_columns) {
       if (column.row->plotted && column.row->text.group == section.group) {
-        plots += plot_svg(run_plot(column, series, labels, runs));
+        plots += plot_svg(run_plot(column, series, labels, runs, context.phases));
       }
     }
     html += format_text("<section id=\"%s\"><h2>%s</h2>\n", section.id, section.title);
+    if (!plots.empty()) html += std::exchange(note, "");
+    if (bands) {
+      html +=
+          "<p>Around each line, translucent: its error bar e_a + e_b from step refinement, "
+          "where both runs have one.</p>\n";
+    }
     html += plots.empty() ? "<p>" + std::string(section.none) + "</p>\n"
                           : "<div class=\"plots\">\n" + plots + "</div>\n";
     html += "</section>\n";
@@ -474,7 +566,7 @@ std::string report_html(const SceneDef& scene, const Model& model,
   body += sections.summary_card;
   body += pictures_section(images, sections.animation);
   body += sections.verdict;
-  body += plots_section(runs, pairs, series, labels);
+  body += plots_section(runs, pairs, series, labels, sections.error_bands);
   body += summary_section(model, runs, pairs, series, labels);
   body += "<details><summary>Scene</summary>\n" + scene_section(scene, model) + "</details>\n";
   body += runs_section(runs, series, labels);

@@ -232,6 +232,33 @@ std::vector<PairHeadline> headlines(const CompareRequest& request, const Compare
                         request.saved_runs.empty() ? request.scene.source : "");
 }
 
+// The error bands of the report's plots of pair figures: per pair and shown pair figure,
+// e_a + e_b at each frame, NaN where a run has no bar there (not refined, not in the
+// asymptotic range, its twin refused). Only the plotted pair figures, so it stays cheap:
+// per pair, frame and figure two column_error_bar, each reading two frames of refinement
+// pairs already measured (3000 calls per pair for a 3 s scene, a few arithmetic operations
+// each).
+std::vector<PairErrorBands> report_error_bands(const VerdictSources& sources,
+                                               const std::vector<PairSeries>& pairs) {
+  std::vector<PairErrorBands> bands;
+  const std::vector<MetricsColumn> columns = metrics_columns(pairs);
+  for (const PairSeries& pair : pairs) {
+    PairErrorBands& of_pair = bands.emplace_back();
+    const RunRefinement* a = sources.run(pair.a);
+    const RunRefinement* b = sources.run(pair.b);
+    if (a == nullptr || b == nullptr) continue;
+    for (const MetricsColumn& column : columns) {
+      if (column.of != Of::pair || !column.pair->shown || !has_error_bar(column)) continue;
+      std::vector<double>& half_widths = of_pair[std::string(column.pair->text.name)];
+      for (std::size_t k = 0; k < pair.metrics.size(); ++k) {
+        half_widths.push_back(column_error_bar(*a, column, k).estimate +
+                              column_error_bar(*b, column, k).estimate);
+      }
+    }
+  }
+  return bands;
+}
+
 // metrics.csv, refinement.csv, summary.json, the pictures and report.html.
 void write_outputs(const CompareRequest& request, const CompareOutcome& out) {
   const fs::path& dir = request.output_dir;
@@ -259,6 +286,7 @@ void write_outputs(const CompareRequest& request, const CompareOutcome& out) {
   sections.summary_card = headlines_html(headlines(request, out));
   sections.verdict = verdict_html(sources(out), out.pairs) + matched_html(out.matched) +
                      warnings_html(out.warnings);
+  if (!out.refinement.empty()) sections.error_bands = report_error_bands(sources(out), out.pairs);
   write_file_atomically(dir / "report.html", report_html(request.scene, *out.model, out.runs,
                                                          out.pairs, images, sections));
 }
