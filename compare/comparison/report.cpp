@@ -119,7 +119,10 @@ Plot time_plot(std::string_view title, const FigureText& text,
   Plot plot;
   plot.title = capitalised(title);
   plot.x = {"time (s)", AxisScale::linear, true};
-  plot.y = {with_unit(std::string(text.quantity), text.unit), AxisScale::automatic};
+  // Strain lives within a decade once the cloth is loaded (about 10 %): a log axis, chosen
+  // for its near-zero fall, would squeeze the spread that matters.
+  plot.y = {with_unit(std::string(text.quantity), text.unit),
+            text.group == FigureGroup::strain ? AxisScale::linear : AxisScale::automatic};
   plot.shaded = phases;
   return plot;
 }
