@@ -18,21 +18,22 @@ std::string bars_text(const FigureVerdict& v) {
   return "bars +-" + value_text(*v.column, v.verdict.resolution);
 }
 
+// "rms 12.3 mm (bars +-4 mm)"
+std::string gap_item(const FigureVerdict& v) {
+  return v.column->name + " " + value_text(*v.column, v.verdict.gap) + " (" + bars_text(v) + ")";
+}
+
 // "differ:" every figure beyond its bars at the last frame, then in each phase.
 std::string differ_line(const std::vector<FigureVerdict>& last,
                         const std::vector<PhaseVerdicts>& phases) {
   std::vector<std::string> items;
   for (const FigureVerdict& v : last) {
-    if (v.verdict.verdict != Verdict::differ) continue;
-    items.push_back(v.column->name + " " + value_text(*v.column, v.verdict.gap) + " (" +
-                    bars_text(v) + ")");
+    if (v.verdict.verdict == Verdict::differ) items.push_back(gap_item(v));
   }
   for (const PhaseVerdicts& phase : phases) {
     std::vector<std::string> in_phase;
     for (const FigureVerdict& v : phase.verdicts) {
-      if (v.verdict.verdict != Verdict::differ) continue;
-      in_phase.push_back(v.column->name + " " + value_text(*v.column, v.verdict.gap) + " (" +
-                         bars_text(v) + ")");
+      if (v.verdict.verdict == Verdict::differ) in_phase.push_back(gap_item(v));
     }
     if (!in_phase.empty()) items.push_back("in the " + phase.phase + ": " + join(in_phase));
   }
@@ -67,8 +68,7 @@ void open_lines(const std::vector<FigureVerdict>& last, const std::string& a, co
       case Verdict::differ:
         break;
       case Verdict::within_error:
-        within.push_back(v.column->name + " " + value_text(*v.column, v.verdict.gap) + " (" +
-                         bars_text(v) + ")");
+        within.push_back(gap_item(v));
         break;
       case Verdict::unresolved:
         unresolved.push_back(v.column->name + " (" + bars_text(v) + ", tolerance " +
