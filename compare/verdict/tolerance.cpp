@@ -30,8 +30,9 @@ FigureTolerances figure_tolerances(const SceneDef& scene, const Model& model,
     if (has_error_bar(column)) names += (names.empty() ? "" : ", ") + column.name;
   }
   for (const auto& [name, value] : scene.compare.tolerance) {
+    const std::string& wanted = name;  // Clang 14 cannot capture a structured binding
     const bool known = std::any_of(columns.begin(), columns.end(), [&](const MetricsColumn& c) {
-      return c.name == name && has_error_bar(c);
+      return c.name == wanted && has_error_bar(c);
     });
     if (!known) {
       throw BadInput((scene.source.empty() ? std::string("scene") : scene.source) +
