@@ -8,7 +8,8 @@
 namespace clothcmp {
 
 const char* const kVerdictRule =
-    "each run again with its step halved and quartered (per-second damping and friction); "
+    "each run again with its step halved and quartered (per-second damping and friction, "
+    "resting plane contacts); "
     "d1 = the figure between the run and its step halved, d2 = between halved and quartered, "
     "observed order p = log2(d1/d2), error estimate e = Fs d1/(1 - 2^-p) (Richardson, with "
     "Roache's factor of safety Fs = 1.25, or 3 when p is assumed). A gap between two runs "
