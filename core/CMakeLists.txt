@@ -1,6 +1,7 @@
 # clothcmp_core: scene definition and loading, the shared Model, the Solver interface,
 # energies and run files. No solver and no Bullet header here.
 add_library(clothcmp_core STATIC
+  bounded_file.cpp
   json_input.cpp
   scene.cpp
   scene_sections.cpp

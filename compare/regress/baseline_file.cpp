@@ -12,6 +12,7 @@
 #include <set>
 
 #include "compare/regress/baseline.h"
+#include "core/bounded_file.h"
 #include "core/figure_table.h"
 #include "core/json_input.h"
 #include "core/run_files.h"
@@ -184,19 +185,7 @@ std::vector<std::string> texts(const JsonObject& object, std::string_view key) {
 }
 
 std::string read_bytes(const fs::path& path, std::uintmax_t limit) {
-  std::error_code error;
-  const std::uintmax_t size = fs::file_size(path, error);
-  if (error) throw BadInput(path.string() + ": cannot read: " + error.message());
-  if (size > limit) {
-    throw BadInput(path.string() + ": " + std::to_string(size) + " bytes, more than the " +
-                   std::to_string(limit) + " a baseline file may have");
-  }
-  std::ifstream in(path, std::ios::binary);
-  std::string bytes(static_cast<std::size_t>(size), '\0');
-  if (!in.read(bytes.data(), static_cast<std::streamsize>(size))) {
-    throw BadInput(path.string() + ": cannot read");
-  }
-  return bytes;
+  return read_regular_file(path.string(), limit, "a baseline file");
 }
 
 bool is_sha256_hex(const json& value) {

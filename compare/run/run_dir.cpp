@@ -3,10 +3,6 @@
 // expected; one that escapes anyway is still bad input naming the file.
 #include "compare/run/run_dir.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <array>
 #include <cerrno>
@@ -15,6 +11,7 @@
 #include <system_error>
 
 #include "compare/run/run.h"
+#include "core/bounded_file.h"
 #include "core/json_input.h"
 #include "core/text.h"
 
@@ -52,74 +49,6 @@ constexpr std::size_t index_of(SummaryKey key) { return static_cast<std::size_t>
 static_assert(index_of(SummaryKey::forensics) + 1 == kSummaryKeyCount, "a key without its text");
 const KeyText& text_of(SummaryKey key) { return kKeys[index_of(key)]; }
 std::string pointer_of(SummaryKey key) { return "/" + std::string(text_of(key).name); }
-
-// ---- the file's bytes, bounded ----
-
-// What a file that is not a regular one is, for a message.
-std::string file_kind(mode_t mode) {
-  if (S_ISDIR(mode)) return "a directory";
-  if (S_ISFIFO(mode)) return "a FIFO";
-  if (S_ISCHR(mode)) return "a character device";
-  if (S_ISBLK(mode)) return "a block device";
-  if (S_ISSOCK(mode)) return "a socket";
-  return "a file of another kind";
-}
-
-[[noreturn]] void refuse_file(const std::string& file, const std::string& message) {
-  throw BadInput(one_line(file + ": " + message));
-}
-
-// "FILE: WHAT: REASON", REASON errno's text, read before anything can change it.
-[[noreturn]] void refuse_system(const std::string& file, const char* what) {
-  const int error = errno;
-  refuse_file(file, std::string(what) + ": " + std::strerror(error));
-}
-
-void check_file(const std::string& file, const struct stat& info) {
-  if (!S_ISREG(info.st_mode)) {
-    refuse_file(file, "expected a regular file, got " + file_kind(info.st_mode));
-  }
-  if (static_cast<std::uintmax_t>(info.st_size) > kMaxSummaryBytes) {
-    refuse_file(file, "expected at most " + std::to_string(kMaxSummaryBytes) +
-                          " bytes (a run summary), got " + std::to_string(info.st_size));
-  }
-}
-
-// Closes a descriptor on the way out.
-struct Descriptor {
-  int fd = -1;
-  ~Descriptor() {
-    if (fd >= 0) ::close(fd);
-  }
-};
-
-// The bytes of `file`, a regular file of at most kMaxSummaryBytes. The path is looked at
-// before it is opened, so that a FIFO or a device is never opened; the descriptor again,
-// in case the path changed in between (O_NONBLOCK: a FIFO put there meanwhile does not
-// wait for a writer).
-std::string read_summary_bytes(const std::string& file) {
-  struct stat info {};
-  if (::stat(file.c_str(), &info) != 0) refuse_system(file, "cannot open");
-  check_file(file, info);
-  Descriptor in{::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC)};
-  if (in.fd < 0) refuse_system(file, "cannot open");
-  if (::fstat(in.fd, &info) != 0) refuse_system(file, "cannot read");
-  check_file(file, info);
-  std::string bytes;
-  bytes.reserve(static_cast<std::size_t>(info.st_size));
-  char buffer[1 << 16];
-  for (;;) {
-    const ssize_t count = ::read(in.fd, buffer, sizeof buffer);
-    if (count < 0 && errno == EINTR) continue;
-    if (count < 0) refuse_system(file, "cannot read");
-    if (count == 0) return bytes;
-    bytes.append(buffer, static_cast<std::size_t>(count));
-    if (bytes.size() > kMaxSummaryBytes) {  // it grew while being read
-      refuse_file(file, "expected at most " + std::to_string(kMaxSummaryBytes) +
-                            " bytes (a run summary), got more");
-    }
-  }
-}
 
 // ---- the keys, each checked when present ----
 
@@ -248,7 +177,7 @@ void RunSummary::fail(std::string_view pointer, std::string_view expected,
 RunSummary read_run_summary(const fs::path& run_dir) {
   RunSummary out;
   out.file = (run_dir / "summary.json").string();
-  const std::string text = read_summary_bytes(out.file);
+  const std::string text = read_regular_file(out.file, kMaxSummaryBytes, "a run summary");
   const JsonInput input(out.file);
   try {
     const json document = parse_json(text, input, kMaxSummaryNesting);
