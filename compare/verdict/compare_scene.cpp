@@ -141,12 +141,11 @@ PreparedComparison prepare_comparison(const CompareRequest& request, int levels)
   return out;
 }
 
-// The scene's tolerances, checked against the figures the comparison will have before
-// anything runs.
-FigureTolerances tolerances_of(const CompareRequest& request, const Model& model,
-                               const Energies& initial) {
+// Bad names in the scene's compare.tolerance are bad input, found before any run or lock:
+// the figures are those of the model's colliders.
+void check_tolerances(const CompareRequest& request, const Model& model) {
   const StateMetrics layout = state_metrics(model, StateView{model.initial_positions, {}});
-  return figure_tolerances(request.scene, model, initial, metrics_columns(layout));
+  check_tolerance_names(request.scene, metrics_columns(layout));
 }
 
 // The twin of the Bullet run: its refinement is the matched run's, where the matched run
@@ -177,7 +176,7 @@ void simulate(const CompareRequest& request, std::optional<OutputLock>& lock, Co
   const std::size_t compared = prepared.compared;
   check_comparable(prepared.runs);
   out.model = prepared.runs.front().model;
-  tolerances_of(request, *out.model, {});  // bad names are bad input before any run
+  check_tolerances(request, *out.model);
   if (request.pictures) {
     check_picture_frames(out.model->frame_count, picture_options(request).frames,
                          frames_source(request));
@@ -215,6 +214,7 @@ void read_saved_runs(const CompareRequest& request, std::optional<OutputLock>& l
                                   kCompareOutputBytes),
                   request.limits, "this comparison");
   out.model = std::make_shared<const Model>(build_model(request.scene));
+  check_tolerances(request, *out.model);
   for (const fs::path& dir : request.saved_runs) out.runs.push_back(load_run(dir, *out.model));
   if (request.pictures) {
     check_picture_frames(out.runs, picture_options(request).frames, frames_source(request));
@@ -260,7 +260,8 @@ std::vector<PairErrorBands> report_error_bands(const VerdictSources& sources,
 }
 
 // metrics.csv, refinement.csv, summary.json, the pictures and report.html.
-void write_outputs(const CompareRequest& request, const CompareOutcome& out) {
+void write_outputs(const CompareRequest& request, const CompareOutcome& out,
+                   const std::vector<PairHeadline>& conclusion) {
   const fs::path& dir = request.output_dir;
   write_file_atomically(dir / "metrics.csv", metrics_csv(out.pairs));
   nlohmann::json summary = compare_summary(request.scene, *out.model, out.runs, out.pairs);
@@ -283,7 +284,7 @@ void write_outputs(const CompareRequest& request, const CompareOutcome& out) {
       sections.animation = "animation/";
     }
   }
-  sections.summary_card = headlines_html(headlines(request, out));
+  sections.summary_card = headlines_html(conclusion);
   sections.verdict = verdict_html(sources(out), out.pairs) + matched_html(out.matched) +
                      warnings_html(out.warnings);
   if (!out.refinement.empty()) sections.error_bands = report_error_bands(sources(out), out.pairs);
@@ -291,7 +292,8 @@ void write_outputs(const CompareRequest& request, const CompareOutcome& out) {
                                                          out.pairs, images, sections));
 }
 
-std::string terminal_text(const CompareRequest& request, const CompareOutcome& out) {
+std::string terminal_text(const CompareRequest& request, const CompareOutcome& out,
+                          const std::vector<PairHeadline>& conclusion) {
   const std::string verdict = verdict_table(sources(out), out.pairs) + matched_table(out.matched);
   std::string notes;
   for (const std::string& warning : out.warnings) notes += "warning: " + warning + "\n";
@@ -300,9 +302,9 @@ std::string terminal_text(const CompareRequest& request, const CompareOutcome& o
         "note: saved runs have no error bars (compare simulates and refines them when "
         "given --solvers instead of --runs)\n";
   }
-  return headlines_text(headlines(request, out)) + "\n" + summary_table(out.runs, out.pairs) +
-         "\n" + verdict + (verdict.empty() ? "" : "\n") + notes + (notes.empty() ? "" : "\n") +
-         "wrote " + request.output_dir.string() + "\n";
+  return headlines_text(conclusion) + "\n" + summary_table(out.runs, out.pairs) + "\n" + verdict +
+         (verdict.empty() ? "" : "\n") + notes + (notes.empty() ? "" : "\n") + "wrote " +
+         request.output_dir.string() + "\n";
 }
 
 }  // namespace
@@ -317,11 +319,12 @@ CompareOutcome compare_scene(const CompareRequest& request) {
   }
   out.pairs = compare_runs(*out.model, out.runs, request.threads);
   const std::vector<FrameSample>& first = out.runs.front().record.samples;
-  out.tolerances =
-      tolerances_of(request, *out.model, first.empty() ? Energies{} : first.front().energies);
+  out.tolerances = figure_tolerances(request.scene, *out.model,
+                                     first.empty() ? Energies{} : first.front().energies);
   out.warnings = comparison_warnings(request.scene, out.runs);
-  write_outputs(request, out);
-  out.text = terminal_text(request, out);
+  const std::vector<PairHeadline> conclusion = headlines(request, out);
+  write_outputs(request, out, conclusion);
+  out.text = terminal_text(request, out, conclusion);
   return out;
 }
 

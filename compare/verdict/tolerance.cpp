@@ -18,21 +18,15 @@ double FigureTolerances::of(const MetricsColumn& column) const {
   return std::numeric_limits<double>::infinity();
 }
 
-FigureTolerances figure_tolerances(const SceneDef& scene, const Model& model,
-                                   const Energies& initial,
-                                   const std::vector<MetricsColumn>& columns) {
-  FigureTolerances t;
-  t.length = kPositionToleranceOfClothSize * std::max(scene.cloth.width, scene.cloth.height);
-  t.energy =
-      kEnergyToleranceOfScale * stability_bounds(model, scene.stability, initial).energy_scale;
+void check_tolerance_names(const SceneDef& scene, const std::vector<MetricsColumn>& columns) {
   std::string names;
   for (const MetricsColumn& column : columns) {
     if (has_error_bar(column)) names += (names.empty() ? "" : ", ") + column.name;
   }
-  for (const auto& [name, value] : scene.compare.tolerance) {
-    const std::string& wanted = name;  // Clang 14 cannot capture a structured binding
+  for (const auto& given : scene.compare.tolerance) {
+    const std::string& name = given.first;
     const bool known = std::any_of(columns.begin(), columns.end(), [&](const MetricsColumn& c) {
-      return c.name == wanted && has_error_bar(c);
+      return c.name == name && has_error_bar(c);
     });
     if (!known) {
       throw BadInput((scene.source.empty() ? std::string("scene") : scene.source) +
@@ -40,8 +34,16 @@ FigureTolerances figure_tolerances(const SceneDef& scene, const Model& model,
                      ": expected a figure with an error bar (" + names + "), got \"" +
                      one_line(name) + "\"");
     }
-    t.given[name] = value;
   }
+}
+
+FigureTolerances figure_tolerances(const SceneDef& scene, const Model& model,
+                                   const Energies& initial) {
+  FigureTolerances t;
+  t.length = kPositionToleranceOfClothSize * std::max(scene.cloth.width, scene.cloth.height);
+  t.energy =
+      kEnergyToleranceOfScale * stability_bounds(model, scene.stability, initial).energy_scale;
+  for (const auto& [name, value] : scene.compare.tolerance) t.given[name] = value;
   return t;
 }
 

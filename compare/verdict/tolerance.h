@@ -32,11 +32,13 @@ struct FigureTolerances {
   double of(const MetricsColumn& column) const;
 };
 
-// The scene's tolerances (initial: the energies of the first run's initial state). Throws
-// BadInput naming the scene file and /compare/tolerance/NAME for a name that is not one of
-// `columns` with an error bar.
+// Throws BadInput naming the scene file and /compare/tolerance/NAME for a name of the
+// scene's compare.tolerance that is not one of `columns` with an error bar.
+void check_tolerance_names(const SceneDef& scene, const std::vector<MetricsColumn>& columns);
+
+// The scene's tolerances (names checked by check_tolerance_names); `initial`: the energies
+// of the first run's initial state.
 FigureTolerances figure_tolerances(const SceneDef& scene, const Model& model,
-                                   const Energies& initial,
-                                   const std::vector<MetricsColumn>& columns);
+                                   const Energies& initial);
 
 }  // namespace clothcmp
