@@ -1,5 +1,7 @@
 #include "core/figure_table.h"
 
+#include "core/text.h"
+
 namespace clothcmp {
 
 const Figure* find_figure(std::string_view name) {
@@ -15,6 +17,14 @@ const Figure* find_figure(std::string_view name) {
 std::string_view current_figure_name(std::string_view name) {
   const Figure* f = find_figure(name);
   return f != nullptr ? f->name : name;
+}
+
+std::string shown_number(const FigureUnit& unit, double value) {
+  return format_text("%.3g", unit.scale * value);
+}
+
+std::string shown_with_unit(const FigureUnit& unit, double value) {
+  return shown_number(unit, value) + " " + std::string(unit.shown);
 }
 
 }  // namespace clothcmp

@@ -11,6 +11,7 @@
 // The formulas are in docs/metrics.md; adding a figure is in docs/extending.md.
 #include <array>
 #include <cstddef>
+#include <string>
 #include <string_view>
 
 namespace clothcmp {
@@ -25,6 +26,11 @@ inline constexpr FigureUnit kMetres{"m", "mm", 1e3};
 inline constexpr FigureUnit kJoules{"J", "J", 1.0};
 inline constexpr FigureUnit kRatio{"1", "%", 100.0};
 inline constexpr FigureUnit kVertexIndex{"vertex", "vertex", 1.0};
+
+// A value as the terminal and the report show it, three significant digits in the shown
+// unit: shown_number "12.3", shown_with_unit "12.3 mm".
+std::string shown_number(const FigureUnit& unit, double value);
+std::string shown_with_unit(const FigureUnit& unit, double value);
 
 // What a figure is a figure of: one frame of a pair of runs a and b, or of one run.
 enum class FigureOf { pair, run };

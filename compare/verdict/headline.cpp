@@ -10,8 +10,7 @@ namespace clothcmp {
 namespace {
 
 std::string value_text(const MetricsColumn& column, double value) {
-  return format_text("%.3g %s", column.unit().scale * value,
-                     std::string(column.unit().shown).c_str());
+  return shown_with_unit(column.unit(), value);
 }
 
 std::string bars_text(const FigureVerdict& v) {

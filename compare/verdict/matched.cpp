@@ -32,7 +32,7 @@ double value_at(const PairSeries& pair, const MetricsColumn& column, std::int64_
 }
 
 std::string shown(const FigureUnit& unit, double value) {
-  return std::isfinite(value) ? format_text("%.3g", unit.scale * value) : std::string("--");
+  return std::isfinite(value) ? shown_number(unit, value) : std::string("--");
 }
 
 }  // namespace

@@ -89,9 +89,6 @@ std::string_view verdict_name(Verdict verdict) {
 
 GapVerdict gap_verdict(double gap, const ErrorBar& a, const ErrorBar& b, std::string_view a_label,
                        std::string_view b_label, const FigureUnit& unit, double tolerance) {
-  const auto in_unit = [&unit](double x) {
-    return format_text("%.3g ", unit.scale * x) + std::string(unit.shown);
-  };
   GapVerdict v;
   v.gap = std::abs(gap);
   v.tolerance = tolerance;
@@ -100,9 +97,9 @@ GapVerdict gap_verdict(double gap, const ErrorBar& a, const ErrorBar& b, std::st
     if (bar->twin_refused) {
       v.verdict = Verdict::no_error_bar;
       v.why = std::string(name(*bar)) + "'s twin " + bar->twin + " is " +
-              in_unit(std::abs(bar->twin_gap)) + " from it here, not below " +
+              shown_with_unit(unit, std::abs(bar->twin_gap)) + " from it here, not below " +
               format_text("%g", kTwinFraction) + " of the twin's self-difference " +
-              in_unit(std::abs(bar->self_difference)) + ": no error bar";
+              shown_with_unit(unit, std::abs(bar->self_difference)) + ": no error bar";
       return v;
     }
     if (bar->levels == 0) {
@@ -119,7 +116,8 @@ GapVerdict gap_verdict(double gap, const ErrorBar& a, const ErrorBar& b, std::st
                    ? std::string("its differences d1, d2 give no order")
                    : format_text("observed order %.2f, expected %d", bar->observed_order,
                                  bar->expected_order)) +
-              "; halving its step moves it by " + in_unit(std::abs(bar->self_difference));
+              "; halving its step moves it by " +
+              shown_with_unit(unit, std::abs(bar->self_difference));
       return v;
     }
   }
@@ -133,10 +131,10 @@ GapVerdict gap_verdict(double gap, const ErrorBar& a, const ErrorBar& b, std::st
   v.verdict = v.gap > combined       ? Verdict::differ
               : combined > tolerance ? Verdict::unresolved
                                      : Verdict::within_error;
-  v.why = "gap " + in_unit(v.gap) + (v.gap > combined ? " > " : " <= ") +
-          "e_a + e_b = " + in_unit(combined);
+  v.why = "gap " + shown_with_unit(unit, v.gap) + (v.gap > combined ? " > " : " <= ") +
+          "e_a + e_b = " + shown_with_unit(unit, combined);
   if (v.verdict == Verdict::unresolved) {
-    v.why += ", wider than the figure's tolerance " + in_unit(tolerance) +
+    v.why += ", wider than the figure's tolerance " + shown_with_unit(unit, tolerance) +
              ": the bars could hide a difference that matters";
   }
   if (a.order_assumed || b.order_assumed) v.why += " (an order assumed: one refinement level)";
@@ -150,8 +148,7 @@ GapVerdict gap_verdict(double gap, const ErrorBar& a, const ErrorBar& b, std::st
 std::string verdict_text(const GapVerdict& verdict, const FigureUnit& unit) {
   std::string text(verdict_name(verdict.verdict));
   if (verdict.verdict == Verdict::unresolved) {
-    text += format_text(" (bars +-%.3g %s)", unit.scale * verdict.resolution,
-                        std::string(unit.shown).c_str());
+    text += " (bars +-" + shown_with_unit(unit, verdict.resolution) + ")";
   }
   return text;
 }
@@ -300,10 +297,10 @@ std::string pair_conclusion(const std::vector<FigureVerdict>& verdicts) {
   std::vector<std::string> differ, within, unresolved, open;
   for (const FigureVerdict& v : verdicts) {
     const FigureUnit unit = v.column->unit();
-    const auto in_unit = [&unit](double x) { return format_text("%.3g", unit.scale * x); };
     if (v.verdict.verdict == Verdict::differ) {  // every figure: a difference is never dropped
-      differ.push_back(v.column->name + " (" + in_unit(v.verdict.gap) + " > " +
-                       in_unit(v.verdict.resolution) + " " + std::string(unit.shown) + ")");
+      differ.push_back(v.column->name + " (" + shown_number(unit, v.verdict.gap) + " > " +
+                       shown_number(unit, v.verdict.resolution) + " " + std::string(unit.shown) +
+                       ")");
       continue;
     }
     if (!headline_verdict_figure(*v.column)) continue;
@@ -312,7 +309,8 @@ std::string pair_conclusion(const std::vector<FigureVerdict>& verdicts) {
         within.push_back(v.column->name);
         break;
       case Verdict::unresolved:
-        unresolved.push_back(v.column->name + " (bars +-" + in_unit(v.verdict.resolution) + " " +
+        unresolved.push_back(v.column->name + " (bars +-" +
+                             shown_number(unit, v.verdict.resolution) + " " +
                              std::string(unit.shown) + ")");
         break;
       default:

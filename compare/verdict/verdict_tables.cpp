@@ -26,7 +26,7 @@ namespace {
 
 // A value shown in the figure's unit, e.g. "12.3".
 std::string shown(const MetricsColumn& column, double value) {
-  return format_text("%.3g", column.unit().scale * value);
+  return shown_number(column.unit(), value);
 }
 
 nlohmann::json number_or_null(double x) {
