@@ -41,6 +41,12 @@ void add_quiet_flag(CLI::App* command, GlobalFlags& flags, const std::string& he
   command->add_flag("-q,--quiet", flags.quiet, help);
 }
 
+void add_matched_flags(CLI::App* command, bool& matched, bool& no_matched,
+                       const std::string& matched_help, const std::string& no_matched_help) {
+  CLI::Option* required = command->add_flag("--matched", matched, matched_help);
+  command->add_flag("--no-matched", no_matched, no_matched_help)->excludes(required);
+}
+
 int bad_input(const std::string& message) {
   std::cerr << "clothcmp: error: " << message << '\n';
   return kBadInput;

@@ -47,6 +47,10 @@ void add_output_flag(CLI::App* command, std::string& output_dir, const std::stri
 void add_threads_flag(CLI::App* command, int& threads);
 // -q/--quiet, on the program or after a command's name.
 void add_quiet_flag(CLI::App* command, GlobalFlags& flags, const std::string& help);
+// --matched (require the matched runs beside a bullet-deformable run) and --no-matched
+// (none), which exclude each other; the matched runs are the default of both commands.
+void add_matched_flags(CLI::App* command, bool& matched, bool& no_matched,
+                       const std::string& matched_help, const std::string& no_matched_help);
 
 // A subcommand: its CLI11 node and what runs when it was chosen.
 struct Command {

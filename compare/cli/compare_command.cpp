@@ -73,14 +73,12 @@ Command add_compare(CLI::App& app, GlobalFlags& flags) {
                   "(default: the scene's compare.refine, else 2; a run's refine=N wins)")
       ->check(CLI::Range(0, kMaxRefineLevels));
   cmd->add_flag("--no-refine", args->no_refine, "No step refinement, no error bars");
-  cmd->add_flag("--matched", args->matched,
-                "Require the matched runs: mycloth with the model of the bullet-deformable run "
-                "(symplectic Euler, its drag, no cap) and with one CS184 term at a time "
-                "switched back on (default: whenever a bullet-deformable run is compared)");
-  cmd->add_flag("--no-matched", args->no_matched,
-                "No matched runs: no decomposition of the gap, and bullet-deformable refines "
-                "itself")
-      ->excludes("--matched");
+  add_matched_flags(cmd, args->matched, args->no_matched,
+                    "Require the matched runs: mycloth with the model of the bullet-deformable "
+                    "run (symplectic Euler, its drag, no cap) and with one CS184 term at a time "
+                    "switched back on (default: whenever a bullet-deformable run is compared)",
+                    "No matched runs: no decomposition of the gap, and bullet-deformable "
+                    "refines itself");
   cmd->add_flag("--no-twin", args->no_twin,
                 "bullet-deformable's error bar from its own refinement instead of its twin "
                 "(the matched run, the same discrete model at a fraction of the cost)");

@@ -167,14 +167,13 @@ Command add_sweep(CLI::App& app, GlobalFlags& flags) {
                   "Read the run directories of a plan (DIR/runs or single runs) instead of "
                   "simulating")
       ->delimiter(',');
-  cmd->add_flag("--matched", args->matched,
-                "Beside each bullet-deformable family, mycloth running its model over the same "
-                "ladder (mycloth-matched, as compare --matched): the same errors, the costs of "
-                "the same work, and a reference finer by --reference-factor that is Bullet's "
-                "too. The default whenever there is a bullet-deformable family; given, there "
-                "must be one");
-  cmd->add_flag("--no-matched", args->no_matched,
-                "No mycloth-matched family: bullet-deformable keeps its own reference");
+  add_matched_flags(cmd, args->matched, args->no_matched,
+                    "Beside each bullet-deformable family, mycloth running its model over the "
+                    "same ladder (mycloth-matched, as compare --matched): the same errors, the "
+                    "costs of the same work, and a reference finer by --reference-factor that "
+                    "is Bullet's too. The default whenever there is a bullet-deformable family; "
+                    "given, there must be one",
+                    "No mycloth-matched family: bullet-deformable keeps its own reference");
   add_quiet_flag(cmd, flags, "No progress bar or tables; only the verdict");
   add_resource_flags(cmd, flags);
   return {cmd, [args, &flags] { return sweep(*args, flags); }};
