@@ -189,6 +189,19 @@ std::string frames_csv(const RunRecord& run) {
   return text;
 }
 
+RunSummary record_summary(const RunRecord& record, const RunSpec& spec) {
+  RunSummary summary;
+  summary.add({SummaryKey::label, SummaryKey::solver, SummaryKey::spec, SummaryKey::scene_overrides,
+               SummaryKey::settings, SummaryKey::status});
+  summary.label = record.label;
+  summary.solver = record.solver;
+  summary.spec = record.spec;
+  summary.scene_overrides = spec.scene_patch;
+  summary.settings = record.settings;
+  summary.failure = record.failure;
+  return summary;
+}
+
 nlohmann::json failure_json(const Failure& failure) {
   if (!failure.failed) return nullptr;
   return {{"time", failure.time},  {"step", failure.step},     {"vertex", failure.vertex},
@@ -281,14 +294,9 @@ std::string run_summary(const PreparedRun& prepared, const RunRecord& run,
       scene.source.empty()
           ? fs::path()
           : fs::relative(fs::absolute(scene.source, error), fs::absolute(dir, error), error);
-  RunSummary summary;
+  RunSummary summary = record_summary(run, prepared.spec);
   summary.keys.set();  // a run's summary holds every key
   summary.scene = scene_from_run.empty() ? scene.source : scene_from_run.string();
-  summary.label = run.label;
-  summary.solver = run.solver;
-  summary.spec = run.spec;
-  summary.scene_overrides = prepared.spec.scene_patch;
-  summary.settings = run.settings;
   summary.counters = run.counters;
   summary.vertices = model.vertex_count();
   summary.frames_stored = stored.frames_stored;
@@ -296,7 +304,6 @@ std::string run_summary(const PreparedRun& prepared, const RunRecord& run,
   summary.simulated_seconds = final_sample.time;
   summary.wall_seconds = run.wall_seconds;
   summary.microseconds_per_step = run.steps > 0 ? 1e6 * run.wall_seconds / run.steps : 0.0;
-  summary.failure = run.failure;
   if (stored.forensics) {
     summary.forensics =
         SavedForensics{"forensics.bin", static_cast<std::int64_t>(run.forensics.size())};

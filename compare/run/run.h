@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "compare/run/run_dir.h"
 #include "core/energy.h"
 #include "core/model.h"
 #include "core/scene.h"
@@ -93,6 +94,10 @@ struct RunCommandOptions {
 // removed. A failed write throws std::runtime_error naming the file and why, and leaves
 // the older files as they were.
 RunRecord run_command(const PreparedRun& run, Solver& solver, const RunCommandOptions& options);
+
+// The summary keys every run directory shares, from the record: label, solver, spec,
+// scene overrides, settings, status and failure. Writers add their own keys.
+RunSummary record_summary(const RunRecord& record, const RunSpec& spec);
 
 // summary.json's "failure" (null when the run did not fail) and "stability" objects.
 nlohmann::json failure_json(const Failure& failure);

@@ -46,17 +46,10 @@ void write_lead_up(const std::filesystem::path& dir, const SuiteCase& suite_case
   std::filesystem::create_directories(dir);
   FileSet files;
   add_forensics(files, dir, *run.model, record);
-  RunSummary summary;  // a shorter one than `clothcmp run` writes (docs/run-files.md)
-  summary.add({SummaryKey::scene, SummaryKey::label, SummaryKey::solver, SummaryKey::spec,
-               SummaryKey::scene_overrides, SummaryKey::settings, SummaryKey::status,
-               SummaryKey::forensics});
+  // A shorter summary than `clothcmp run` writes (docs/run-files.md).
+  RunSummary summary = record_summary(record, run.spec);
+  summary.add({SummaryKey::scene, SummaryKey::forensics});
   summary.scene = suite_case.path;
-  summary.label = record.label;
-  summary.solver = record.solver;
-  summary.spec = record.spec;
-  summary.scene_overrides = run.spec.scene_patch;
-  summary.settings = record.settings;
-  summary.failure = record.failure;
   summary.forensics =
       SavedForensics{"forensics.bin", static_cast<std::int64_t>(record.forensics.size())};
   files.add(dir / "summary.json", summary_text(summary, {{"stability", stability_json(record)}}));
