@@ -23,6 +23,7 @@ set(test_links
   "run_test:clothcmp_compare,clothcmp"
   "run_dir_:clothcmp_compare"
   "report_plots_:clothcmp_compare"  # the plot module and report_html, no binary
+  "report_pictures_:clothcmp_compare"  # which frames are drawn, no binary
   "report_test:clothcmp_compare,clothcmp"
   "render_test:clothcmp_compare,clothcmp"
   "max_step_:clothcmp_compare"

@@ -55,14 +55,11 @@ std::int64_t largest_distance_frame(const std::vector<SampledRun>& runs, std::si
   double best = -1.0;
   for (std::size_t k = 0; k < reached; ++k) {
     for (std::size_t r = 1; r < runs.size(); ++r) {
-      const std::span<const Vec3> a = runs[0].positions[k];
-      const std::span<const Vec3> b = runs[r].positions[k];
-      for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
-        const double d = (a[i] - b[i]).squaredNorm();
-        if (d > best) {
-          best = d;
-          best_frame = static_cast<std::int64_t>(k);
-        }
+      const std::vector<double> d = vertex_distances(runs[0].positions[k], runs[r].positions[k]);
+      const auto farthest = std::max_element(d.begin(), d.end());
+      if (farthest != d.end() && *farthest > best) {
+        best = *farthest;
+        best_frame = static_cast<std::int64_t>(k);
       }
     }
   }
