@@ -13,6 +13,7 @@
 
 #include "cli_process.h"
 #include "scratch_dir.h"
+#include "summary_json.h"
 
 namespace {
 
@@ -20,6 +21,7 @@ namespace fs = std::filesystem;
 using cli_process::read_text;
 using cli_process::Result;
 using nlohmann::json;
+using summary_json::refined_pair;
 
 class CliAnswer : public ScratchDirTest {
  protected:
@@ -67,13 +69,6 @@ std::string headline_line(const std::string& out, const std::string& title,
     }
   }
   return {};
-}
-
-const json& refined_pair(const json& summary, const std::string& b) {
-  for (const json& pair : summary.at("refinement").at("pairs")) {
-    if (pair.at("b") == b) return pair;
-  }
-  throw std::runtime_error("no refinement pair with " + b);
 }
 
 // A stiffer cloth swings differently: the bars are microns, the gap millimetres, so the

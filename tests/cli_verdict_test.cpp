@@ -11,6 +11,7 @@
 
 #include "cli_process.h"
 #include "scratch_dir.h"
+#include "summary_json.h"
 
 namespace {
 
@@ -18,6 +19,7 @@ namespace fs = std::filesystem;
 using cli_process::read_text;
 using cli_process::Result;
 using nlohmann::json;
+using summary_json::refined_pair;
 
 class CliVerdict : public ScratchDirTest {
  protected:
@@ -44,14 +46,6 @@ class CliVerdict : public ScratchDirTest {
 
   fs::path scene_;
 };
-
-// The pair entry of summary.json's refinement section with run b labelled `b`.
-const json& refined_pair(const json& summary, const std::string& b) {
-  for (const json& pair : summary.at("refinement").at("pairs")) {
-    if (pair.at("b") == b) return pair;
-  }
-  throw std::runtime_error("no refinement pair with " + b);
-}
 
 TEST_F(CliVerdict, TheSceneRefinesEachRunWithItsOwnLevels) {
   const fs::path out = dir_ / "out";
