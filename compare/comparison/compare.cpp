@@ -379,4 +379,26 @@ std::string summary_table(const std::vector<SampledRun>& runs,
   return text;
 }
 
+std::vector<NamedPhase> state_phases(std::span<const double> times,
+                                     const std::function<const StateMetrics&(std::size_t)>& state) {
+  if (times.empty()) return {};
+  std::vector<double> kinetic, contact;
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    const StateMetrics& m = state(k);
+    kinetic.push_back(m.energies.kinetic);
+    double touching = 0.0;
+    for (const double f : m.sphere_contact) touching += f;
+    for (const double f : m.plane_contact) touching += f;
+    contact.push_back(touching);
+  }
+  const RunPhases phases = run_phases(times, kinetic, contact);
+  std::vector<NamedPhase> named;
+  for (const NamedPhase phase :
+       {NamedPhase{"fall", phases.fall}, NamedPhase{"impact", phases.impact},
+        NamedPhase{"settling", phases.settling}, NamedPhase{"rest", phases.rest}}) {
+    if (!phase.range.empty()) named.push_back(phase);
+  }
+  return named;
+}
+
 }  // namespace clothcmp

@@ -7,6 +7,7 @@
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include "core/metrics.h"
 #include "core/model.h"
 #include "core/scene.h"
+#include "core/shape_figures.h"
 
 namespace clothcmp {
 
@@ -54,6 +56,16 @@ SampledRun load_run(const std::filesystem::path& run_dir, const Model& model);
 // which must hold the solver and the status.
 SampledRun load_run(const std::filesystem::path& run_dir, const RunSummary& summary,
                     const Model& model);
+
+// A run's phases (fall, impact, settling, rest: run_phases of core/shape_figures.h on its
+// kinetic energy and its contact with every collider), those it has, in that order.
+// `state(k)` is the run's comparison state at frame k of `times`.
+struct NamedPhase {
+  const char* name;
+  FrameRange range;  // frame indices of `times`
+};
+std::vector<NamedPhase> state_phases(std::span<const double> times,
+                                     const std::function<const StateMetrics&(std::size_t)>& state);
 
 // Figures of run `b` against run `a` at every frame both reached.
 struct PairSeries {

@@ -88,26 +88,14 @@ std::string with_unit(const std::string& label, const FigureUnit& unit) {
 // contact with every collider, as phase_verdicts reads them), as x ranges of time: each
 // from its first frame to the next phase's first, the last to the last frame.
 std::vector<ShadedRange> phase_ranges(const RunSeries& run) {
-  std::vector<double> kinetic, contact;
-  for (const StateMetrics& state : run.states) {
-    kinetic.push_back(state.energies.kinetic);
-    double touching = 0.0;
-    for (const double f : state.sphere_contact) touching += f;
-    for (const double f : state.plane_contact) touching += f;
-    contact.push_back(touching);
-  }
-  if (run.times.empty()) return {};
-  const RunPhases phases = run_phases(run.times, kinetic, contact);
-  const std::pair<const char*, FrameRange> named[] = {{"fall", phases.fall},
-                                                      {"impact", phases.impact},
-                                                      {"settling", phases.settling},
-                                                      {"rest", phases.rest}};
+  const auto state = [&run](std::size_t k) -> const StateMetrics& { return run.states[k]; };
+  const std::vector<NamedPhase> named = state_phases(run.times, state);
   const auto time_at = [&run](int frame) {
     return run.times[std::min<std::size_t>(static_cast<std::size_t>(frame), run.times.size() - 1)];
   };
   std::vector<ShadedRange> ranges;
   for (const auto& [name, range] : named) {
-    if (!range.empty()) ranges.push_back({time_at(range.begin), time_at(range.end), name});
+    ranges.push_back({time_at(range.begin), time_at(range.end), name});
   }
   return ranges;
 }

@@ -259,21 +259,8 @@ std::vector<PhaseVerdicts> phase_verdicts(const PairSeries& pair, const RunRefin
                                           const FigureTolerances* tolerances) {
   std::vector<PhaseVerdicts> result;
   if (pair.metrics.empty()) return result;
-  std::vector<double> kinetic, contact;
-  for (const PairMetrics& m : pair.metrics) {
-    kinetic.push_back(m.a.energies.kinetic);
-    double touching = 0.0;
-    for (const double f : m.a.sphere_contact) touching += f;
-    for (const double f : m.a.plane_contact) touching += f;
-    contact.push_back(touching);
-  }
-  const RunPhases phases = run_phases(pair.times, kinetic, contact);
-  const std::pair<const char*, FrameRange> named[] = {{"fall", phases.fall},
-                                                      {"impact", phases.impact},
-                                                      {"settling", phases.settling},
-                                                      {"rest", phases.rest}};
-  for (const auto& [name, range] : named) {
-    if (range.empty()) continue;
+  const auto run_a = [&pair](std::size_t k) -> const StateMetrics& { return pair.metrics[k].a; };
+  for (const auto& [name, range] : state_phases(pair.times, run_a)) {
     PhaseVerdicts& phase = result.emplace_back();
     phase.phase = name;
     phase.first = static_cast<std::size_t>(range.begin);
