@@ -427,7 +427,7 @@ TEST(PerSecondFriction, SlidingOnAPlaneLosesTheSameFractionAtHalfTheStep) {
 
 // CS184's plane (per_step friction, crossing) is unchanged: stepped by the stage, the slide
 // above is the plane rule as written out (plane_rule) bit for bit at every step, and it
-// hops as measured before resting contacts existed: in contact on 27 of the 2700 steps at
+// still hops: in contact on 27 of the 2700 steps at
 // 30 steps per frame, 0.2696 % lost; at 60, 14 of 5400 and 0.1399 %.
 TEST(PerSecondFriction, CS184sPlaneStillHopsOnACrossingOnly) {
   clothcmp::Model model = points({Vec3(0.0, kSurfaceOffset, 0.0)});
