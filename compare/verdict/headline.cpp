@@ -43,7 +43,7 @@ std::string differ_line(const std::vector<FigureVerdict>& last,
 // Why a figure has no verdict: the first run whose bar is missing or out of range.
 std::string no_verdict_reason(const FigureVerdict& v, const std::string& a, const std::string& b) {
   for (const auto& [bar, label] : {std::pair{&v.a, &a}, std::pair{&v.b, &b}}) {
-    if (bar->twin_refused) return *label + "'s twin does not follow it here";
+    if (bar->twin_refused()) return *label + "'s twin does not follow it here";
     if (bar->levels == 0) return *label + " was not refined";
     if (!bar->asymptotic) {
       return *label + " is not in the asymptotic range" +

@@ -94,7 +94,7 @@ GapVerdict gap_verdict(double gap, const ErrorBar& a, const ErrorBar& b, std::st
   v.tolerance = tolerance;
   const auto name = [&](const ErrorBar& bar) { return &bar == &a ? a_label : b_label; };
   for (const ErrorBar* bar : {&a, &b}) {
-    if (bar->twin_refused) {
+    if (bar->twin_refused()) {
       v.verdict = Verdict::no_error_bar;
       v.why = std::string(name(*bar)) + "'s twin " + bar->twin + " is " +
               shown_with_unit(unit, std::abs(bar->twin_gap)) + " from it here, not below " +
@@ -221,7 +221,6 @@ ErrorBar column_error_bar(const RunRefinement& run, const MetricsColumn& column,
     refused.self_difference = bar.self_difference;
     refused.twin = bar.twin;
     refused.twin_gap = bar.twin_gap;
-    refused.twin_refused = true;
     return refused;
   }
   return bar;

@@ -57,12 +57,13 @@ struct ErrorBar {
   bool order_assumed = false;
   double estimate =
       std::numeric_limits<double>::quiet_NaN();  // e (m or J...); NaN unless asymptotic
-  // Set when the bar is a twin's (RunRefinement::twin): its label. twin_refused: the twin
-  // was not close enough at this frame (twin_gap not below kTwinFraction of its d1), so
-  // the run has no bar here.
+  // Set when the bar is a twin's (RunRefinement::twin): its label, and how far the twin is
+  // from the run at this frame.
   std::string twin;
-  bool twin_refused = false;
   double twin_gap = std::numeric_limits<double>::quiet_NaN();
+  // A twin's bar without levels: the twin was not close enough at this frame (twin_gap not
+  // below kTwinFraction of its d1), so the run has no bar here.
+  bool twin_refused() const { return !twin.empty() && levels == 0; }
 };
 
 // The error bar from the differences of one figure along a ladder: d1 and d2 as measured

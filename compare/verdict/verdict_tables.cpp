@@ -44,7 +44,7 @@ nlohmann::json bar_json(const ErrorBar& bar) {
           {"estimate", number_or_null(bar.estimate)},
           {"twin", bar.twin.empty() ? nlohmann::json(nullptr) : nlohmann::json(bar.twin)},
           {"twin_gap", number_or_null(bar.twin_gap)},
-          {"twin_refused", bar.twin_refused}};
+          {"twin_refused", bar.twin_refused()}};
 }
 
 nlohmann::json figure_json(const FigureVerdict& v) {
@@ -103,7 +103,7 @@ std::vector<PhaseVerdicts> VerdictSources::phases(const PairSeries& pair,
 }
 
 std::string bar_text(const MetricsColumn& column, const ErrorBar& bar) {
-  if (bar.twin_refused) return "-- (twin off)";
+  if (bar.twin_refused()) return "-- (twin off)";
   if (bar.levels == 0) return "--";
   const std::string twin = bar.twin.empty() ? "" : " twin";
   if (bar.order_assumed) {
