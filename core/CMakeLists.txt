@@ -2,6 +2,7 @@
 # energies and run files. No solver and no Bullet header here.
 add_library(clothcmp_core STATIC
   bounded_file.cpp
+  file_set.cpp
   json_input.cpp
   scene.cpp
   scene_sections.cpp

@@ -4,6 +4,8 @@
 #include <fcntl.h>
 #include <limits.h>
 #include <pthread.h>
+#include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -86,6 +88,7 @@ static_assert(std::atomic<SlotChunk*>::is_always_lock_free);
 
 constinit SlotChunk first_chunk;  // the registry is process-wide by nature
 constinit std::atomic<bool> cleaning{false};
+constinit std::atomic<int> deferring{0};  // DeferredSignals alive, in any thread
 constexpr int kCleanupSignals[] = {SIGINT, SIGTERM, SIGHUP};
 constexpr int kMaxTreeDepth = 8;
 
@@ -149,6 +152,11 @@ bool remove_tree_at(int parent, const char* name, int depth) {
 // the same signal at its default action. Async-signal-safe: lock-free atomics, strcmp and
 // system calls only.
 extern "C" void remove_temporaries(int signal_number) {
+  // A commit under way on another thread (which blocks these signals) finishes first.
+  while (deferring.load(std::memory_order_acquire) > 0) {
+    const struct timespec millisecond = {0, 1000000};
+    ::nanosleep(&millisecond, nullptr);
+  }
   if (!cleaning.exchange(true)) {
     for (SlotChunk* chunk = &first_chunk; chunk != nullptr;
          chunk = chunk->next.load(std::memory_order_acquire)) {
@@ -196,6 +204,31 @@ void install_temporary_cleanup() {
   }
 }
 
+DeferredSignals::DeferredSignals() {
+  sigset_t held;
+  sigemptyset(&held);
+  for (const int s : kCleanupSignals) sigaddset(&held, s);
+  ::pthread_sigmask(SIG_BLOCK, &held, &previous_);
+  deferring.fetch_add(1, std::memory_order_acq_rel);
+}
+
+DeferredSignals::~DeferredSignals() {
+  deferring.fetch_sub(1, std::memory_order_acq_rel);
+  ::pthread_sigmask(SIG_SETMASK, &previous_, nullptr);  // a signal that waited is taken now
+}
+
+std::string file_kind_at(const std::filesystem::path& path) {
+  struct stat info {};
+  if (::lstat(path.c_str(), &info) != 0) return "nothing";
+  if (S_ISREG(info.st_mode)) return "a regular file";
+  if (S_ISLNK(info.st_mode)) return "a symbolic link";
+  if (S_ISDIR(info.st_mode)) return "a directory";
+  if (S_ISFIFO(info.st_mode)) return "a FIFO";
+  if (S_ISCHR(info.st_mode) || S_ISBLK(info.st_mode)) return "a device";
+  if (S_ISSOCK(info.st_mode)) return "a socket";
+  return "a file of another kind";
+}
+
 RemoveOnSignal::RemoveOnSignal(const std::filesystem::path& path, Kind kind) {
   std::error_code error;
   const std::filesystem::path absolute = std::filesystem::absolute(path, error);
@@ -223,7 +256,18 @@ AtomicFile::AtomicFile(std::filesystem::path path)
       temporary_(path_.string() + ".tmp-" + std::to_string(::getpid())),
       on_signal_(temporary_, RemoveOnSignal::Kind::file) {
   ignore_file_size_signal();
-  fd_ = ::open(temporary_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  const std::string found = file_kind_at(path_);
+  if (found != "nothing" && found != "a regular file") {
+    throw BadInput(path_.string() + ": expected a regular file or nothing there, found " + found +
+                   "; not replaced (clothcmp never writes through a link)");
+  }
+  // Created anew, never opened through a link; a file of this name is a dead process's
+  // (the pid is ours) or planted, and is removed, not written.
+  const int flags = O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC;
+  fd_ = ::open(temporary_.c_str(), flags, 0666);
+  if (fd_ < 0 && errno == EEXIST && ::unlink(temporary_.c_str()) == 0) {
+    fd_ = ::open(temporary_.c_str(), flags, 0666);
+  }
   if (fd_ < 0) {
     throw std::runtime_error(path_.string() + ": cannot create " + temporary_.string() + ": " +
                              reason(errno));
@@ -296,38 +340,6 @@ void AtomicFile::publish() {
   }
   on_signal_.release();
   published_ = true;
-}
-
-AtomicFile& FileSet::add(const std::filesystem::path& path) {
-  return *files_.emplace_back(std::make_unique<AtomicFile>(path));
-}
-
-void FileSet::add(const std::filesystem::path& path, std::string_view bytes) {
-  AtomicFile& file = add(path);
-  file.write(bytes);
-  file.finish();
-}
-
-void FileSet::remove_on_commit(const std::filesystem::path& path) { stale_.push_back(path); }
-
-void FileSet::commit() {
-  for (const auto& file : files_) file->finish();  // everything written before anything moves
-  const auto remove = [](const std::filesystem::path& path) {
-    std::error_code error;
-    std::filesystem::remove(path, error);
-    if (error) throw std::runtime_error(path.string() + ": cannot remove: " + error.message());
-  };
-  // The older summary goes first: should a rename below fail, the directory holds no
-  // summary rather than an old one beside new files.
-  if (!files_.empty()) remove(files_.back()->path());
-  for (const std::filesystem::path& path : stale_) {
-    const bool replaced = std::any_of(files_.begin(), files_.end(),
-                                      [&](const auto& file) { return file->path() == path; });
-    if (!replaced) remove(path);
-  }
-  for (const auto& file : files_) file->publish();
-  files_.clear();
-  stale_.clear();
 }
 
 void write_file_atomically(const std::filesystem::path& path, std::string_view text) {

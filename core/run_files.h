@@ -2,7 +2,7 @@
 // The files a run writes and later commands read back. Every file is written to a
 // temporary name beside its destination, every write checked, and renamed into place
 // when complete, so a reader never sees a partial file; a FileSet replaces a run
-// directory's files together.
+// directory's files together (core/file_set.h).
 //
 // states.bin (version 2; version 1 is read too), little-endian IEEE-754:
 //   bytes 0-7   magic "CLTHSTAT"
@@ -16,6 +16,7 @@
 //     f64[3n]   positions x0 y0 z0 x1 ... in m, vertex order of the Model
 //     f64[3n]   velocities in m/s (when flag bit 0 is set)
 //     u32       CRC-32 (zlib's crc32) of the record's bytes before it (version 2 only)
+#include <csignal>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -65,9 +66,31 @@ class RemoveOnSignal {
   TemporarySlot* slot_ = nullptr;  // the registry's entry; null when not recorded
 };
 
+// While one lives, SIGINT, SIGTERM and SIGHUP wait: they are blocked in the thread that
+// holds it, and install_temporary_cleanup()'s handler, run on another thread, waits until
+// none is left before it cleans up and ends the process. For work that must not be cut in
+// two, such as a FileSet's renames (core/file_set.h).
+class DeferredSignals {
+ public:
+  DeferredSignals();
+  ~DeferredSignals();
+  DeferredSignals(const DeferredSignals&) = delete;
+  DeferredSignals& operator=(const DeferredSignals&) = delete;
+
+ private:
+  sigset_t previous_{};  // this thread's mask before
+};
+
+// What is at `path`, for a message: "a symbolic link", "a directory", "a FIFO", ...
+std::string file_kind_at(const std::filesystem::path& path);
+
 // A file written under a temporary name beside `path` ("PATH.tmp-PID") and renamed to
 // `path` by publish(); the temporary is removed if the file is destroyed unpublished, or
 // by install_temporary_cleanup()'s handler if a signal ends the process first.
+// Nothing at either name is followed: the temporary is created anew (O_EXCL, O_NOFOLLOW;
+// a stale one of that name is removed first), and a destination that exists as anything
+// but a regular file (a symbolic link, a directory, a FIFO) is refused with BadInput
+// before anything is written.
 // Every write is checked, flush and close included: a failure throws std::runtime_error
 // "PATH: cannot write: REASON" (strerror's text), PATH the destination. SIGXFSZ is
 // ignored while the process has it at its default, so a file size limit is EFBIG, an
@@ -89,6 +112,7 @@ class AtomicFile {
   void publish();
 
   const std::filesystem::path& path() const { return path_; }
+  const std::filesystem::path& temporary() const { return temporary_; }
 
  private:
   void drain();                             // writes the buffer out
@@ -101,28 +125,6 @@ class AtomicFile {
   std::vector<char> buffer_;
   std::uint64_t written_ = 0;  // bytes handed to the kernel
   bool published_ = false;
-};
-
-// The files of one run directory, replaced together. Each added file is written under a
-// temporary name; commit() removes the older file where the last added one goes
-// (summary.json) and the older files named by remove_on_commit() that the set does not
-// write, then renames the set's files into place in the order they were added, the last
-// one last: a reader that sees a new summary sees the new files and no stale one. Before
-// commit() nothing in place changes; destroyed uncommitted (a write failed), the set
-// removes its temporaries and leaves the older files as they were.
-class FileSet {
- public:
-  // A new file of the set, to be written by the caller.
-  AtomicFile& add(const std::filesystem::path& path);
-  // A new file holding `bytes`, written and closed now.
-  void add(const std::filesystem::path& path, std::string_view bytes);
-  // An older file to remove on commit() unless the set writes it.
-  void remove_on_commit(const std::filesystem::path& path);
-  void commit();
-
- private:
-  std::vector<std::unique_ptr<AtomicFile>> files_;
-  std::vector<std::filesystem::path> stale_;
 };
 
 // Writes `text` to `path` atomically.

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "core/file_set.h"
 #include "core/run_files.h"
 #include "core/text.h"
 #include "scratch_dir.h"

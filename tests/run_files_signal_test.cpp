@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "cli_process.h"
+#include "core/file_set.h"
 #include "core/run_files.h"
 #include "scratch_dir.h"
 

@@ -92,7 +92,10 @@ int render(const RenderArguments& args, const GlobalFlags& flags) {
                        args.pictures.frames.empty() ? "the scene's compare.frames" : "--frames");
   check_output_dir(output_dir);
   const OutputLock lock(output_dir);
-  const std::vector<ReportImage> images = draw_pictures(model, runs, picture_options, output_dir);
+  FileSet files;
+  const std::vector<ReportImage> images =
+      draw_pictures(model, runs, picture_options, output_dir, files);
+  files.commit();
   if (!flags.quiet)
     std::printf("drew %zu pictures into %s\n", images.size(), output_dir.string().c_str());
   return kDone;

@@ -1,5 +1,7 @@
 #include "compare/comparison/pictures.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
@@ -11,6 +13,7 @@
 
 #include "compare/run/program.h"
 #include "compare/run/progress.h"
+#include "core/json_input.h"
 #include "core/metrics.h"
 #include "core/run_files.h"
 #include "core/text.h"
@@ -135,15 +138,17 @@ std::string escape_percent(const std::string& path) {
   return out;
 }
 
+// The animation, into `files`: animation.mp4 when ffmpeg is found (its frames drawn into a
+// scratch directory removed afterwards), else, or when ffmpeg fails, animation/ of PNGs.
 void write_animation(render::Renderer& renderer, const Model& model,
                      const std::vector<SampledRun>& runs, const PictureOptions& options,
-                     const render::Camera& camera, const std::filesystem::path& dir) {
+                     const render::Camera& camera, const std::filesystem::path& dir,
+                     FileSet& files) {
   namespace fs = std::filesystem;
   const std::size_t reached = common_frames(runs);
   const fs::path ffmpeg = find_program("ffmpeg");
   const bool encode = !ffmpeg.empty();
-  const fs::path frames_dir = encode ? dir / ".animation-frames.tmp" : dir / "animation";
-  fs::create_directories(frames_dir);
+  const fs::path frames_dir = files.add_directory(dir / "animation");
   ProgressBar bar("animation", static_cast<std::int64_t>(reached), options.progress);
   for (std::size_t k = 0; k < reached; ++k) {
     char name[32];
@@ -154,8 +159,8 @@ void write_animation(render::Renderer& renderer, const Model& model,
   }
   bar.finish();
   if (!encode) {
-    std::cerr << "clothcmp: ffmpeg not found: the animation's frames are in " << frames_dir.string()
-              << "\n";
+    std::cerr << "clothcmp: ffmpeg not found: the animation's frames are in "
+              << (dir / "animation").string() << "\n";
     return;
   }
   const double fps =
@@ -163,8 +168,9 @@ void write_animation(render::Renderer& renderer, const Model& model,
                  ? runs.front().record.samples[1].time - runs.front().record.samples[0].time
                  : 1.0 / 30.0);
   // Absolute paths, so that no path is read as an option ("-x") or a protocol ("a:b").
-  const fs::path temporary = fs::absolute(dir / "animation.tmp.mp4");
-  const fs::path log = dir / ".ffmpeg.log.tmp";
+  const fs::path movie = fs::absolute(files.add_written_elsewhere(dir / "animation.mp4"));
+  const fs::path log = dir / (".ffmpeg.log.tmp-" + std::to_string(::getpid()));
+  const RemoveOnSignal log_on_signal(log, RemoveOnSignal::Kind::file);
   // yuv420p needs even sizes; the pad keeps any panel size playable everywhere.
   const std::string failure =
       run_program(ffmpeg,
@@ -172,28 +178,40 @@ void write_animation(render::Renderer& renderer, const Model& model,
                    std::to_string(static_cast<int>(fps + 0.5)), "-i",
                    escape_percent(fs::absolute(frames_dir).string()) + "/frame_%04d.png", "-vf",
                    "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-pix_fmt", "yuv420p",
-                   "-bitexact", temporary.string()},
+                   "-bitexact", "-f", "mp4", movie.string()},
                   log);
-  fs::remove(log);
+  std::error_code ignored;
+  fs::remove(log, ignored);
   if (!failure.empty()) {
-    // The frames stay, where they go without ffmpeg.
-    fs::remove(temporary);
-    const fs::path kept = dir / "animation";
-    fs::remove_all(kept);
-    fs::rename(frames_dir, kept);
-    throw std::runtime_error("ffmpeg failed to encode the animation (" + failure +
-                             "); its frames are in " + kept.string());
+    files.drop(dir / "animation.mp4");  // the frames are kept, as without ffmpeg
+    std::cerr << "clothcmp: ffmpeg failed to encode the animation (" << one_line(failure)
+              << "); its frames are in " << (dir / "animation").string() << "\n";
+    return;
   }
-  fs::remove_all(frames_dir);
-  fs::rename(temporary, dir / "animation.mp4");
+  files.drop(dir / "animation");  // the movie holds the frames
 }
 
 }  // namespace
 
+void remove_older_pictures(const std::filesystem::path& dir, FileSet& files) {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  for (fs::directory_iterator it(dir, error), end; !error && it != end; it.increment(error)) {
+    const std::string name = it->path().filename().string();
+    if (name.starts_with("side_by_side_") && name.ends_with(".png")) {
+      files.remove_on_commit(it->path());
+    }
+  }
+  for (const char* name : {"animation.mp4", "animation"}) {
+    if (fs::exists(fs::symlink_status(dir / name, error))) files.remove_on_commit(dir / name);
+  }
+}
+
 std::vector<ReportImage> draw_pictures(const Model& model, const std::vector<SampledRun>& runs,
                                        const PictureOptions& options,
-                                       const std::filesystem::path& dir) {
+                                       const std::filesystem::path& dir, FileSet& files) {
   std::vector<ReportImage> images;
+  remove_older_pictures(dir, files);
   const std::vector<std::int64_t> frames = picture_frames(runs, options.frames);
   if (frames.empty()) return images;
   render::Renderer renderer(options.render);
@@ -205,7 +223,7 @@ std::vector<ReportImage> draw_pictures(const Model& model, const std::vector<Sam
     const std::string png = render::encode_png(image);
     char name[48];
     std::snprintf(name, sizeof name, "side_by_side_%04lld.png", static_cast<long long>(frame));
-    write_file_atomically(dir / name, png);
+    files.add(dir / name, png);
     char caption[96];
     std::snprintf(caption, sizeof caption, "frame %lld, t = %.3f s", static_cast<long long>(frame),
                   runs.front().record.samples[k].time);
@@ -216,7 +234,7 @@ std::vector<ReportImage> draw_pictures(const Model& model, const std::vector<Sam
     std::vector<std::size_t> all_frames(common_frames(runs));
     for (std::size_t k = 0; k < all_frames.size(); ++k) all_frames[k] = k;
     write_animation(renderer, model, runs, options,
-                    common_camera(model, runs, all_frames, options.render), dir);
+                    common_camera(model, runs, all_frames, options.render), dir, files);
   }
   return images;
 }

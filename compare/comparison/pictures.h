@@ -9,6 +9,7 @@
 #include "compare/comparison/compare.h"
 #include "compare/comparison/report.h"
 #include "compare/draw/render.h"
+#include "core/file_set.h"
 #include "core/model.h"
 
 namespace clothcmp {
@@ -37,10 +38,17 @@ void check_picture_frames(const std::vector<SampledRun>& runs,
 std::vector<std::int64_t> picture_frames(const std::vector<SampledRun>& runs,
                                          const std::vector<std::int64_t>& chosen);
 
-// Writes side_by_side_<frame>.png (and the animation) into `dir`; returns the pictures
-// for the report. Every panel of every picture uses one camera, fitted to all frames.
+// Adds the pictures an older command left in `dir` (side_by_side_*.png, the animation) to
+// the removals of `files`: those drawn again are replaced, the others removed on commit.
+void remove_older_pictures(const std::filesystem::path& dir, FileSet& files);
+
+// Adds side_by_side_<frame>.png (and the animation) in `dir` to `files`, committed by the
+// caller with its other outputs, and the pictures an older command left there that this
+// one does not draw to its removals; returns the pictures for the report. Every panel of
+// a picture uses one camera, fitted to that frame of every run; the animation one fitted
+// to all frames.
 std::vector<ReportImage> draw_pictures(const Model& model, const std::vector<SampledRun>& runs,
                                        const PictureOptions& options,
-                                       const std::filesystem::path& dir);
+                                       const std::filesystem::path& dir, FileSet& files);
 
 }  // namespace clothcmp

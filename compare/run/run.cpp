@@ -7,9 +7,11 @@
 #include <stdexcept>
 
 #include "compare/figures/figures.h"
+#include "compare/run/output_dir.h"
 #include "compare/run/progress.h"
 #include "compare/run/run_dir.h"
 #include "compare/run/solvers.h"
+#include "core/file_set.h"
 #include "core/run_files.h"
 #include "core/timing.h"
 
@@ -338,7 +340,7 @@ RunRecord run_command(const PreparedRun& prepared, Solver& solver,
   const Model& model = *prepared.model;
   const fs::path& dir = options.output_dir;
   fs::create_directories(dir);
-  if (options.obj_sequence) fs::create_directories(dir / "obj");
+  if (options.obj_sequence) output_subdirectory(dir, "obj");
 
   // Every file is written under a temporary name and all are renamed into place together,
   // summary.json last, when all are written; a failed write throws, naming the file, and

@@ -11,6 +11,7 @@
 #include "compare/run/parallel.h"
 #include "compare/run/progress.h"
 #include "compare/run/run_dir.h"
+#include "core/file_set.h"
 #include "core/run_files.h"
 #include "core/shape_figures.h"
 #include "core/text.h"

@@ -5,6 +5,7 @@
 #include <optional>
 #include <utility>
 
+#include "compare/comparison/pictures.h"
 #include "compare/comparison/report.h"
 #include "compare/comparison/warnings.h"
 #include "compare/run/output_dir.h"
@@ -12,6 +13,7 @@
 #include "compare/run/solvers.h"
 #include "compare/verdict/headline.h"
 #include "compare/verdict/verdict_tables.h"
+#include "core/file_set.h"
 #include "core/run_files.h"
 
 namespace clothcmp {
@@ -210,6 +212,15 @@ void read_saved_runs(const CompareRequest& request, std::optional<OutputLock>& l
   if (request.saved_runs.size() < 2) {
     throw BadInput("--runs: expected at least two run directories");
   }
+  for (const fs::path& dir : request.saved_runs) {
+    std::error_code error;  // an output directory not there yet is none of the runs
+    if (fs::equivalent(dir, request.output_dir, error)) {
+      throw BadInput("-o " + request.output_dir.string() + ": is the run directory " +
+                     dir.string() +
+                     " given to --runs, whose summary.json the comparison would replace; "
+                     "expected another output directory");
+    }
+  }
   check_resources(saved_runs_need(request.scene, request.saved_runs.size(), request.threads,
                                   kCompareOutputBytes),
                   request.limits, "this comparison");
@@ -259,37 +270,44 @@ std::vector<PairErrorBands> report_error_bands(const VerdictSources& sources,
   return bands;
 }
 
-// metrics.csv, refinement.csv, summary.json, the pictures and report.html.
+// metrics.csv, refinement.csv, summary.json, the pictures and report.html, committed
+// together, report.html last (core/file_set.h): a directory never holds the files of two
+// comparisons.
 void write_outputs(const CompareRequest& request, const CompareOutcome& out,
                    const std::vector<PairHeadline>& conclusion) {
   const fs::path& dir = request.output_dir;
-  write_file_atomically(dir / "metrics.csv", metrics_csv(out.pairs));
+  FileSet files;
+  files.add(dir / "metrics.csv", metrics_csv(out.pairs));
   nlohmann::json summary = compare_summary(request.scene, *out.model, out.runs, out.pairs);
   if (!out.refinement.empty()) {
-    write_file_atomically(dir / "refinement.csv", metrics_csv(refinement_pairs(out.refinement)));
+    files.add(dir / "refinement.csv", metrics_csv(refinement_pairs(out.refinement)));
     summary["refinement"] = refinement_json(sources(out), out.pairs);
+  } else {
+    files.remove_on_commit(dir / "refinement.csv");
   }
   if (!out.matched.figures.empty()) summary["matched"] = matched_json(out.matched);
   summary["warnings"] = out.warnings;
-  write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
+  files.add(dir / "summary.json", summary.dump(2) + "\n");
   std::vector<ReportImage> images;
   ReportSections sections;
   if (request.pictures) {
     const PictureOptions options = picture_options(request);
-    images = draw_pictures(*out.model, out.runs, options, dir);
-    std::error_code error;
-    if (options.animation && fs::is_regular_file(dir / "animation.mp4", error)) {
+    images = draw_pictures(*out.model, out.runs, options, dir, files);
+    if (files.writes(dir / "animation.mp4")) {
       sections.animation = "animation.mp4";
-    } else if (options.animation && fs::is_directory(dir / "animation", error)) {
+    } else if (files.writes(dir / "animation")) {
       sections.animation = "animation/";
     }
+  } else {
+    remove_older_pictures(dir, files);
   }
   sections.summary_card = headlines_html(conclusion);
   sections.verdict = verdict_html(sources(out), out.pairs) + matched_html(out.matched) +
                      warnings_html(out.warnings);
   if (!out.refinement.empty()) sections.error_bands = report_error_bands(sources(out), out.pairs);
-  write_file_atomically(dir / "report.html", report_html(request.scene, *out.model, out.runs,
-                                                         out.pairs, images, sections));
+  files.add(dir / "report.html",
+            report_html(request.scene, *out.model, out.runs, out.pairs, images, sections));
+  files.commit();
 }
 
 std::string terminal_text(const CompareRequest& request, const CompareOutcome& out,
