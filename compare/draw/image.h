@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace clothcmp::render {
@@ -25,5 +26,8 @@ std::string encode_png(const Image& image);
 void write_png(const std::filesystem::path& path, const Image& image);
 // Reads any PNG as 8-bit RGB; throws std::runtime_error naming the file on failure.
 Image read_png(const std::filesystem::path& path);
+// The same from bytes already read (e.g. bounded, by core/bounded_file.h), `name` the file
+// they came from, for messages.
+Image decode_png(std::string_view bytes, const std::string& name);
 
 }  // namespace clothcmp::render

@@ -571,6 +571,10 @@ Image Renderer::render_panel(const Model& model, const Panel& panel, const Camer
   return image;
 }
 
+int side_by_side_width(int panels, int panel_width) {
+  return panels * panel_width + (panels - 1) * kSeparatorWidth;
+}
+
 Image Renderer::side_by_side(const Model& model, std::span<const Panel> panels,
                              const Camera& camera) {
   if (panels.empty()) throw std::invalid_argument("render: no panel to draw");
@@ -589,8 +593,7 @@ Image Renderer::side_by_side(const Model& model, std::span<const Panel> panels,
   const int w = impl_->options.panel_width, h = impl_->options.panel_height;
   const int count = static_cast<int>(panels.size());
   Image bar = any_heat ? impl_->colour_bar(h, heat_max) : Image();
-  Image out(
-      count * w + (count - 1) * kSeparatorWidth + (any_heat ? kSeparatorWidth + bar.width : 0), h);
+  Image out(side_by_side_width(count, w) + (any_heat ? kSeparatorWidth + bar.width : 0), h);
   fill_rect(out, 0, 0, out.width, out.height, kSeparator);
   for (int i = 0; i < count; ++i) {
     blit(out, render_panel(model, panels[i], camera, heat_max), i * (w + kSeparatorWidth), 0);

@@ -106,6 +106,10 @@ class Renderer {
 std::array<double, 2> project_to_pixel(const Camera& camera, int width, int height, const Vec3& p);
 
 // The camera of all panels' common box, for the options' panel aspect.
+// The width of side_by_side's picture of `panels` panels without heat values, px: the
+// panels and the separators between them (what a stored picture of them must measure).
+int side_by_side_width(int panels, int panel_width);
+
 Camera camera_for_panels(const Model& model, std::span<const Panel> panels,
                          const RenderOptions& options);
 
