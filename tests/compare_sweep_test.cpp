@@ -6,8 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -229,6 +231,40 @@ TEST_F(SmallSweep, PlanLinesParseBack) {
     EXPECT_EQ(words[5], "-o");
     EXPECT_EQ(words[6], "/tmp/it's/runs/" + grid_->runs[i].spec.label);
     EXPECT_EQ(words[7], "-q");
+  }
+}
+
+// Issue 23, defect 3: GNU parallel reads one job per line, so a control character in any
+// word of a plan (a line break above all) is refused, naming where the word came from.
+TEST_F(SmallSweep, PlanRefusesAControlCharacterInAnyWord) {
+  const auto refusal = [](const std::function<void()>& make) -> std::string {
+    try {
+      make();
+    } catch (const BadInput& error) {
+      return error.what();
+    }
+    return "";
+  };
+  for (const std::string bad : {"\n", "\r", "\x1b", "\x7f", "\t"}) {
+    char code[8];
+    std::snprintf(code, sizeof code, "0x%02x", static_cast<unsigned char>(bad[0]));
+    SCOPED_TRACE(code);
+    std::string message = refusal([&bad] {
+      plan_text("clothcmp", "/tmp/scene.json", *grid_, "/tmp/a" + bad + "touch PWN #/runs");
+    });
+    EXPECT_TRUE(message.starts_with("-o: ")) << message;
+    EXPECT_NE(message.find(code), std::string::npos) << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    message = refusal([&bad] {
+      plan_text("/opt/a" + bad + "b/clothcmp", "/tmp/scene.json", *grid_, "/tmp/runs");
+    });
+    EXPECT_TRUE(message.starts_with("the clothcmp binary's path: ")) << message;
+    SweepGrid grid;
+    grid.runs = grid_->runs;
+    grid.runs.back().spec.options.emplace_back("note", "x" + bad + "y");
+    message = refusal([&grid] { plan_text("clothcmp", "/tmp/scene.json", grid, "/tmp/runs"); });
+    EXPECT_NE(message.find("run " + grid.runs.back().spec.label), std::string::npos) << message;
+    EXPECT_NE(message.find(code), std::string::npos) << message;
   }
 }
 

@@ -81,12 +81,14 @@ int sweep(const SweepArguments& args, const GlobalFlags& flags) {
     if (std::filesystem::is_directory(plan_file, error)) {
       throw BadInput("--plan: " + args.plan + ": expected a file name, got a directory");
     }
-    const OutputLock lock(output_dir);
     const std::filesystem::path dir = std::filesystem::absolute(output_dir);
-    // The plan's `run` lines read this copy (the loader ignores its `sweep` section).
+    // The plan's `run` lines read this copy (the loader ignores its `sweep` section). The
+    // plan is made first: a path or label it refuses leaves nothing written.
+    const std::string plan =
+        plan_text(own_binary().string(), dir / "scene.json", grid, dir / "runs", "-o");
+    const OutputLock lock(output_dir);
     write_file_atomically(dir / "scene.json", scene.text);
-    write_file_atomically(plan_file,
-                          plan_text(own_binary().string(), dir / "scene.json", grid, dir / "runs"));
+    write_file_atomically(plan_file, plan);
     if (!flags.quiet) {
       std::printf(
           "wrote %s: %zu runs (GNU parallel: parallel < %s), then\n  clothcmp sweep %s --collect "

@@ -1,8 +1,10 @@
 #include "compare/sweep/plan.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <string_view>
 
+#include "core/json_input.h"
 #include "core/text.h"
 
 namespace clothcmp {
@@ -18,8 +20,24 @@ std::string shell_quote(const std::string& word) {
   return out + "'";
 }
 
+void refuse_control_characters(const std::string& word, const std::string& source) {
+  const auto control = std::find_if(word.begin(), word.end(), [](char c) {
+    return static_cast<unsigned char>(c) < 0x20 || c == 0x7f;
+  });
+  if (control == word.end()) return;
+  char code[8];
+  std::snprintf(code, sizeof code, "0x%02x", static_cast<unsigned char>(*control));
+  throw BadInput(source + ": \"" + one_line(word) + "\" holds the control character " + code +
+                 "; a plan is read one job per line (GNU parallel), so its paths and labels "
+                 "may hold no control character");
+}
+
 std::string plan_text(const std::string& binary, const std::filesystem::path& scene_file,
-                      const SweepGrid& grid, const std::filesystem::path& runs_dir) {
+                      const SweepGrid& grid, const std::filesystem::path& runs_dir,
+                      const std::string& output_flag) {
+  refuse_control_characters(binary, "the clothcmp binary's path");
+  refuse_control_characters(scene_file.string(), output_flag);
+  refuse_control_characters(runs_dir.string(), output_flag);
   std::string text;
   for (const SweepRun& run : grid.runs) {
     const std::vector<std::string> words = {binary,
@@ -30,6 +48,10 @@ std::string plan_text(const std::string& binary, const std::filesystem::path& sc
                                             "-o",
                                             (runs_dir / run.spec.label).string(),
                                             "-q"};
+    const std::string run_name =
+        (run.spec.origin.empty() ? "" : run.spec.origin + ": ") + "run " + one_line(run.spec.label);
+    refuse_control_characters(words[4], run_name);
+    refuse_control_characters(words[6], run_name + "'s directory");
     for (std::size_t k = 0; k < words.size(); ++k) text += (k ? " " : "") + shell_quote(words[k]);
     text += "\n";
   }
