@@ -62,7 +62,8 @@ clothcmp_folder(stability
   SOURCES stability_suite.cpp max_step.cpp max_step_plot.cpp forensics_picture.cpp
   DEPENDS comparison)
 clothcmp_folder(regress
-  SOURCES baseline.cpp baseline_file.cpp regress.cpp image_diff.cpp
+  SOURCES baseline.cpp baseline_file.cpp regress.cpp image_diff.cpp work_tree_commit.cpp
+    directory_swap.cpp
   DEPENDS comparison
   LINKS OpenSSL::Crypto)
 # What a baseline's provenance records of the build: the flags that change results.

@@ -3,13 +3,17 @@
 // corrupt or hostile baseline, the tolerance classes, the measured spread, what an update
 // changes, the JUnit file and the state hash. Results are made by hand (a 4 x 4 cloth, a
 // few frames) except one tiny scene measured for a realistic round trip.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -18,6 +22,7 @@
 #include <typeinfo>
 #include <vector>
 
+#include "compare/draw/render.h"
 #include "compare/regress/baseline.h"
 #include "compare/regress/regress.h"
 #include "core/text.h"
@@ -131,7 +136,7 @@ RegressResult small_result() {
       {"mycloth vs bullet-classic", "rms", "m", {0.0, 0.01, 0.02, 0.03}, 0.002, {"b1", "b2"}},
   };
   r.picture_frame = 6;
-  r.picture = gradient(32, 16);
+  r.picture = gradient(render::side_by_side_width(2, 16), 16);  // the two runs' panels
   r.picture_spread = 0.01;
   r.picture_spread_builds = {kOtherBuild};
   return r;
@@ -265,7 +270,7 @@ TEST(BaselineRoundTrip, EveryFieldComesBack) {
   EXPECT_TRUE(std::isnan(b.find("mycloth/max_penetration")->values[0]));
 
   EXPECT_EQ(b.picture_frame, 6);
-  EXPECT_EQ(b.picture.width, 32);
+  EXPECT_EQ(b.picture.width, 34);
   EXPECT_EQ(b.picture.height, 16);
   EXPECT_EQ(b.picture.rgb, r.picture.rgb);
   EXPECT_EQ(b.picture_spread, 0.01);
@@ -284,6 +289,7 @@ TEST(BaselineRoundTrip, WriteReplacesTheOldDirectoryWholeAndLeavesNoSibling) {
   write_text(dir / "stray.txt", "left over");
   write_text(dir / "states" / "gone.bin", "left over");
   r.runs.pop_back();  // the second write has one run only
+  r.picture = gradient(16, 16);
   r.series.back().values[1] = 0.25;
   write_baseline(dir, r);
 
@@ -386,6 +392,7 @@ TEST(BaselineRefused, MalformedFieldsNameTheFileAndTheJsonPath) {
       {"/settings/picture_width", 2.5, "/settings/picture_width"},
       {"/frame_interval", 0.0, "/frame_interval"},
       {"/frame_interval", json(nullptr), "/frame_interval"},
+      {"/frame_interval", 1e308, "/frame_interval"},  // frame 8 at an infinite time
       {"/vertices", 0, "/vertices"},
       {"/vertices", std::int64_t{1} << 40, "/vertices"},
       {"/vertices", -16, "/vertices"},
@@ -526,6 +533,57 @@ TEST(BaselineRefused, MissingOrBrokenPicture) {
   write_text(dir / "last_frame.png", png.substr(0, png.size() / 2));  // truncated
   expect_refused(dir, {"last_frame.png"});
   write_text(dir / "last_frame.png", png);
+  EXPECT_NO_THROW(read_baseline(dir));
+}
+
+// Issue 23, defect 12: a picture of another size than the baseline's runs side by side at
+// its own panel size was read, and counted as a failed check; it is the baseline that is
+// malformed.
+TEST(BaselineRefused, APictureOfAnotherSizeNamesTheFileAndTheSettings) {
+  TempDir tmp;
+  const fs::path dir = tmp.path() / "tiny";
+  RegressResult r = small_result();
+  write_baseline(dir, r);
+  const std::string png = read_text(dir / "last_frame.png");
+  for (const auto& [width, height] : {std::pair{33, 16}, std::pair{34, 17}, std::pair{16, 16}}) {
+    SCOPED_TRACE(std::to_string(width) + " x " + std::to_string(height));
+    render::write_png(dir / "last_frame.png", gradient(width, height));
+    expect_refused(dir, {"last_frame.png", "expected 34 x 16 pixels", "/settings/picture_width",
+                         std::to_string(width) + " x " + std::to_string(height)});
+  }
+  write_text(dir / "last_frame.png", png);
+  EXPECT_NO_THROW(read_baseline(dir));
+}
+
+// Issue 23, defect 9: a FIFO as the picture (or any other file of a baseline) hung the reader
+// until someone wrote to it; a link to a device was read until memory ran out. Each is
+// refused from what it is, without being opened for reading.
+TEST(BaselineRefused, AFifoOrADeviceAsAnyOfItsFilesIsRefusedWithoutWaiting) {
+  TempDir tmp;
+  const fs::path dir = tmp.path() / "tiny";
+  write_baseline(dir, small_result());
+  const std::string states =
+      json::parse(read_text(dir / "baseline.json")).at("runs").at(0).at("states");
+  for (const fs::path& file :
+       {dir / "last_frame.png", dir / "states" / states, dir / "baseline.json"}) {
+    SCOPED_TRACE(file.string());
+    const std::string bytes = read_text(file);
+    fs::remove(file);
+    ASSERT_EQ(::mkfifo(file.c_str(), 0600), 0);
+    auto reading = std::async(std::launch::async, [&dir] { expect_refused(dir, {"a FIFO"}); });
+    if (reading.wait_for(std::chrono::seconds(10)) != std::future_status::ready) {
+      // Let the reader go (a writer that closes at once) before failing.
+      const int fd = ::open(file.c_str(), O_WRONLY | O_NONBLOCK);
+      if (fd >= 0) ::close(fd);
+      ADD_FAILURE() << "reading a FIFO in a baseline waited for a writer";
+    }
+    reading.get();
+    fs::remove(file);
+    fs::create_symlink("/dev/zero", file);
+    expect_refused(dir, {file.filename().string(), "a character device"});
+    fs::remove(file);
+    write_text(file, bytes);
+  }
   EXPECT_NO_THROW(read_baseline(dir));
 }
 
@@ -864,7 +922,7 @@ TEST(Spread, AddSpreadTakesTheLargestDifferenceOverCommonFrames) {
   for (const FigureSeries& s : result.series) {
     EXPECT_EQ(s.spread_builds, std::vector<std::string>{build_id(other.provenance)}) << s.name();
   }
-  EXPECT_DOUBLE_EQ(result.picture_spread, 4.0 / (32 * 16));
+  EXPECT_DOUBLE_EQ(result.picture_spread, 4.0 / (34 * 16));  // 4 of the picture's pixels
   EXPECT_EQ(result.picture_spread_builds, std::vector<std::string>{build_id(other.provenance)});
 
   // A larger spread already there stays.

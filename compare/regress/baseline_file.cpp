@@ -11,7 +11,9 @@
 #include <limits>
 #include <set>
 
+#include "compare/draw/render.h"
 #include "compare/regress/baseline.h"
+#include "compare/regress/directory_swap.h"
 #include "core/bounded_file.h"
 #include "core/figure_table.h"
 #include "core/json_input.h"
@@ -221,6 +223,13 @@ void read_header(const JsonObject& top, RegressResult& r) {
   }
   if (r.frames.empty())
     input.fail(top.path_of("frames"), "at least one frame", describe_json(frames));
+  // Every check measures time as frame x interval.
+  if (!std::isfinite(static_cast<double>(r.frames.back()) * r.frame_interval)) {
+    input.fail(top.path_of("frame_interval"),
+               "an interval that puts the last frame (" + std::to_string(r.frames.back()) +
+                   ") at a finite time",
+               describe_json(*top.find("frame_interval")));
+  }
 }
 
 // One run of baseline.json and its states file, which must be a file of its own in
@@ -277,6 +286,7 @@ void read_runs(const JsonObject& top, const fs::path& dir, RegressResult& r) {
   // cannot make many runs decode large payloads.
   std::size_t states_budget = kMaxDecodedStates;
   std::set<std::string> states_names;
+  if (runs.empty()) top.input().fail(top.path_of("runs"), "at least one run", describe_json(runs));
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const JsonObject run(top.input(), runs[i], top.path_of("runs") + "/" + std::to_string(i));
     r.runs.push_back(read_run(run, r, dir, states_names, states_budget));
@@ -311,10 +321,30 @@ void read_picture(const JsonObject& top, const fs::path& dir, RegressResult& r) 
     picture.input().fail(picture.path_of("file"), "\"last_frame.png\"",
                          describe_json(*picture.find("file")));
   }
-  try {
-    r.picture = render::read_png(dir / "last_frame.png");
-  } catch (const std::runtime_error& error) {
-    throw BadInput(std::string(error.what()));
+  // The runs side by side at the baseline's own panel size: anything else is not the
+  // picture this baseline made, and a check against it would fail for no change.
+  const int panels = static_cast<int>(r.runs.size());
+  const std::uint64_t width = static_cast<std::uint64_t>(panels) * r.settings.picture_width;
+  if (width > kMaxBaselinePictureWidth) {
+    picture.input().fail(top.path_of("runs"),
+                         "at most " + std::to_string(kMaxBaselinePictureWidth) +
+                             " px of panels side by side (settings/picture_width each)",
+                         std::to_string(panels) + " runs");
+  }
+  const int expected_width = render::side_by_side_width(panels, r.settings.picture_width);
+  const int expected_height = r.settings.picture_height;
+  const fs::path file = dir / "last_frame.png";
+  // A PNG is never much larger than its pixels: three bytes each and a filter byte a row.
+  const std::uint64_t raw = (3ull * expected_width + 1) * expected_height;
+  const std::string bytes = read_bytes(file, 2 * raw + (64u << 10));
+  r.picture = render::decode_png(bytes, file.string());
+  if (r.picture.width != expected_width || r.picture.height != expected_height) {
+    throw BadInput(file.string() + ": expected " + std::to_string(expected_width) + " x " +
+                   std::to_string(expected_height) + " pixels, " + std::to_string(panels) +
+                   (panels == 1 ? " run" : " runs") +
+                   " side by side at baseline.json's /settings/picture_width x "
+                   "picture_height, got " +
+                   std::to_string(r.picture.width) + " x " + std::to_string(r.picture.height));
   }
 }
 }  // namespace
@@ -411,12 +441,10 @@ void write_baseline(const fs::path& dir, const RegressResult& result) {
         true);
   text += "}\n";
 
-  // Everything is written beside the old baseline, then swapped in, so that a reader never
-  // sees a new baseline.json with old states.
-  const std::string suffix = ".tmp-" + std::to_string(getpid());
-  const fs::path fresh = dir.parent_path() / (dir.filename().string() + suffix);
-  const fs::path old =
-      dir.parent_path() / (dir.filename().string() + ".old-" + std::to_string(getpid()));
+  // Everything is written beside the old baseline, then swapped in whole, so that a reader
+  // never sees a new baseline.json with old states, nor no baseline.
+  const fs::path fresh =
+      dir.parent_path() / (dir.filename().string() + ".tmp-" + std::to_string(getpid()));
   const RemoveOnSignal remove_on_signal(fresh, RemoveOnSignal::Kind::directory);
   try {
     fs::remove_all(fresh);
@@ -424,20 +452,18 @@ void write_baseline(const fs::path& dir, const RegressResult& result) {
     write_file_atomically(fresh / "baseline.json", text);
     for (const auto& [name, bytes] : states) write_file_atomically(fresh / "states" / name, bytes);
     render::write_png(fresh / "last_frame.png", result.picture);
-    if (fs::exists(dir)) fs::rename(dir, old);
-    fs::rename(fresh, dir);
-    fs::remove_all(old);
+    swap_in_directory(fresh, dir);
   } catch (...) {
     std::error_code ignored;
     fs::remove_all(fresh, ignored);
-    if (!fs::exists(dir, ignored) && fs::exists(old, ignored)) fs::rename(old, dir, ignored);
     throw;
   }
 }
 
 RegressResult read_baseline(const fs::path& dir) {
   const fs::path file = dir / "baseline.json";
-  if (!fs::is_regular_file(file)) {
+  std::error_code error;
+  if (!fs::exists(file, error)) {  // anything else there is refused by what it is, unread
     throw BadInput(file.string() + ": no baseline (make one with clothcmp regress SCENE --update)");
   }
   json j;

@@ -1,8 +1,8 @@
 #pragma once
 // A picture compared with its baseline picture, channel by channel, and a heat picture of
 // where they differ. Pure functions of the two images; a baseline picture read back from
-// a file comes from render::read_png (compare/draw/render.h), which bounds its size from the
-// header (8192 x 8192) before decoding and throws BadInput naming the file.
+// a file comes from render::decode_png (compare/draw/image.h), which bounds its size from
+// the header (8192 x 8192) before decoding and throws BadInput naming the file.
 #include <cstddef>
 
 #include "compare/draw/image.h"

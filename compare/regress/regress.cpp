@@ -5,13 +5,13 @@
 #include <cstdio>
 #include <ctime>
 #include <limits>
-#include <optional>
 #include <set>
 
 #include "compare/draw/html.h"
 #include "compare/draw/render.h"
+#include "compare/regress/directory_swap.h"
 #include "compare/regress/image_diff.h"
-#include "compare/run/program.h"
+#include "compare/regress/work_tree_commit.h"
 #include "compare/run/resources.h"
 #include "compare/run/solvers.h"
 #include "core/metrics.h"
@@ -540,29 +540,6 @@ std::vector<RegressScene> regress_scenes(const std::vector<std::string>& files) 
 
 namespace {
 
-// The commit a new baseline records: HEAD of the work tree holding `dir`, and whether
-// tracked files differ from it. Throws BadInput when there is no commit to record.
-Provenance commit_of(const fs::path& dir) {
-  fs::path where = fs::absolute(dir);
-  while (!where.empty() && !fs::is_directory(where) && where != where.parent_path()) {
-    where = where.parent_path();
-  }
-  const fs::path git = find_program("git");
-  const std::string refuse = "--update: " + dir.string() +
-                             " is not in a git work tree with a commit; a baseline records the "
-                             "commit that made it, so commit first";
-  if (git.empty()) throw BadInput(refuse + " (git is not installed)");
-  const std::optional<std::string> head =
-      program_output(git, {"-C", where.string(), "rev-parse", "--verify", "HEAD"});
-  if (!head || head->size() < 40) throw BadInput(refuse);
-  Provenance p;
-  p.commit = head->substr(0, 40);
-  const std::optional<std::string> status =
-      program_output(git, {"-C", where.string(), "status", "--porcelain", "--untracked-files=no"});
-  p.dirty = !status || !status->empty();
-  return p;
-}
-
 std::string utc_now() {
   const std::time_t now = std::time(nullptr);
   std::tm utc{};
@@ -592,6 +569,8 @@ StoredBaseline read_stored(const RegressRequest& request, const RegressScene& sc
   check_resources(runs_need(footprints(def, specs), request.threads, true, true, 0, 64ull << 20),
                   request.limits, scene.file + ": checking it");
   const fs::path dir = baseline_dir(request.baselines, scene.name);
+  // An update killed between its renames may have left the baseline beside its place.
+  for (const std::string& note : recover_swapped_directory(dir)) tell_note(request, note);
   StoredBaseline stored;
   if (!request.update) {
     stored.result = read_baseline(dir);
@@ -651,7 +630,7 @@ RegressOutcome run_regress(const RegressRequest& request) {
   std::vector<StoredBaseline> stored;
   for (const RegressScene& scene : request.scenes) stored.push_back(read_stored(request, scene));
   RegressOutcome outcome;
-  if (request.update) outcome.commit = commit_of(request.baselines);
+  if (request.update) outcome.commit = work_tree_commit(request.baselines);
 
   MeasureOptions measure;
   measure.threads = request.threads;
