@@ -1,8 +1,9 @@
-// Replacing a baseline directory whole (compare/regress/directory_swap.h) and putting back
-// what an update killed between its renames left beside it (issue 23, defect 8): with the
-// baseline missing, the DIR.old-PID of a dead process becomes the baseline again; with the
-// baseline present, such leftovers and unfinished DIR.tmp-PID are removed; what belongs to
-// a live process, and a link of such a name, is left alone.
+// Replacing a baseline directory whole (compare/regress/directory_swap.h), by an exchange or
+// by two renames where there is none, and putting back what an update killed between its
+// renames left beside it (issue 23, defect 8): with the baseline missing, the DIR.old-PID
+// of a dead process becomes the baseline again; with the baseline present, such leftovers
+// and unfinished DIR.tmp-PID are removed; what belongs to a live process, and a link of
+// such a name, is left alone.
 #include <gtest/gtest.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -66,6 +67,19 @@ TEST_F(DirectorySwap, TheNewDirectoryTakesThePlaceOfTheOldAndNothingIsLeftBeside
   make_dir(dir_ / "fresh", "newer");
   swap_in_directory(dir_ / "fresh", baseline());
   EXPECT_EQ(read_text(baseline() / "marker"), "newer");
+  EXPECT_EQ(names_in(dir_), std::vector<std::string>{"scene"});
+}
+
+// The way without an exchange: the same result, and a failed second rename leaves the old
+// directory in place.
+TEST_F(DirectorySwap, WithoutAnExchangeTwoRenamesGiveTheSameAndAFailureKeepsTheOld) {
+  make_dir(baseline(), "old");
+  make_dir(dir_ / "fresh", "new");
+  swap_by_renames(dir_ / "fresh", baseline());
+  EXPECT_EQ(read_text(baseline() / "marker"), "new");
+  EXPECT_EQ(names_in(dir_), std::vector<std::string>{"scene"});
+  EXPECT_THROW(swap_by_renames(dir_ / "missing", baseline()), fs::filesystem_error);
+  EXPECT_EQ(read_text(baseline() / "marker"), "new");
   EXPECT_EQ(names_in(dir_), std::vector<std::string>{"scene"});
 }
 

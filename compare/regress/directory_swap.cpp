@@ -36,24 +36,6 @@ class BlockedSignals {
   sigset_t before_;
 };
 
-// The two renames, where the filesystem has no exchange: `dir` is missing only between
-// them, and no handled signal can end the process there.
-void swap_by_renames(const fs::path& fresh, const fs::path& dir) {
-  const fs::path old = sibling(dir, ".old-", getpid());
-  {
-    const BlockedSignals blocked;
-    fs::rename(dir, old);
-    try {
-      fs::rename(fresh, dir);
-    } catch (...) {
-      std::error_code ignored;
-      fs::rename(old, dir, ignored);
-      throw;
-    }
-  }
-  fs::remove_all(old);
-}
-
 bool process_alive(long pid) { return ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM; }
 
 // The pid of NAME when it is DIRNAME + suffix + digits, of a process that is not alive.
@@ -76,6 +58,24 @@ bool is_real_directory(const fs::path& path) {
 }
 
 }  // namespace
+
+// `dir` is missing only between the two renames, and no handled signal can end the
+// process there.
+void swap_by_renames(const fs::path& fresh, const fs::path& dir) {
+  const fs::path old = sibling(dir, ".old-", getpid());
+  {
+    const BlockedSignals blocked;
+    fs::rename(dir, old);
+    try {
+      fs::rename(fresh, dir);
+    } catch (...) {
+      std::error_code ignored;
+      fs::rename(old, dir, ignored);
+      throw;
+    }
+  }
+  fs::remove_all(old);
+}
 
 void swap_in_directory(const fs::path& fresh, const fs::path& dir) {
   std::error_code error;

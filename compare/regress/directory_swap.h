@@ -17,6 +17,11 @@ namespace clothcmp {
 // std::filesystem::filesystem_error, `dir` as it was.
 void swap_in_directory(const std::filesystem::path& fresh, const std::filesystem::path& dir);
 
+// swap_in_directory's way where the filesystem cannot exchange (public for its test):
+// `dir` renamed to DIR.old-PID, `fresh` to `dir`, signals held back in between, then
+// DIR.old-PID removed. When the second rename fails, `dir` is put back and the error thrown.
+void swap_by_renames(const std::filesystem::path& fresh, const std::filesystem::path& dir);
+
 // Cleans up after swap_in_directory calls of processes no longer alive: when `dir` is
 // missing, the newest DIR.old-PID becomes `dir` again; then every other DIR.old-PID and
 // every DIR.tmp-PID (an unfinished new directory) of a dead process is removed. Only
