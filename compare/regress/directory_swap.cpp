@@ -9,6 +9,8 @@
 #include <optional>
 #include <system_error>
 
+#include "core/run_files.h"
+
 namespace clothcmp {
 
 namespace fs = std::filesystem;
@@ -18,23 +20,6 @@ namespace {
 fs::path sibling(const fs::path& dir, const std::string& suffix, long pid) {
   return dir.parent_path() / (dir.filename().string() + suffix + std::to_string(pid));
 }
-
-// SIGINT, SIGTERM and SIGHUP held back while it lives (delivered when it goes).
-class BlockedSignals {
- public:
-  BlockedSignals() {
-    sigset_t set;
-    sigemptyset(&set);
-    for (int signal : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&set, signal);
-    pthread_sigmask(SIG_BLOCK, &set, &before_);
-  }
-  ~BlockedSignals() { pthread_sigmask(SIG_SETMASK, &before_, nullptr); }
-  BlockedSignals(const BlockedSignals&) = delete;
-  BlockedSignals& operator=(const BlockedSignals&) = delete;
-
- private:
-  sigset_t before_;
-};
 
 bool process_alive(long pid) { return ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM; }
 
@@ -64,7 +49,7 @@ bool is_real_directory(const fs::path& path) {
 void swap_by_renames(const fs::path& fresh, const fs::path& dir) {
   const fs::path old = sibling(dir, ".old-", getpid());
   {
-    const BlockedSignals blocked;
+    const DeferredSignals deferred;
     fs::rename(dir, old);
     try {
       fs::rename(fresh, dir);
