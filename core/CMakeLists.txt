@@ -16,6 +16,7 @@ add_library(clothcmp_core STATIC
   run_spec.cpp
   text.cpp
   step_bound.cpp
+  initial_contact.cpp
   tube.cpp
   baseline_states.cpp
   figure_table.cpp

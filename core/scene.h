@@ -56,6 +56,8 @@ struct SimulationDef {
   std::optional<double> dt;      // s; must divide 1/frames_per_second
   double duration = 3.0;         // s of simulated time
   Vec3 gravity{0.0, -9.8, 0.0};  // m/s^2
+  // A cloth that starts inside a collider is refused unless this is set (core/initial_contact.h).
+  bool allow_initial_penetration = false;
 };
 
 // mycloth's integrators (mycloth/README in docs/integrators.md).

@@ -43,8 +43,9 @@ constexpr std::string_view kClothKeys[] = {"width",
                                            "initial_velocity"};
 constexpr std::string_view kSphereKeys[] = {"origin", "radius", "friction"};
 constexpr std::string_view kPlaneKeys[] = {"point", "normal", "friction"};
-constexpr std::string_view kSimulationKeys[] = {"frames_per_second", "steps_per_frame", "dt",
-                                                "duration", "gravity"};
+constexpr std::string_view kSimulationKeys[] = {
+    "frames_per_second", "steps_per_frame", "dt",
+    "duration",          "gravity",         "allow_initial_penetration"};
 constexpr std::string_view kMyClothKeys[] = {
     "integrator",    "damping_model", "friction_model", "deformation_cap", "deformation_cap_ratio",
     "bending_scale", "self_collision"};
@@ -230,6 +231,7 @@ SimulationDef read_simulation(const JsonObject& simulation) {
     out.steps_per_frame = steps;
   }
   simulation.read("gravity", out.gravity);
+  simulation.read("allow_initial_penetration", out.allow_initial_penetration);
   return out;
 }
 

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "compare/run/builtin_solvers.h"
+#include "core/initial_contact.h"
 #include "core/run_files.h"
 #include "core/text.h"
 #include "core/timing.h"
@@ -307,6 +308,9 @@ PreparedRun prepare_run(const RunSpec& spec, const SceneDef& scene) {
     run.options["dt"] = run.scene.frame_interval() / steps;
   }
   run.model = std::make_shared<const Model>(build_model(run.scene));
+  check_initial_contact(
+      run.scene, *run.model,
+      run.scene.source + (spec.scene_patch.empty() ? "" : " (run " + run.spec.label + ")"));
   return run;
 }
 
