@@ -155,11 +155,9 @@ std::vector<std::string> BodySolver::warnings() const {
   if (parameters_.path != Path::deformable || parameters_.implicit) return {};
   const double bound = clothcmp::explicit_step_bound(model_);
   if (!(parameters_.dt > bound)) return {};
-  return {clothcmp::format_text(
-      "explicit symplectic Euler: the step %.4g s exceeds the explicit stability bound %.4g s "
-      "(2 / omega_max, omega_max from Gershgorin's estimate of the springs); expect it to blow "
-      "up, or use more substeps or bullet.deformable_mode implicit",
-      parameters_.dt, bound)};
+  return {
+      clothcmp::step_above_bound_warning("explicit symplectic Euler", parameters_.dt, bound,
+                                         "use more substeps or bullet.deformable_mode implicit")};
 }
 
 void BodySolver::velocities(std::span<Vec3> out) const {

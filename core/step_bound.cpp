@@ -6,6 +6,8 @@
 #include <limits>
 #include <vector>
 
+#include "core/text.h"
+
 namespace clothcmp {
 
 double gershgorin_omega_max(const Model& model) {
@@ -32,6 +34,16 @@ double gershgorin_omega_max(const Model& model) {
 double explicit_step_bound(const Model& model) {
   const double omega = gershgorin_omega_max(model);
   return omega > 0.0 ? 2.0 / omega : std::numeric_limits<double>::infinity();
+}
+
+std::string step_above_bound_warning(const std::string& method, double dt, double bound,
+                                     const std::string& remedy) {
+  return format_text(
+      "%s: the step %.4g s exceeds %.4g s, the explicit stability bound of the linear spring "
+      "system (2 / omega_max, omega_max from Gershgorin's estimate of the springs); expect it to "
+      "blow up, or %s. Under the bound contact, CS184's deformation cap and large strain can "
+      "still set a lower limit (clothcmp stability --max-step measures it)",
+      method.c_str(), dt, bound, remedy.c_str());
 }
 
 }  // namespace clothcmp

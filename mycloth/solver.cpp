@@ -196,11 +196,8 @@ class MyClothSolver final : public clothcmp::Solver {
     if (integrator != Integrator::verlet && integrator != Integrator::symplectic_euler) return {};
     const double bound = clothcmp::explicit_step_bound(model);
     if (!(setup.dt > bound)) return {};
-    return {clothcmp::format_text(
-        "%s: the step %.4g s exceeds the explicit stability bound %.4g s (2 / omega_max, "
-        "omega_max from Gershgorin's estimate of the springs); expect it to blow up, or use "
-        "a smaller step or implicit_euler",
-        clothcmp::integrator_name(integrator), setup.dt, bound)};
+    return {clothcmp::step_above_bound_warning(clothcmp::integrator_name(integrator), setup.dt,
+                                               bound, "use a smaller step or implicit_euler")};
   }
 
   const Model& model_;

@@ -343,7 +343,7 @@ TEST(MaxStepStudy, TablesDoNotDependOnThreads) {
   const std::string csv = max_step_csv(one);
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "search,label,solver,spec,ks,dt,bound,stable,unstable,stable_over_bound,evaluations,"
-            "bracketed,rule,failure");
+            "bracketed,rule,failure,limit");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 6 + 3);
   EXPECT_EQ(max_step_json(one).at("steps").size(), 6u);
 }

@@ -2,11 +2,15 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <optional>
+#include <string>
 #include <type_traits>
 
 #include "compare/draw/html.h"
 #include "compare/run/solvers.h"
+#include "core/model.h"
 #include "core/shape_figures.h"
+#include "core/step_bound.h"
 
 namespace clothcmp {
 namespace {
@@ -20,6 +24,8 @@ T field_or(const nlohmann::json& j, const char* key, T fallback) {
   if (it == j.end()) return fallback;
   if constexpr (std::is_same_v<T, bool>) {
     return it->is_boolean() ? it->get<bool>() : fallback;
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    return it->is_string() ? it->get<std::string>() : fallback;
   } else if constexpr (std::is_integral_v<T>) {
     return it->is_number_integer() ? it->get<T>() : fallback;
   } else {
@@ -87,6 +93,30 @@ void deformation_cap(const SampledRun& run, std::vector<std::string>& out) {
   }
 }
 
+// A run of an explicit integrator (mycloth's verlet or symplectic_euler, Bullet's explicit
+// deformable path: the runs whose solver warns above the bound) read from its settings.
+bool explicit_run(const RunRecord& r) {
+  const std::string integrator = field_or(r.settings, "integrator", std::string());
+  const bool explicit_deformable = field_or(r.settings, "path", std::string()) == "deformable" &&
+                                   !field_or(r.settings, "implicit", true);
+  return integrator == "verlet" || integrator == "symplectic_euler" || explicit_deformable;
+}
+
+// A run that broke a rule at a step under the explicit bound: the bound is the linear spring
+// system's, and the silence of the warning above it is no promise of a stable step.
+void failed_under_step_bound(const RunRecord& r, const Model& model,
+                             std::vector<std::string>& out) {
+  const double dt = field_or(r.settings, "dt", 0.0);
+  if (!r.failure.failed || !explicit_run(r) || !(dt > 0.0)) return;
+  const double bound = explicit_step_bound(model);
+  if (!(dt <= bound)) return;
+  out.push_back(format_text(
+      "%s broke the %s rule at a step of %.4g s, under %.4g s, the explicit bound of the linear "
+      "spring system: contact, CS184's deformation cap and large strain are not in that bound, "
+      "so a step under it is not proven stable (clothcmp stability --max-step finds the limit)",
+      r.label.c_str(), r.failure.rule.empty() ? "a" : r.failure.rule.c_str(), dt, bound));
+}
+
 // A scene file's value of a key only some solvers read (SceneKey), set away from its
 // default while a solver that reads the key's section but not the key runs: that run is
 // the same, bit for bit, as without it.
@@ -116,9 +146,14 @@ void scene_keys_not_read(const SceneDef& scene, const std::vector<SampledRun>& r
 std::vector<std::string> comparison_warnings(const SceneDef& scene,
                                              const std::vector<SampledRun>& runs) {
   std::vector<std::string> out;
+  std::optional<Model> scene_model;  // built only for a failed run that needs its bound
   for (const SampledRun& run : runs) {
     not_at_rest(run, out);
     deformation_cap(run, out);
+    if (run.record.failure.failed) {
+      if (!run.model && !scene_model) scene_model = build_model(scene);
+      failed_under_step_bound(run.record, run.model ? *run.model : *scene_model, out);
+    }
     const RunRecord& r = run.record;
     for (const std::string& line : notice_lines(r)) out.push_back(line);
     if (r.peak_strain > r.bounds.overstretch_strain && r.bounds.overstretch_strain > 0.0) {

@@ -1,8 +1,10 @@
 #pragma once
 // What a reader of a comparison's numbers must know about its runs: a run still moving at
 // the end, CS184's deformation cap acting (or exceeded), a scene setting that a solver run
-// does not read (the registry's SceneKeys), and each solver's own note (bullet-classic's
-// stiffness; SolverEntry::comparison_note). In summary.json, report.html and the terminal.
+// does not read (the registry's SceneKeys), an explicit run that broke a rule at a step under
+// the explicit bound of the linear spring system (core/step_bound.h: no promise of a stable
+// step), and each solver's own note (bullet-classic's stiffness; SolverEntry::comparison_note).
+// In summary.json, report.html and the terminal.
 #include <string>
 #include <vector>
 

@@ -15,6 +15,7 @@
 #include "compare/run/run.h"
 #include "core/run_files.h"
 #include "core/step_bound.h"
+#include "core/text.h"
 #include "core/timing.h"
 
 namespace clothcmp {
@@ -105,6 +106,28 @@ struct FailureMemo {
     return found == failures.end() ? Failure{} : found->second;
   }
 };
+
+// What breaks a rule below the bound, where the linear springs alone are stable.
+const char* rule_cause(const std::string& rule) {
+  if (rule == "strain") return "large strain";
+  if (rule == "penetration" || rule == "tunnelling") return "contact";
+  if (rule == "solver") return "the solver";
+  return "contact, the cap or large strain";
+}
+
+// `unstable` the smallest failing value, `bound` the bound in the same unit: the linear springs
+// are stable below it (a smaller step, a softer ks).
+std::string limit_text(const Failure& failure, double unstable, double bound) {
+  if (!failure.failed || !std::isfinite(unstable)) return "";
+  const std::string rule = failure.rule.empty() ? "a" : failure.rule;
+  if (!(std::isfinite(bound) && bound > 0.0)) return rule + " rule (no spring bound)";
+  const double ratio = unstable / bound;
+  const std::string where =
+      format_text(" %s the linear spring bound (%.3g x)", ratio < 1.0 ? "below" : "above", ratio);
+  if (!(ratio < 1.0)) return rule + " rule" + where;
+  return rule + " rule" + where + ": " + rule_cause(failure.rule) +
+         " sets the limit, not the springs' linear stability";
+}
 
 json json_number(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
 // found / bound, NaN when the bound is not a finite positive number.
@@ -313,24 +336,32 @@ MaxStepStudy max_step_study(const SceneDef& scene, const std::string& scene_name
   return study;
 }
 
+std::string step_limit(const MaxStepPoint& point) {
+  return limit_text(point.failure, point.search.unstable_dt, point.bound);
+}
+
+std::string ks_limit(const MaxKsPoint& point) {
+  return limit_text(point.failure, point.unstable_ks, point.bound_ks);
+}
+
 std::string max_step_csv(const MaxStepStudy& study) {
   std::string csv =
       csv_row({"search", "label", "solver", "spec", "ks", "dt", "bound", "stable", "unstable",
-               "stable_over_bound", "evaluations", "bracketed", "rule", "failure"});
+               "stable_over_bound", "evaluations", "bracketed", "rule", "failure", "limit"});
   for (const MaxStepPoint& p : study.steps) {
     const MaxStepRun& run = study.runs[p.run];
     csv += csv_row({"step", run.label, run.solver, run.spec, csv_number(p.ks), "",
                     csv_number(p.bound), csv_number(p.search.stable_dt),
                     csv_number(p.search.unstable_dt), csv_number(over(p.search.stable_dt, p.bound)),
                     std::to_string(p.search.evaluations), p.search.bracketed ? "1" : "0",
-                    p.failure.rule, failure_text(p.failure)});
+                    p.failure.rule, failure_text(p.failure), step_limit(p)});
   }
   for (const MaxKsPoint& p : study.stiffness) {
     const MaxStepRun& run = study.runs[p.run];
     csv += csv_row({"ks", run.label, run.solver, run.spec, "", csv_number(p.dt),
                     csv_number(p.bound_ks), csv_number(p.stable_ks), csv_number(p.unstable_ks),
                     csv_number(over(p.stable_ks, p.bound_ks)), std::to_string(p.evaluations),
-                    p.bracketed ? "1" : "0", p.failure.rule, failure_text(p.failure)});
+                    p.bracketed ? "1" : "0", p.failure.rule, failure_text(p.failure), ks_limit(p)});
   }
   return csv;
 }
@@ -350,7 +381,8 @@ json max_step_json(const MaxStepStudy& study) {
                      {"stable_over_bound", json_number(over(p.search.stable_dt, p.bound))},
                      {"evaluations", p.search.evaluations},
                      {"bracketed", p.search.bracketed},
-                     {"failure", failure_json(p.failure)}});
+                     {"failure", failure_json(p.failure)},
+                     {"limit", step_limit(p)}});
   }
   json stiffness = json::array();
   for (const MaxKsPoint& p : study.stiffness) {
@@ -362,10 +394,11 @@ json max_step_json(const MaxStepStudy& study) {
                          {"stable_over_bound", json_number(over(p.stable_ks, p.bound_ks))},
                          {"evaluations", p.evaluations},
                          {"bracketed", p.bracketed},
-                         {"failure", failure_json(p.failure)}});
+                         {"failure", failure_json(p.failure)},
+                         {"limit", ks_limit(p)}});
   }
   return {{"scene", study.scene_name},
-          {"bound", "2 / omega_max, omega_max from Gershgorin's estimate (core/step_bound.h)"},
+          {"bound", kStepBoundScope},
           {"relative_tolerance", study.search.relative_tolerance},
           {"max_evaluations", study.search.max_evaluations},
           {"max_expansions", study.search.max_expansions},

@@ -1,7 +1,8 @@
 #pragma once
 // Max stable step: for each run (a solver or integrator, a RunSpec) the largest
 // step at which a scene runs to its end without a failure rule firing, found by bisection on
-// the step, beside the explicit bound dt < 2 / omega_max of core/step_bound.h; the same over a
+// the step, beside the explicit bound dt < 2 / omega_max of core/step_bound.h (the linear spring
+// system's: contact, the cap or large strain can set a lower limit); the same over a
 // ladder of ks; and the largest stable ks at a fixed step. A run is unstable when simulate()
 // (compare/run/run.h) reports a failure: non-finite, energy growth, strain, escape, penetration.
 // Bisection against an explicit failure rule is what Trixi.jl does; MOOSE
@@ -144,11 +145,21 @@ struct MaxStepStudy {
 MaxStepStudy max_step_study(const SceneDef& scene, const std::string& scene_name,
                             const MaxStepSettings& settings);
 
+// What set a bisection's limit, in words: the rule broken at the smallest unstable value and
+// where that value lies against the explicit bound of the linear spring system (a step row: the
+// step against 2 / omega_max; a ks row: the ks against bound_ks). Below the bound the rule's
+// cause is named ("strain rule below the linear spring bound (0.296 x): large strain sets the
+// limit, not the springs' linear stability"): the bound is no promise of a stable step. ""
+// when nothing failed.
+std::string step_limit(const MaxStepPoint& point);
+std::string ks_limit(const MaxKsPoint& point);
+
 // One row per bisection: search ("step" or "ks"), label, solver, spec, ks (N/m; step rows),
 // dt (s; ks rows), bound (2 / omega_max in s for a step row; the ks whose bound is dt for a ks
 // row), stable, unstable (largest stable, smallest unstable, in the searched unit),
 // stable_over_bound, evaluations, bracketed, then the rule and the reason (with its time) of
-// the failure at `unstable`. Empty field: not known or infinite.
+// the failure at `unstable`, and the limit (step_limit, ks_limit). Empty field: not known or
+// infinite.
 std::string max_step_csv(const MaxStepStudy& study);
 nlohmann::json max_step_json(const MaxStepStudy& study);
 

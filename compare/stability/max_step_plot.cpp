@@ -32,6 +32,8 @@ WorkPrecisionPlot max_step_plot(const MaxStepStudy& study) {
       if (!point.failed && !std::isfinite(p.search.unstable_dt)) {
         point.label += ", stable at every step tried (a lower bound)";
       }
+      const std::string limit = step_limit(p);
+      if (!limit.empty()) point.label += "; limit: " + limit;
       curve.points.push_back(point);
       if (std::isfinite(p.bound)) {
         bounds[r].points.push_back({p.ks, p.bound, false, false,
