@@ -85,6 +85,15 @@ SampledRun failed_run(const std::string& integrator, double dt, const std::strin
   return run;
 }
 
+// The same of Bullet's deformable path, as its settings name it (bullet_ref/mapping.cpp).
+SampledRun failed_bullet_run(bool implicit, double dt) {
+  SampledRun run = failed_run("", dt, "strain");
+  run.record.label = implicit ? "implicit-deformable" : "explicit-deformable";
+  run.record.solver = "bullet-deformable";
+  run.record.settings = {{"path", "bullet-deformable"}, {"implicit", implicit}, {"dt", dt}};
+  return run;
+}
+
 std::vector<std::string> warnings_mentioning(const std::vector<std::string>& warnings,
                                              const std::string& label) {
   std::vector<std::string> found;
@@ -106,7 +115,16 @@ TEST(StepBoundWording, AComparisonWarnsOfAnExplicitRunThatFailedUnderTheBound) {
       << under[0];
   EXPECT_NE(under[0].find("not proven stable"), std::string::npos) << under[0];
   expect_no_promise(under[0]);
-  // Above the bound the solver has said so itself; implicit_euler has no such bound.
+  // Bullet's explicit deformable path too; above the bound the solver has said so itself, and
+  // the implicit integrators have no such bound.
+  EXPECT_EQ(warnings_mentioning(comparison_warnings(scene, {failed_bullet_run(false, 0.5 * bound)}),
+                                "explicit-deformable")
+                .size(),
+            1u);
+  EXPECT_TRUE(
+      warnings_mentioning(comparison_warnings(scene, {failed_bullet_run(true, 0.5 * bound)}),
+                          "implicit-deformable")
+          .empty());
   EXPECT_TRUE(
       warnings_mentioning(comparison_warnings(scene, {failed_run("verlet", 2.0 * bound, "energy")}),
                           "verlet-run")

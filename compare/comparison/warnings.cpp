@@ -97,8 +97,9 @@ void deformation_cap(const SampledRun& run, std::vector<std::string>& out) {
 // deformable path: the runs whose solver warns above the bound) read from its settings.
 bool explicit_run(const RunRecord& r) {
   const std::string integrator = field_or(r.settings, "integrator", std::string());
-  const bool explicit_deformable = field_or(r.settings, "path", std::string()) == "deformable" &&
-                                   !field_or(r.settings, "implicit", true);
+  const bool explicit_deformable =
+      field_or(r.settings, "path", std::string()) == "bullet-deformable" &&
+      !field_or(r.settings, "implicit", true);
   return integrator == "verlet" || integrator == "symplectic_euler" || explicit_deformable;
 }
 
