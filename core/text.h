@@ -28,6 +28,12 @@ std::string closest_name(std::string_view name, std::span<const std::string_view
 std::string join(std::span<const std::string_view> names, std::string_view separator = ", ");
 std::string join(const std::vector<std::string>& names, std::string_view separator = ", ");
 
+// `text` safe to show on a terminal: control characters (C0, DEL and the C1 range
+// U+0080-U+009F, which terminals read as escape sequences) and bytes that are not valid
+// UTF-8 are shown escaped, "\x1b", "\n"; printable UTF-8 is kept as it is. For text that
+// came from a file (a run's label, a failure's reason, a path a summary names).
+std::string printable(std::string_view text);
+
 // snprintf into a std::string of whatever length it needs (never truncated); the C
 // locale's formatting, so the bytes never vary.
 template <class... Args>
