@@ -33,52 +33,63 @@ std::string file_kind(mode_t mode) {
   refuse_file(file, std::string(what) + ": " + std::strerror(error));
 }
 
-void check_file(const std::string& file, const struct stat& info, std::uintmax_t limit,
-                std::string_view what) {
+void check_regular(const std::string& file, const struct stat& info) {
   if (!S_ISREG(info.st_mode)) {
     refuse_file(file, "expected a regular file, got " + file_kind(info.st_mode));
   }
-  if (static_cast<std::uintmax_t>(info.st_size) > limit) {
-    refuse_file(file, "expected at most " + std::to_string(limit) + " bytes (" + std::string(what) +
-                          "), got " + std::to_string(info.st_size));
-  }
 }
 
-// Closes a descriptor on the way out.
-struct Descriptor {
-  int fd = -1;
-  ~Descriptor() {
-    if (fd >= 0) ::close(fd);
-  }
-};
+[[noreturn]] void refuse_size(const std::string& file, std::uintmax_t limit, std::string_view what,
+                              const std::string& got) {
+  refuse_file(file, "expected at most " + std::to_string(limit) + " bytes (" + std::string(what) +
+                        "), got " + got);
+}
 
 }  // namespace
 
-// The path is looked at before it is opened, so that a FIFO or a device is never opened;
-// the descriptor again, in case the path changed in between (O_NONBLOCK: a FIFO put there
-// meanwhile does not wait for a writer).
+RegularFile::RegularFile(std::string file) : file_(std::move(file)) {
+  struct stat info {};
+  if (::stat(file_.c_str(), &info) != 0) refuse_system(file_, "cannot open");
+  check_regular(file_, info);
+  fd_ = ::open(file_.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  if (fd_ < 0) refuse_system(file_, "cannot open");
+  if (::fstat(fd_, &info) != 0) {
+    const int error = errno;
+    ::close(fd_);
+    errno = error;
+    refuse_system(file_, "cannot read");
+  }
+  if (!S_ISREG(info.st_mode)) ::close(fd_);
+  check_regular(file_, info);
+  size_ = static_cast<std::uint64_t>(info.st_size);
+}
+
+RegularFile::~RegularFile() { ::close(fd_); }
+
+std::size_t RegularFile::read(void* data, std::size_t size) {
+  std::size_t done = 0;
+  while (done < size) {
+    const ssize_t count = ::read(fd_, static_cast<char*>(data) + done, size - done);
+    if (count < 0 && errno == EINTR) continue;
+    if (count < 0) refuse_system(file_, "cannot read");
+    if (count == 0) break;
+    done += static_cast<std::size_t>(count);
+  }
+  return done;
+}
+
 std::string read_regular_file(const std::string& file, std::uintmax_t limit,
                               std::string_view what) {
-  struct stat info {};
-  if (::stat(file.c_str(), &info) != 0) refuse_system(file, "cannot open");
-  check_file(file, info, limit, what);
-  Descriptor in{::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC)};
-  if (in.fd < 0) refuse_system(file, "cannot open");
-  if (::fstat(in.fd, &info) != 0) refuse_system(file, "cannot read");
-  check_file(file, info, limit, what);
+  RegularFile in(file);
+  if (in.size() > limit) refuse_size(file, limit, what, std::to_string(in.size()));
   std::string bytes;
-  bytes.reserve(static_cast<std::size_t>(info.st_size));
+  bytes.reserve(static_cast<std::size_t>(in.size()));
   char buffer[1 << 16];
   for (;;) {
-    const ssize_t count = ::read(in.fd, buffer, sizeof buffer);
-    if (count < 0 && errno == EINTR) continue;
-    if (count < 0) refuse_system(file, "cannot read");
+    const std::size_t count = in.read(buffer, sizeof buffer);
     if (count == 0) return bytes;
-    bytes.append(buffer, static_cast<std::size_t>(count));
-    if (bytes.size() > limit) {  // it grew while being read
-      refuse_file(file, "expected at most " + std::to_string(limit) + " bytes (" +
-                            std::string(what) + "), got more");
-    }
+    bytes.append(buffer, count);
+    if (bytes.size() > limit) refuse_size(file, limit, what, "more");  // it grew while read
   }
 }
 

@@ -22,6 +22,8 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "core/bounded_file.h"
+#include "core/json_input.h"
 #include "core/text.h"
 
 namespace clothcmp {
@@ -36,11 +38,6 @@ constexpr std::uint32_t kVersion = 2;          // written; 1 (no checksums) is r
 constexpr std::uint32_t kVelocitiesFlag = 1u;  // the only flag
 constexpr std::uint64_t kFrameCountOffset = 16;
 constexpr std::size_t kBufferBytes = std::size_t{1} << 16;
-
-template <typename T>
-bool get(std::istream& in, T& value) {
-  return static_cast<bool>(in.read(reinterpret_cast<char*>(&value), sizeof(T)));
-}
 
 // zlib's CRC-32 of `size` bytes at `data` continuing `crc` (0 to start).
 std::uint32_t crc_of(std::uint32_t crc, const void* data, std::size_t size) {
@@ -358,13 +355,19 @@ void StatesWriter::write_header() {
   file_.write(fields, sizeof fields);
 }
 
+void StatesWriter::write_checksummed(const void* data, std::size_t size) {
+  file_.write(data, size);
+  records_crc_ = crc_of(records_crc_, data, size);
+  checksummed_bytes_ += size;
+}
+
 void StatesWriter::append(std::int64_t frame, double time, std::span<const Vec3> positions,
                           std::span<const Vec3> velocities) {
   // Vec3 is three packed doubles, so a span of them is the 3n doubles the format wants.
   static_assert(sizeof(Vec3) == 3 * sizeof(double));
   std::uint32_t crc = 0;
   const auto put = [&](const void* data, std::size_t size) {
-    file_.write(data, size);
+    write_checksummed(data, size);
     crc = crc_of(crc, data, size);
   };
   const std::size_t n = static_cast<std::size_t>(vertex_count_);
@@ -389,65 +392,114 @@ void StatesWriter::commit() {
   owned_->publish();
 }
 
-void for_each_state(const std::filesystem::path& path,
-                    const std::function<void(const StoredFrame&)>& each) {
-  const std::string name = path.string();
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw BadInput(name + ": cannot open");
+StatesIdentity StatesWriter::identity() const {
+  assert(finished_ && "the header's frame count is final only after finish()");
+  const std::uint32_t fields[4] = {kVersion, static_cast<std::uint32_t>(vertex_count_), frames_,
+                                   with_velocities_ ? kVelocitiesFlag : 0};
+  std::uint32_t crc = crc_of(crc_of(0, kMagic, sizeof kMagic), fields, sizeof fields);
+  // The header is patched last, so its CRC is joined to the records' rather than rolled.
+  crc = static_cast<std::uint32_t>(
+      crc32_combine(crc, records_crc_, static_cast<z_off_t>(checksummed_bytes_)));
+  return {sizeof kMagic + sizeof fields + checksummed_bytes_ + std::uint64_t{frames_} * 4, crc};
+}
+
+namespace {
+
+// A states file read front to back, keeping the CRC-32 of the bytes read as its
+// StatesIdentity has it (the records' checksums left out).
+class StatesInput {
+ public:
+  explicit StatesInput(const std::filesystem::path& path) : file_(path.string()) {}
+  const std::string& name() const { return file_.name(); }
+  std::uint64_t size() const { return file_.size(); }
+  std::uint32_t crc() const { return crc_; }
+
+  // Reads `size` bytes; false when the file ends first.
+  bool get(void* data, std::size_t size) {
+    const std::size_t count = file_.read(data, size);
+    crc_ = crc_of(crc_, data, count);
+    return count == size;
+  }
+  // A record's checksum, not part of the file's CRC.
+  bool get_checksum(std::uint32_t& value) {
+    return file_.read(&value, sizeof value) == sizeof value;
+  }
+  template <typename T>
+  bool get(T& value) {
+    return get(&value, sizeof value);
+  }
+
+ private:
+  RegularFile file_;
+  std::uint32_t crc_ = 0;
+};
+
+// The header of `in`, checked, and against the file's size: nothing is allocated before.
+StatesHeader read_states_header(StatesInput& in) {
+  const std::string& name = in.name();
   char magic[8];
-  std::uint32_t version = 0, n = 0, m = 0, flags = 0;
-  if (!in.read(magic, sizeof magic) || std::memcmp(magic, kMagic, sizeof magic) != 0) {
-    throw BadInput(name + ": not a clothcmp states file (bad magic)");
+  StatesHeader header;
+  std::uint32_t flags = 0;
+  if (!in.get(magic, sizeof magic) || std::memcmp(magic, kMagic, sizeof magic) != 0) {
+    throw BadInput(one_line(name + ": not a clothcmp states file (bad magic)"));
   }
-  if (!get(in, version) || version < 1 || version > kVersion) {
-    throw BadInput(name + ": unsupported states version " + std::to_string(version) +
-                   " (this build reads versions 1 to " + std::to_string(kVersion) + ")");
+  if (!in.get(header.version) || header.version < 1 || header.version > kVersion) {
+    throw BadInput(one_line(name + ": unsupported states version " +
+                            std::to_string(header.version) + " (this build reads versions 1 to " +
+                            std::to_string(kVersion) + ")"));
   }
-  if (!get(in, n) || !get(in, m) || !get(in, flags)) {
-    throw BadInput(name + ": truncated header");
+  if (!in.get(header.vertices) || !in.get(header.frames) || !in.get(flags)) {
+    throw BadInput(one_line(name + ": truncated header"));
   }
   if ((flags & ~kVelocitiesFlag) != 0) {
-    throw BadInput(name + ": unknown flags " + std::to_string(flags) +
-                   " in its header (expected 0 or 1)");
+    throw BadInput(one_line(name + ": unknown flags " + std::to_string(flags) +
+                            " in its header (expected 0 or 1)"));
   }
-  const bool with_velocities = (flags & kVelocitiesFlag) != 0;
-  const bool checksums = version >= 2;
-  // The header is untrusted: its sizes are checked against the file's, without overflow,
-  // before anything is allocated.
-  std::error_code error;
-  const std::uintmax_t actual = std::filesystem::file_size(path, error);
-  if (error) throw BadInput(name + ": cannot read its size: " + error.message());
+  header.velocities = (flags & kVelocitiesFlag) != 0;
+  header.bytes = in.size();
+  const std::uint32_t n = header.vertices, m = header.frames;
+  if (n > kMaxStatesVertices) {
+    throw BadInput(one_line(name + ": its header declares " + std::to_string(m) + " frames of " +
+                            std::to_string(n) +
+                            " vertices, more vertices than any scene has (at most " +
+                            std::to_string(kMaxStatesVertices) + ")"));
+  }
   const std::uint64_t record =
-      16 + std::uint64_t{n} * 24 * (with_velocities ? 2 : 1) + (checksums ? 4 : 0);
-  std::uint64_t records = 0, expected = 0;
-  if (__builtin_mul_overflow(record, std::uint64_t{m}, &records) ||
-      __builtin_add_overflow(records, std::uint64_t{24}, &expected)) {
-    throw BadInput(
-        name + ": header declares " + std::to_string(m) + " frames of " + std::to_string(n) +
-        " vertices, more bytes than any file holds (file: " + std::to_string(actual) + " bytes)");
-  }
-  if (actual != expected) {
+      16 + std::uint64_t{n} * 24 * (header.velocities ? 2 : 1) + (header.version >= 2 ? 4 : 0);
+  const std::uint64_t expected = 24 + record * m;  // below 2^63: n < 2^25, m < 2^32
+  if (header.bytes != expected) {
     const std::string declared = "its header declares " + std::to_string(m) + " frames of " +
                                  std::to_string(n) + " vertices" +
-                                 (with_velocities ? " with velocities" : "") + ", " +
+                                 (header.velocities ? " with velocities" : "") + ", " +
                                  std::to_string(expected) + " bytes";
-    throw BadInput(name + (actual < expected ? ": truncated: " : ": extra bytes: ") +
-                   std::to_string(actual) + " bytes, but " + declared);
+    throw BadInput(one_line(name + (header.bytes < expected ? ": truncated: " : ": extra bytes: ") +
+                            std::to_string(header.bytes) + " bytes, but " + declared));
   }
+  return header;
+}
+
+}  // namespace
+
+void for_each_state(const std::filesystem::path& path,
+                    const std::function<void(const StoredFrame&)>& each,
+                    const StatesChecks& checks) {
+  StatesInput in(path);
+  const std::string& name = in.name();
+  const StatesHeader header = read_states_header(in);
+  if (checks.header) checks.header(header);
+  const bool checksums = header.version >= 2;
+  const std::size_t n = header.vertices;
   // One frame at a time, into the same buffers: memory does not grow with the frames.
   StoredFrame frame;
-  for (std::uint32_t k = 0; k < m; ++k) {
-    get(in, frame.frame);
-    get(in, frame.time);
+  for (std::uint32_t k = 0; k < header.frames; ++k) {
     frame.positions.resize(n);
-    in.read(reinterpret_cast<char*>(frame.positions.data()), std::streamsize{n} * 24);
-    if (with_velocities) {
-      frame.velocities.resize(n);
-      in.read(reinterpret_cast<char*>(frame.velocities.data()), std::streamsize{n} * 24);
-    }
+    if (header.velocities) frame.velocities.resize(n);
     std::uint32_t stored = 0;
-    if (checksums) get(in, stored);
-    if (!in) throw BadInput(name + ": truncated");
+    const bool read = in.get(frame.frame) && in.get(frame.time) &&
+                      in.get(frame.positions.data(), n * sizeof(Vec3)) &&
+                      in.get(frame.velocities.data(), frame.velocities.size() * sizeof(Vec3)) &&
+                      (!checksums || in.get_checksum(stored));
+    if (!read) throw BadInput(one_line(name + ": truncated"));  // it shrank while being read
     if (checksums) {
       std::uint32_t crc = 0;
       crc = crc_of(crc, &frame.frame, sizeof frame.frame);
@@ -455,17 +507,23 @@ void for_each_state(const std::filesystem::path& path,
       crc = crc_of(crc, frame.positions.data(), frame.positions.size() * sizeof(Vec3));
       crc = crc_of(crc, frame.velocities.data(), frame.velocities.size() * sizeof(Vec3));
       if (crc != stored) {
-        throw BadInput(name + ": record " + std::to_string(k) + " (frame " +
-                       std::to_string(frame.frame) + "): checksum mismatch (corrupt file)");
+        throw BadInput(one_line(name + ": record " + std::to_string(k) + " (frame " +
+                                std::to_string(frame.frame) +
+                                "): checksum mismatch (corrupt file)"));
       }
     }
     each(frame);
   }
+  char more = 0;
+  if (in.get(&more, 1)) throw BadInput(one_line(name + ": extra bytes: it grew while being read"));
+  if (checks.identity) checks.identity({header.bytes, in.crc()});
 }
 
-std::vector<StoredFrame> read_states(const std::filesystem::path& path) {
+std::vector<StoredFrame> read_states(const std::filesystem::path& path,
+                                     const StatesChecks& checks) {
   std::vector<StoredFrame> frames;
-  for_each_state(path, [&frames](const StoredFrame& frame) { frames.push_back(frame); });
+  for_each_state(
+      path, [&frames](const StoredFrame& frame) { frames.push_back(frame); }, checks);
   return frames;
 }
 

@@ -135,6 +135,17 @@ struct StoredFrame {
   std::vector<Vec3> velocities;  // empty when the file has none
 };
 
+// What identifies one states.bin, recorded in the summary written beside it so that a
+// reader can tell the two belong together: its size and the CRC-32 (zlib's crc32) of its
+// bytes but the records' own checksums. (A record followed by its CRC-32 changes a running
+// CRC-32 by the same amount whatever the record holds, so a CRC of every byte would be the
+// same for all files of one size.)
+struct StatesIdentity {
+  std::uint64_t bytes = 0;
+  std::uint32_t crc32 = 0;
+  bool operator==(const StatesIdentity&) const = default;
+};
+
 // Writes a states.bin of the current version.
 class StatesWriter {
  public:
@@ -146,29 +157,58 @@ class StatesWriter {
               std::span<const Vec3> velocities);
   void finish();  // patches the frame count in the header and closes the file
   void commit();  // finish(), then renames into place (a writer of its own file only)
+  // The finished file's size and checksum (after finish()).
+  StatesIdentity identity() const;
 
  private:
   void write_header();
+  void write_checksummed(const void* data, std::size_t size);  // and adds them to the CRCs
 
   std::unique_ptr<AtomicFile> owned_;
   AtomicFile& file_;
   int vertex_count_;
   bool with_velocities_;
   std::uint32_t frames_ = 0;
+  std::uint64_t checksummed_bytes_ = 0;  // of the records, their checksums left out
+  std::uint32_t records_crc_ = 0;        // CRC-32 of those; the header's is joined at the end
   bool finished_ = false;
 };
 
+// A states.bin's header, read and checked against the file's size.
+struct StatesHeader {
+  std::uint32_t version = 0;
+  std::uint32_t vertices = 0;
+  std::uint32_t frames = 0;  // records
+  bool velocities = false;
+  std::uint64_t bytes = 0;  // the file's size
+};
+
+// What a reader checks of a states file besides its format, each when given: the header,
+// before anything is allocated for a record, and the whole file's identity once its last
+// record is read, before for_each_state returns. Each throws to refuse the file.
+struct StatesChecks {
+  std::function<void(const StatesHeader&)> header;
+  std::function<void(const StatesIdentity&)> identity;
+};
+
 // Reads a whole states.bin, version 1 or 2; throws BadInput (a std::runtime_error)
-// naming the file and what was wrong on any defect: bad magic, version or flags, a header
-// whose sizes do not match the file's (checked before anything is allocated), a truncated
-// file or extra bytes, and in version 2 a record whose checksum does not match, named by
-// its place in the file ("PATH: record 3 (frame 3): checksum mismatch (corrupt file)").
-std::vector<StoredFrame> read_states(const std::filesystem::path& path);
+// naming the file and what was wrong on any defect: not a regular file (a FIFO or a
+// device is refused without being waited on), bad magic, version or flags, a header whose
+// sizes do not match the file's or declare more than kMaxStatesVertices vertices (checked
+// before anything is allocated), a truncated file or extra bytes, and in version 2 a record
+// whose checksum does not match, named by its place in the file ("PATH: record 3 (frame
+// 3): checksum mismatch (corrupt file)").
+std::vector<StoredFrame> read_states(const std::filesystem::path& path,
+                                     const StatesChecks& checks = {});
 // As read_states, but hands each frame to `each` as it is read and checked, so a reader
 // holds one frame at a time; a defect throws as soon as it is reached (frames before it
-// were handed over).
+// were handed over, so a caller keeps nothing of them until it returns).
 void for_each_state(const std::filesystem::path& path,
-                    const std::function<void(const StoredFrame&)>& each);
+                    const std::function<void(const StoredFrame&)>& each,
+                    const StatesChecks& checks = {});
+
+// The most vertices a states file may declare: the scene loader's largest grid.
+inline constexpr std::uint32_t kMaxStatesVertices = std::uint32_t{1} << 24;
 
 // Wavefront OBJ of the mesh in the given positions (vertices then triangles).
 std::string mesh_obj(const Model& model, std::span<const Vec3> positions);
