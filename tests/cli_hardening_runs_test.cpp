@@ -222,6 +222,11 @@ TEST_F(CliHardeningRuns, AMistypedStatusOrFailureIsBadInputNamingTheField) {
 TEST_F(CliHardeningRuns, ANonFinitePositionMarksTheRunFailedAtItsFrame) {
   const fs::path a = make_run("A", "mycloth");
   const fs::path n = make_run("N", "mycloth");
+  // Edited states with good record checksums, in a run directory from before summary.json
+  // recorded its states.bin (with the record, the edit is refused as another run's).
+  json older = json::parse(read_text(n / "summary.json"));
+  older.erase("states_file");
+  cli_process::write_text(n / "summary.json", older.dump(2));
   patch_double(n / "states.bin", 100, position_offset(100, 4, 5, 1), std::nan(""));
   const Result r = compare_runs(a, n);
   EXPECT_EQ(r.exit_code, 3) << r.err;

@@ -8,6 +8,8 @@
 #include "compare/comparison/compare.h"
 #include "compare/run/run_dir.h"
 #include "compare/stability/forensics_picture.h"
+#include "core/bounded_file.h"
+#include "core/json_input.h"
 
 namespace clothcmp::cli {
 namespace {
@@ -32,12 +34,35 @@ std::string scene_path_of(const std::filesystem::path& run_dir, const std::strin
   return stored;
 }
 
+// A scene is a few kB; a summary naming a larger file (or /dev/zero) is refused unread.
+constexpr std::uintmax_t kMaxSceneBytes = std::uintmax_t{16} << 20;
+
+// The scene file `summary` names, read as untrusted input: a regular file of at most
+// kMaxSceneBytes. The summary may name any file, so a message names it and never shows
+// what it holds; --scene FILE, a file the user chose, gives the scene loader's own reasons.
+SceneDef named_scene(const std::string& path, const RunSummary& summary) {
+  const JsonInput input(summary.file);
+  std::string text;
+  try {
+    text = read_regular_file(path, kMaxSceneBytes, "a scene");
+  } catch (const BadInput& error) {
+    input.fail_with("/scene", "the scene it names: " + printable(error.what()));
+  }
+  try {
+    return parse_scene(text, path);
+  } catch (const BadInput&) {
+    input.fail_with("/scene", "the scene it names, " + printable(path) +
+                                  ", is not a scene clothcmp reads (what it holds is not shown; "
+                                  "give it with --scene to see why)");
+  }
+}
+
 // The scene of the first run (its summary `first`), with that run's scene overrides,
 // unless --scene names one.
 SceneDef scene_of(const RenderArguments& args, const RunSummary& first) {
   if (!args.scene.empty()) return load_scene(args.scene);
   first.require({SummaryKey::scene});
-  const SceneDef scene = load_scene(scene_path_of(args.runs.front(), first.scene));
+  const SceneDef scene = named_scene(scene_path_of(args.runs.front(), first.scene), first);
   RunSpec spec;
   spec.origin = first.file;
   spec.scene_patch = first.scene_overrides;

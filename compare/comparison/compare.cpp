@@ -119,7 +119,9 @@ SampledRun load_run(const std::filesystem::path& run_dir, const RunSummary& summ
   // Frame by frame into scratch files: the run is never all in memory.
   std::size_t k = 0;
   bool stopped = false;  // at a non-finite state: the frames after it are read, not kept
-  for_each_state(states_path, [&](const StoredFrame& frame) {
+  double last_time = 0.0;
+  const auto each = [&](const StoredFrame& frame) {
+    last_time = frame.time;
     if (stopped) return;
     if (frame.frame != static_cast<std::int64_t>(k) || frame.velocities.empty() ||
         frame.positions.size() != static_cast<std::size_t>(model.vertex_count())) {
@@ -155,11 +157,10 @@ SampledRun load_run(const std::filesystem::path& run_dir, const RunSummary& summ
     run.positions.push_back(frame.positions);
     run.velocities.push_back(frame.velocities);
     ++k;
-  });
-  if (k == 0 && !stopped) {
-    throw BadInput(states_path.string() +
-                   ": no frames (its header says 0); expected at least the initial state");
-  }
+  };
+  // Checked against the summary: the file it names, whole, and of the scene's size.
+  for_each_state(states_path, each, summary.states_checks(states_path, model.vertex_count()));
+  summary.check_states_end(states_path, last_time);
   return run;
 }
 

@@ -274,11 +274,12 @@ nlohmann::json stability_json(const RunRecord& run) {
 namespace {
 
 // What a run directory holds besides the run itself: its last frame, the frames stored
-// in states.bin, whether forensics.bin was written.
+// in states.bin, whether forensics.bin was written, and what identifies states.bin.
 struct StoredRun {
   std::int64_t last_frame = 0;
   std::int64_t frames_stored = 0;
   bool forensics = false;
+  StatesIdentity states;
 };
 
 // summary.json of a run directory (docs/run-files.md).
@@ -300,6 +301,7 @@ std::string run_summary(const PreparedRun& prepared, const RunRecord& run,
   summary.counters = run.counters;
   summary.vertices = model.vertex_count();
   summary.frames_stored = stored.frames_stored;
+  summary.states_file = stored.states;  // pairs the summary with this states.bin
   summary.steps = run.steps;
   summary.simulated_seconds = final_sample.time;
   summary.wall_seconds = run.wall_seconds;
@@ -382,7 +384,8 @@ RunRecord run_command(const PreparedRun& prepared, Solver& solver,
   files.add(dir / "frames.csv", frames_csv(run));
   files.add(dir / "final.obj", mesh_obj(model, last_positions));
 
-  files.add(dir / "summary.json", run_summary(prepared, run, dir, {last_frame, stored, forensics}));
+  files.add(dir / "summary.json",
+            run_summary(prepared, run, dir, {last_frame, stored, forensics, states.identity()}));
   files.commit();
   if (!options.obj_sequence && fs::is_directory(dir / "obj")) {
     std::error_code not_empty;  // holds files of someone else's: kept

@@ -43,10 +43,11 @@ constexpr std::array<KeyText, kSummaryKeyCount> kKeys{{
     {"microseconds_per_step", "a number >= 0"},
     {"status", "one of \"ok\", \"failed\""},
     {"forensics", "an object or null"},
+    {"states_file", "an object or null"},
 }};
 
 constexpr std::size_t index_of(SummaryKey key) { return static_cast<std::size_t>(key); }
-static_assert(index_of(SummaryKey::forensics) + 1 == kSummaryKeyCount, "a key without its text");
+static_assert(index_of(SummaryKey::states_file) + 1 == kSummaryKeyCount, "a key without its text");
 const KeyText& text_of(SummaryKey key) { return kKeys[index_of(key)]; }
 std::string pointer_of(SummaryKey key) { return "/" + std::string(text_of(key).name); }
 
@@ -61,12 +62,17 @@ const json* found(const JsonObject& top, SummaryKey key, RunSummary& out) {
 
 void read_fields(const JsonObject& top, RunSummary& out) {
   const JsonInput& input = top.input();
-  const std::pair<SummaryKey, std::string*> texts[] = {{SummaryKey::scene, &out.scene},
-                                                       {SummaryKey::label, &out.label},
+  // The scene is a path to open, kept as written; its messages escape it (one_line).
+  if (const json* value = found(top, SummaryKey::scene, out)) {
+    out.scene = input.text(*value, pointer_of(SummaryKey::scene));
+  }
+  const std::pair<SummaryKey, std::string*> texts[] = {{SummaryKey::label, &out.label},
                                                        {SummaryKey::solver, &out.solver},
                                                        {SummaryKey::spec, &out.spec}};
   for (const auto& [key, text] : texts) {
-    if (const json* value = found(top, key, out)) *text = input.text(*value, pointer_of(key));
+    if (const json* value = found(top, key, out)) {
+      *text = printable(input.text(*value, pointer_of(key)));
+    }
   }
   const std::pair<SummaryKey, json*> objects[] = {
       {SummaryKey::scene_overrides, &out.scene_overrides},
@@ -120,8 +126,8 @@ void read_status(const JsonObject& top, RunSummary& out) {
   f.time = failure.number("time", NumberRange::any());
   f.step = failure.integer("step", -1, LLONG_MAX);
   f.vertex = static_cast<int>(failure.integer("vertex", -1, INT_MAX));
-  f.rule = failure.text("rule");
-  f.reason = failure.text("reason");
+  f.rule = printable(failure.text("rule"));
+  f.reason = printable(failure.text("reason"));
   f.value = failure.number_or_null("value");  // null: not finite
   f.bound = failure.number_or_null("bound");
 }
@@ -148,6 +154,23 @@ void read_forensics_entry(const JsonObject& top, RunSummary& out) {
   out.forensics = std::move(saved);
 }
 
+void read_states_file(const JsonObject& top, RunSummary& out) {
+  const json* value = found(top, SummaryKey::states_file, out);
+  if (value == nullptr || value->is_null()) return;
+  const JsonInput& input = top.input();
+  if (!value->is_object()) input.fail("/states_file", "an object or null", describe_json(*value));
+  const JsonObject states(input, *value, "/states_file");
+  StatesIdentity identity;
+  identity.bytes = static_cast<std::uint64_t>(states.integer("bytes", 24, LLONG_MAX));
+  identity.crc32 = static_cast<std::uint32_t>(states.integer("crc32", 0, UINT32_MAX));
+  out.states_file = identity;
+}
+
+// "FILE: WHAT", one line.
+[[noreturn]] void refuse(const fs::path& file, const std::string& what) {
+  throw BadInput(one_line(file.string() + ": " + what));
+}
+
 }  // namespace
 
 bool RunSummary::has(SummaryKey key) const { return keys.test(index_of(key)); }
@@ -169,6 +192,74 @@ void RunSummary::check_failure_vertex(int vertex_count) const {
   }
 }
 
+StatesChecks RunSummary::states_checks(const fs::path& states, int vertex_count) const {
+  StatesChecks checks;
+  checks.header = [this, states, vertex_count](const StatesHeader& header) {
+    // The scene's vertices first: a header of more is refused before a record is read.
+    if (header.vertices != static_cast<std::uint32_t>(vertex_count)) {
+      refuse(states, "its header declares " + std::to_string(header.vertices) +
+                         " vertices, but the scene has " + std::to_string(vertex_count) +
+                         " vertices");
+    }
+    if (has(SummaryKey::vertices) && header.vertices != static_cast<std::uint64_t>(vertices)) {
+      refuse(states, std::to_string(header.vertices) + " vertices, but " + file +
+                         " says /vertices " + std::to_string(vertices) +
+                         ": the two files are not of the same run");
+    }
+    if (header.frames == 0) {
+      refuse(states, "no frames (its header says 0); expected at least the initial state");
+    }
+    if (has(SummaryKey::frames_stored) &&
+        header.frames != static_cast<std::uint64_t>(frames_stored)) {
+      const bool short_states = header.frames < static_cast<std::uint64_t>(frames_stored);
+      refuse(states, "holds " + std::to_string(header.frames) + " frames, but " + file +
+                         " says /frames_stored " + std::to_string(frames_stored) + ": " +
+                         (short_states ? "states.bin is short (cut off, or of another run)"
+                                       : "the summary is short (of another run)"));
+    }
+    if (states_file && header.bytes != states_file->bytes) {
+      refuse(states, std::to_string(header.bytes) + " bytes, but " + file +
+                         " says /states_file/bytes " + std::to_string(states_file->bytes) +
+                         ": the two files are not of the same run");
+    }
+  };
+  checks.identity = [this, states](const StatesIdentity& identity) {
+    if (states_file && identity.crc32 != states_file->crc32) {
+      refuse(states, "CRC-32 " + std::to_string(identity.crc32) + ", but " + file +
+                         " says /states_file/crc32 " + std::to_string(states_file->crc32) +
+                         ": the two files are not of the same run");
+    }
+  };
+  return checks;
+}
+
+void RunSummary::check_states_end(const fs::path& states, double last_time) const {
+  if (!has(SummaryKey::simulated_seconds) || last_time == simulated_seconds) return;
+  const bool short_states = last_time < simulated_seconds;
+  refuse(states, format_text("its last frame is at t = %.6g s, but ", last_time) + file +
+                     format_text(" says /simulated_seconds %.6g: ", simulated_seconds) +
+                     (short_states ? "states.bin is short (cut off, or of another run)"
+                                   : "the summary is short (of another run)"));
+}
+
+StatesChecks RunSummary::forensics_checks(const fs::path& states, int vertex_count) const {
+  StatesChecks checks;
+  const std::int64_t expected = forensics ? forensics->states : -1;
+  checks.header = [this, states, vertex_count, expected](const StatesHeader& header) {
+    if (header.vertices != static_cast<std::uint32_t>(vertex_count)) {
+      refuse(states, "its header declares " + std::to_string(header.vertices) +
+                         " vertices, but the scene has " + std::to_string(vertex_count) +
+                         " vertices");
+    }
+    if (expected >= 0 && header.frames != static_cast<std::uint64_t>(expected)) {
+      refuse(states, "holds " + std::to_string(header.frames) + " states, but " + file +
+                         " says /forensics/states " + std::to_string(expected) +
+                         ": the two files are not of the same run");
+    }
+  };
+  return checks;
+}
+
 void RunSummary::fail(std::string_view pointer, std::string_view expected,
                       std::string_view got) const {
   JsonInput(file).fail(pointer, expected, got);
@@ -185,6 +276,7 @@ RunSummary read_run_summary(const fs::path& run_dir) {
     read_fields(top, out);
     read_status(top, out);
     read_forensics_entry(top, out);
+    read_states_file(top, out);
   } catch (const json::exception& error) {
     input.fail("/", "a run summary the reader can read",
                "an internal JSON error: " + std::string(error.what()));
@@ -216,6 +308,9 @@ std::string summary_text(const RunSummary& summary, const json& unread) {
   put(SummaryKey::forensics,
       forensics ? json{{"file", forensics->file}, {"states", forensics->states}, {"index", "step"}}
                 : json(nullptr));
+  const std::optional<StatesIdentity>& states = summary.states_file;
+  put(SummaryKey::states_file,
+      states ? json{{"bytes", states->bytes}, {"crc32", states->crc32}} : json(nullptr));
   return out.dump(2) + "\n";
 }
 

@@ -8,7 +8,14 @@
 // most kMaxSummaryNesting levels, and every key the type holds is checked for its type and
 // range when present. A failure is one line, "FILE: /KEY: expected WHAT, got WHAT", thrown
 // as BadInput. Which keys must be there is the reader's to say (RunSummary::require): a
-// lead-up's summary has fewer than a run's.
+// lead-up's summary has fewer than a run's. The text a summary holds (label, solver, spec,
+// a failure's rule and reason) is made printable as it is read (printable of core/text.h):
+// it goes to the terminal, and a control character there would be an escape sequence.
+//
+// A run's summary also says what its states.bin is (its size and CRC-32, "states_file"),
+// so that a reader pairs the two files of one run or refuses them (states_checks): a
+// directory read while another run replaces it, or a states.bin cut short, is not
+// compared. A summary written before that key existed is read without it.
 #include <bitset>
 #include <cstdint>
 #include <filesystem>
@@ -19,6 +26,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/run_files.h"
 #include "core/solver.h"
 
 namespace clothcmp {
@@ -40,8 +48,9 @@ enum class SummaryKey {
   microseconds_per_step,
   status,  // with "failure"
   forensics,
+  states_file,  // the size and CRC-32 of states.bin
 };
-inline constexpr std::size_t kSummaryKeyCount = 15;
+inline constexpr std::size_t kSummaryKeyCount = 16;
 
 // A summary.json larger than this is refused before it is read (one is a few KB).
 inline constexpr std::uintmax_t kMaxSummaryBytes = std::uintmax_t{4} << 20;
@@ -71,6 +80,7 @@ struct RunSummary {
   double microseconds_per_step = 0.0;
   Failure failure;                          // "status" ("failed" when failure.failed) and "failure"
   std::optional<SavedForensics> forensics;  // none: null
+  std::optional<StatesIdentity> states_file;  // none: null, or a summary older than the key
 
   // The keys it holds: those found in the file it was read from, or those to write.
   std::bitset<kSummaryKeyCount> keys;
@@ -84,6 +94,18 @@ struct RunSummary {
   // Throws BadInput unless a failure's vertex is -1 or below `vertex_count`, the
   // vertices of the model the run is read back for.
   void check_failure_vertex(int vertex_count) const;
+  // The checks of `states` (RUN/states.bin) against this summary, for a model of
+  // `vertex_count` vertices: the header's vertices against the model and "vertices",
+  // before anything is allocated; at least one record, and as many as "frames_stored";
+  // its size and checksum against "states_file". Each check of a key is made when the
+  // summary holds it.
+  StatesChecks states_checks(const std::filesystem::path& states, int vertex_count) const;
+  // Throws BadInput unless `last_time`, the time of the last state in `states`, is
+  // "simulated_seconds" (when the summary holds it): states that end early are short.
+  void check_states_end(const std::filesystem::path& states, double last_time) const;
+  // The checks of the forensics file `file` against "forensics": `vertex_count` vertices
+  // and the states it says.
+  StatesChecks forensics_checks(const std::filesystem::path& file, int vertex_count) const;
   // "FILE: POINTER: expected EXPECTED, got GOT", thrown as BadInput.
   [[noreturn]] void fail(std::string_view pointer, std::string_view expected,
                          std::string_view got) const;

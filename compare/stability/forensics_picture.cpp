@@ -196,7 +196,7 @@ Forensics read_forensics(const fs::path& run_dir, const RunSummary& summary, con
   const std::string& file = summary.forensics->file;
 
   const fs::path states_path = run_dir / file;
-  out.states = read_states(states_path);
+  out.states = read_states(states_path, summary.forensics_checks(states_path, n));
   if (out.states.empty()) throw BadInput(states_path.string() + ": holds no state");
   for (std::size_t k = 0; k < out.states.size(); ++k) {
     const StoredFrame& state = out.states[k];
