@@ -182,6 +182,26 @@ TEST_F(CliRunDirHostile, AStatesFileOfAnotherRunIsRefusedNamingBothFiles) {
   EXPECT_EQ(old.exit_code, 0) << old.err;
 }
 
+// forensics.bin is checked against the summary too: the states it says it holds.
+TEST_F(CliRunDirHostile, AForensicsFileOfOtherStatesThanItsSummarySaysIsRefused) {
+  const fs::path boom = make_run("boom", kBlowUp, 3);
+  const Result drawn = render(boom, true);
+  ASSERT_EQ(drawn.exit_code, 0) << drawn.err;
+  std::int64_t states = 0;
+  edit_summary(boom, [&states](json& s) {
+    states = s.at("forensics").at("states").get<std::int64_t>() + 1;
+    s["forensics"]["states"] = states;
+  });
+  const Result r = render(boom, true);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(one_short_line(r.err)) << r.err;
+  EXPECT_NE(r.err.find((boom / "forensics.bin").string() + ": holds " + std::to_string(states - 1) +
+                       " states, but " + (boom / "summary.json").string() +
+                       " says /forensics/states " + std::to_string(states)),
+            std::string::npos)
+      << r.err;
+}
+
 // ---- defect 9: nothing waited on, nothing read or allocated beyond what the run needs ----
 
 TEST_F(CliRunDirHostile, ASummaryNamingADeviceAsItsSceneIsRefusedUnread) {

@@ -171,6 +171,15 @@ void read_states_file(const JsonObject& top, RunSummary& out) {
   throw BadInput(one_line(file.string() + ": " + what));
 }
 
+// The scene's vertices, checked first: a header of more is refused before a record is read.
+void check_scene_vertices(const fs::path& states, const StatesHeader& header, int vertex_count) {
+  if (header.vertices != static_cast<std::uint32_t>(vertex_count)) {
+    refuse(states, "its header declares " + std::to_string(header.vertices) +
+                       " vertices, but the scene has " + std::to_string(vertex_count) +
+                       " vertices");
+  }
+}
+
 }  // namespace
 
 bool RunSummary::has(SummaryKey key) const { return keys.test(index_of(key)); }
@@ -195,12 +204,7 @@ void RunSummary::check_failure_vertex(int vertex_count) const {
 StatesChecks RunSummary::states_checks(const fs::path& states, int vertex_count) const {
   StatesChecks checks;
   checks.header = [this, states, vertex_count](const StatesHeader& header) {
-    // The scene's vertices first: a header of more is refused before a record is read.
-    if (header.vertices != static_cast<std::uint32_t>(vertex_count)) {
-      refuse(states, "its header declares " + std::to_string(header.vertices) +
-                         " vertices, but the scene has " + std::to_string(vertex_count) +
-                         " vertices");
-    }
+    check_scene_vertices(states, header, vertex_count);
     if (has(SummaryKey::vertices) && header.vertices != static_cast<std::uint64_t>(vertices)) {
       refuse(states, std::to_string(header.vertices) + " vertices, but " + file +
                          " says /vertices " + std::to_string(vertices) +
@@ -246,11 +250,7 @@ StatesChecks RunSummary::forensics_checks(const fs::path& states, int vertex_cou
   StatesChecks checks;
   const std::int64_t expected = forensics ? forensics->states : -1;
   checks.header = [this, states, vertex_count, expected](const StatesHeader& header) {
-    if (header.vertices != static_cast<std::uint32_t>(vertex_count)) {
-      refuse(states, "its header declares " + std::to_string(header.vertices) +
-                         " vertices, but the scene has " + std::to_string(vertex_count) +
-                         " vertices");
-    }
+    check_scene_vertices(states, header, vertex_count);
     if (expected >= 0 && header.frames != static_cast<std::uint64_t>(expected)) {
       refuse(states, "holds " + std::to_string(header.frames) + " states, but " + file +
                          " says /forensics/states " + std::to_string(expected) +
