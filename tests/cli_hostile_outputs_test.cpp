@@ -137,8 +137,8 @@ TEST_F(CliHostileOutputs, CompareNeverWritesIntoOneOfItsRuns) {
 }
 
 // `clothcmp run` over an older run (other springs), cut by SIGKILL after each step of its
-// commit (journal, 4 removals, 4 renames), then by SIGINT: once a lock is taken the
-// directory is the new run, whole.
+// commit (journal, 4 removals, 4 renames), then by SIGINT, SIGTERM and SIGHUP: once a
+// lock is taken or a reader reads it, the directory is the new run, whole.
 TEST_F(CliHostileOutputs, ARunCutAtAnyStepOfItsCommitIsTheNewRunWhole) {
   const fs::path reference = dir_ / "reference", target = dir_ / "target";
   ASSERT_EQ(run(reference).exit_code, 0);
@@ -153,7 +153,14 @@ TEST_F(CliHostileOutputs, ARunCutAtAnyStepOfItsCommitIsTheNewRunWhole) {
     EXPECT_EQ(run(target).exit_code, -1);  // ended by the signal
     unsetenv("CLOTHCMP_FAULT_COMMIT_STEP");
     if (!fault.ends_with("KILL")) EXPECT_EQ(contents(target), expected);
-    { const clothcmp::OutputLock lock(target); }
+    // Finished by the next writer's lock, or by a reader.
+    if (fault[0] % 2 == 0) {
+      const clothcmp::OutputLock lock(target);
+    } else {
+      const Result r = clothcmp({"render", target.string(), "-o", (dir_ / "pictures").string(),
+                                 "-q", "--panel-size", "64", "48"});
+      EXPECT_EQ(r.exit_code, 0) << r.err;
+    }
     EXPECT_EQ(contents(target), expected);
   }
 }

@@ -11,7 +11,9 @@
 #include <system_error>
 
 #include "compare/run/run.h"
+#include "compare/run/output_dir.h"
 #include "core/bounded_file.h"
+#include "core/file_set.h"
 #include "core/json_input.h"
 #include "core/text.h"
 
@@ -265,7 +267,24 @@ void RunSummary::fail(std::string_view pointer, std::string_view expected,
   JsonInput(file).fail(pointer, expected, got);
 }
 
+// A commit of `run_dir` that a SIGKILL cut short is finished before the directory is read,
+// under its lock (which finishes it), so that a reader finds the new run whole.
+void finish_interrupted_commit(const fs::path& run_dir) {
+  std::error_code error;
+  if (!fs::exists(fs::symlink_status(run_dir / kCommitJournal, error))) return;
+  try {
+    const OutputLock lock(run_dir);
+  } catch (const BadInput&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw BadInput(one_line(run_dir.string() + ": its last commit was cut short (" +
+                            std::string(kCommitJournal) + ") and cannot be finished here: " +
+                            e.what()));
+  }
+}
+
 RunSummary read_run_summary(const fs::path& run_dir) {
+  finish_interrupted_commit(run_dir);
   RunSummary out;
   out.file = (run_dir / "summary.json").string();
   const std::string text = read_regular_file(out.file, kMaxSummaryBytes, "a run summary");
