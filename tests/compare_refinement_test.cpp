@@ -95,8 +95,8 @@ TEST(PlanRefinement, EachLevelHalvesTheStepWithPerSecondLaws) {
   EXPECT_EQ(plan.runs[4].label(), "bullet-deformable-x2");
   const int steps = plan.runs[0].options.at("steps_per_frame").get<int>();
   EXPECT_EQ(plan.runs[3].options.at("steps_per_frame").get<int>(), 4 * steps);
-  EXPECT_EQ(plan.runs[4].options.at("substeps_per_frame").get<int>(),
-            2 * plan.runs[1].options.at("substeps_per_frame").get<int>());
+  EXPECT_EQ(plan.runs[4].options.at("steps_per_frame").get<int>(),
+            2 * plan.runs[1].options.at("steps_per_frame").get<int>());
   EXPECT_EQ(plan.runs[3].options.at("damping_model"), "per_second");
   EXPECT_EQ(plan.runs[3].options.at("friction_model"), "per_second");
   EXPECT_EQ(plan.runs[3].options.at("plane_contact"), "resting");

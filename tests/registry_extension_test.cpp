@@ -87,7 +87,7 @@ SolverEntry tiny_entry() {
   entry.name = kTiny;
   entry.description = "a test's symplectic Euler: springs, gravity and a drag, no colliders";
   entry.role = SolverRole::ours;
-  entry.options = step_options("steps_per_frame", &SceneDef::steps_per_frame);
+  entry.options = step_options(&SceneDef::steps_per_frame);
   OptionSpec drag;
   drag.name = "drag";
   drag.type = OptionType::number;

@@ -133,7 +133,7 @@ std::vector<OptionSpec> mycloth_options() {
                      "integrator; implicit_euler is backward Euler (Baraff-Witkin); xpbd is "
                      "extended position-based dynamics, one substep per step",
                      [](const SceneDef& s) { return integrator_name(s.mycloth.integrator); }));
-  for (OptionSpec& step : step_options("steps_per_frame", &SceneDef::steps_per_frame)) {
+  for (OptionSpec& step : step_options(&SceneDef::steps_per_frame)) {
     o.push_back(std::move(step));
   }
   o.push_back(choice("damping_model", kStepLawNames,
@@ -316,7 +316,7 @@ SolverEntry mycloth_entry() {
   e.description = "our mass-spring solver; its verlet integrator is CS184's ClothSim exactly";
   e.role = SolverRole::ours;
   e.options = mycloth_options();
-  e.steps_option = "steps_per_frame";
+  e.steps_option = kStepsOption;
   e.make = make_mycloth;
   e.step_consistent_planes = [](const PreparedRun& run) {
     return mycloth::step_consistent_plane_contact(mycloth_options_of(run));
@@ -338,7 +338,8 @@ int bullet_default_substeps(const SceneDef& s) {
 }
 
 std::vector<OptionSpec> bullet_options(bullet_ref::Path path) {
-  std::vector<OptionSpec> o = step_options("substeps_per_frame", bullet_default_substeps);
+  // Bullet's own word, a substep, stays an alias: older specs and stored scenes use it.
+  std::vector<OptionSpec> o = step_options(bullet_default_substeps, {"substeps_per_frame"});
   o.push_back(number("margin", "m", 0.0, false, kInfinity, "soft body collision margin",
                      [](const SceneDef& s) { return s.bullet.margin; }));
   o.push_back(number("sdf_voxel", "m", 0.0, true, kInfinity, "sparse SDF voxel size",
@@ -363,7 +364,7 @@ std::function<std::unique_ptr<Solver>(const PreparedRun&)> make_bullet(bullet_re
   return [path](const PreparedRun& run) -> std::unique_ptr<Solver> {
     SceneDef scene = run.scene;
     BulletDef& b = scene.bullet;
-    const int steps = run.options.at("substeps_per_frame").get<int>();
+    const int steps = run.options.at(kStepsOption).get<int>();
     b.substeps_per_frame = steps;
     b.dt = scene.frame_interval() / steps;
     b.margin = run.options.at("margin").get<double>();
@@ -434,7 +435,7 @@ SolverEntry bullet_entry(bullet_ref::Path path) {
                 "(N/m)";
   e.role = SolverRole::reference;
   e.options = bullet_options(path);
-  e.steps_option = "substeps_per_frame";
+  e.steps_option = kStepsOption;
   e.make = make_bullet(path);
   e.expected_order = [](const OptionValues&) { return 1; };
   e.cost_hint = [](const OptionValues&) { return 700.0; };

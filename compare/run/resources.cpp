@@ -53,7 +53,7 @@ OptionValues footprint_options(const SceneDef& scene, const RunSpec& spec) {
   for (const OptionSpec& o : entry.options) options[o.name] = o.default_of(scene);
   for (const auto& [key, value] : spec.options) {
     const OptionSpec* o = find_option(entry, key);
-    if (o != nullptr && of_option_type(*o, value)) options[key] = value;
+    if (o != nullptr && of_option_type(*o, value)) options[o->name] = value;
   }
   return options;
 }

@@ -156,14 +156,18 @@ SceneDef scene_with_overrides(const SceneDef& scene, const RunSpec& spec,
   return patched;
 }
 
-std::vector<OptionSpec> step_options(const std::string& steps_name,
-                                     std::function<int(const SceneDef&)> default_steps) {
-  return {
-      integer(steps_name, 1, 1e7, "steps per output frame; the step is the frame interval / this",
-              [default_steps](const SceneDef& s) { return default_steps(s); }),
-      number("dt", "s", 0.0, true, kInfinity,
-             "the step, instead of " + steps_name + "; must divide the frame interval",
-             [default_steps](const SceneDef& s) { return s.frame_interval() / default_steps(s); })};
+std::vector<OptionSpec> step_options(std::function<int(const SceneDef&)> default_steps,
+                                     std::vector<std::string> aliases) {
+  OptionSpec steps =
+      integer(kStepsOption, 1, 1e7, "steps per output frame; the step is the frame interval / this",
+              [default_steps](const SceneDef& s) { return default_steps(s); });
+  steps.aliases = std::move(aliases);
+  return {std::move(steps), number("dt", "s", 0.0, true, kInfinity,
+                                   std::string("the step, instead of ") + kStepsOption +
+                                       "; must divide the frame interval",
+                                   [default_steps](const SceneDef& s) {
+                                     return s.frame_interval() / default_steps(s);
+                                   })};
 }
 
 const std::deque<SolverEntry>& solver_registry() { return registry_storage(); }
@@ -222,9 +226,16 @@ const SolverEntry& solver_entry(std::string_view name, const std::string& origin
 
 const OptionSpec* find_option(const SolverEntry& entry, std::string_view name) {
   for (const OptionSpec& o : entry.options) {
-    if (o.name == name) return &o;
+    if (o.name == name || std::find(o.aliases.begin(), o.aliases.end(), name) != o.aliases.end()) {
+      return &o;
+    }
   }
   return nullptr;
+}
+
+bool is_steps_option(const SolverEntry& entry, std::string_view key) {
+  const OptionSpec* o = find_option(entry, key);
+  return o != nullptr && o->name == entry.steps_option;
 }
 
 bool reads_scene_key(const SolverEntry& entry, const std::string& section, const std::string& key) {
@@ -264,7 +275,13 @@ PreparedRun prepare_run(const RunSpec& spec, const SceneDef& scene) {
   PreparedRun run;
   run.spec = spec;
   run.entry = &solver_entry(spec.solver, spec.origin);
-  if (run.spec.label.empty()) run.spec.label = automatic_label(spec);
+  // An alias is the option under its one name, in the spec (so that the automatic label,
+  // the summary's spec and its refinements read the same whichever name was given) and
+  // in the options; messages name what was typed.
+  for (auto& option : run.spec.options) {
+    if (const OptionSpec* found = find_option(*run.entry, option.first)) option.first = found->name;
+  }
+  if (run.spec.label.empty()) run.spec.label = automatic_label(run.spec);
   const std::string where = spec.origin + ": " + run.spec.label;
 
   std::vector<std::string_view> option_names;
@@ -277,11 +294,12 @@ PreparedRun prepare_run(const RunSpec& spec, const SceneDef& scene) {
                      (best.empty() ? "" : "did you mean \"" + best + "\"? ") + "expected one of " +
                      join(option_names));
     }
-    if (std::find(run.given.begin(), run.given.end(), name) != run.given.end()) {
-      throw BadInput(where + ": option \"" + name + "\" given twice");
+    if (std::find(run.given.begin(), run.given.end(), found->name) != run.given.end()) {
+      throw BadInput(where + ": option \"" + found->name + "\" given twice" +
+                     (name == found->name ? "" : " (\"" + name + "\" is another name for it)"));
     }
-    run.options[name] = checked_value(*found, value, where);
-    run.given.push_back(name);
+    run.options[found->name] = checked_value(*found, value, where);
+    run.given.push_back(found->name);
   }
   reject_overrides_without_effect(run.spec, *run.entry, where);
   run.scene = scene_with_overrides(scene, spec, run.spec.label);
@@ -389,14 +407,15 @@ std::string describe_solvers(const SceneDef& scene) {
               .c_str(),
           range_text(o).c_str(), unit.c_str());
       text += line;
-      text += "      " + o.description + "\n";
+      text += "      " + o.description +
+              (o.aliases.empty() ? "" : " (also accepted as " + join(o.aliases, ", ") + ")") + "\n";
     }
     text += "\n";
   }
   text +=
       "A run: SOLVER[:KEY=VALUE]... with label=NAME to name it and /PATH=VALUE to override a "
       "scene value, e.g.\n  mycloth:integrator=implicit_euler:steps_per_frame=3\n"
-      "  bullet-deformable:substeps_per_frame=120\n  mycloth:/cloth/ks=50000:label=stiff\n";
+      "  bullet-deformable:steps_per_frame=120\n  mycloth:/cloth/ks=50000:label=stiff\n";
   return text;
 }
 

@@ -38,16 +38,23 @@ struct OptionSpec {
   // "implicit_euler"}); giving it otherwise is bad input. Empty: always.
   std::string applies_with_option;
   std::string applies_with_value;
+  // Older names a spec may still use for it (Bullet's substeps_per_frame); a run reads
+  // and records the option under `name`.
+  std::vector<std::string> aliases;
 };
 
 // Every option of one solver, resolved: the given value or the scene's default.
 using OptionValues = std::map<std::string, nlohmann::json>;
 
-// The options every solver has to set its step: `steps_name` (steps per output frame, by
-// default `default_steps` of the scene) or "dt" dividing the frame interval; prepare_run
-// resolves them once, so both hold the run's step.
-std::vector<OptionSpec> step_options(const std::string& steps_name,
-                                     std::function<int(const SceneDef&)> default_steps);
+// The step option's one name on every solver (Bullet's older "substeps_per_frame" is an
+// alias of it).
+inline constexpr const char* kStepsOption = "steps_per_frame";
+
+// The options every solver has to set its step: kStepsOption (steps per output frame, by
+// default `default_steps` of the scene, also read under `aliases`) or "dt" dividing the
+// frame interval; prepare_run resolves them once, so both hold the run's step.
+std::vector<OptionSpec> step_options(std::function<int(const SceneDef&)> default_steps,
+                                     std::vector<std::string> aliases = {});
 
 // Ours: the solver whose accuracy is in question. A reference: what it is measured
 // against (the sweep's verdict compares the fastest of each kind).
@@ -134,8 +141,10 @@ std::vector<std::string> registry_stability_runs();
 // The entry named `name` (its sweep_ladder, role...). Throws BadInput for an unknown
 // name: "ORIGIN: unknown solver ...", naming the closest and every registered name.
 const SolverEntry& solver_entry(std::string_view name, const std::string& origin);
-// The option of `entry` named `name`; nullptr when it has none.
+// The option of `entry` named `name`, or having it as an alias; nullptr when it has none.
 const OptionSpec* find_option(const SolverEntry& entry, std::string_view name);
+// Whether `key` names `entry`'s steps_option (by its name or an alias).
+bool is_steps_option(const SolverEntry& entry, std::string_view key);
 
 // Whether `entry` reads that part of the scene (SceneKey), and the solvers that read it as
 // messages name them: one name, else the section's readers phrase ("the Bullet paths").

@@ -91,7 +91,7 @@ void add_matched_families(std::vector<RunSpec>& specs, const SweepSettings& sett
       ladder.push_back(steps);
     }
     for (const auto& [key, value] : given.options) {
-      if (key == "substeps_per_frame") {
+      if (is_steps_option(entry_of(given), key)) {
         ladder = value;
       } else if (key == "sdf_voxel") {
         matched.options.emplace_back("contact_sdf_voxel", value);
@@ -127,7 +127,7 @@ SweepFamily family_of(const RunSpec& given, const SweepSettings& settings) {
       throw BadInput(where + ": give the ladder as " + entry.steps_option +
                      "=[N,...] (steps per frame), not dt");
     }
-    if (key == entry.steps_option) {
+    if (is_steps_option(entry, key)) {
       family.ladder = ladder_from_json(value, where + ": " + key);
       continue;
     }
