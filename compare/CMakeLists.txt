@@ -73,7 +73,7 @@ set_property(SOURCE regress/baseline.cpp APPEND PROPERTY COMPILE_DEFINITIONS
 clothcmp_folder(cli
   SOURCES main.cpp command.cpp picture_flags.cpp run_command.cpp compare_command.cpp
     render_command.cpp solvers_command.cpp sweep_command.cpp stability_command.cpp
-    regress_command.cpp
+    regress_command.cpp usage_errors.cpp
   DEPENDS sweep stability regress
   LINKS CLI11::CLI11)
 if(CLOTHCMP_PCH)

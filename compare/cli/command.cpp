@@ -3,10 +3,10 @@
 #include <cstdio>
 #include <exception>
 #include <iostream>
-#include <limits>
 #include <new>
 #include <stdexcept>
 
+#include "compare/cli/usage_errors.h"
 #include "compare/run/progress.h"
 #include "core/text.h"
 
@@ -19,22 +19,26 @@ ResourceLimits GlobalFlags::limits(const std::filesystem::path& output_dir) cons
                          max_disk.empty() ? 0 : parse_size(max_disk, "--max-disk"), output_dir);
 }
 
-void add_resource_flags(CLI::App* command, GlobalFlags& flags) {
+void add_memory_flag(CLI::App* command, GlobalFlags& flags) {
   command->add_option("--max-memory", flags.max_memory,
                       "Refuse to start when the estimated memory exceeds this (e.g. 4G; "
                       "default: MemAvailable)");
+}
+
+void add_resource_flags(CLI::App* command, GlobalFlags& flags) {
+  add_memory_flag(command, flags);
   command->add_option("--max-disk", flags.max_disk,
                       "Refuse to start when the estimated scratch ($TMPDIR) and output files "
                       "exceed this (e.g. 20G; default: the free space there)");
 }
 
 void add_output_flag(CLI::App* command, std::string& output_dir, const std::string& help) {
-  command->add_option("-o,--output", output_dir, help);
+  command->add_option("-o,--output", output_dir, help)->check(output_directory());
 }
 
 void add_threads_flag(CLI::App* command, int& threads) {
   command->add_option("--threads", threads, "Runs at once (default and at most: one per core)")
-      ->check(CLI::Range(1, std::numeric_limits<int>::max(), "POSITIVE"));
+      ->check(whole_number(1));
 }
 
 void add_quiet_flag(CLI::App* command, GlobalFlags& flags, const std::string& help) {

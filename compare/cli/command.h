@@ -36,6 +36,8 @@ struct GlobalFlags {
 
 // Adds --max-memory and --max-disk to a command that simulates.
 void add_resource_flags(CLI::App* command, GlobalFlags& flags);
+// Adds --max-memory alone (render: its pictures are its memory).
+void add_memory_flag(CLI::App* command, GlobalFlags& flags);
 
 // The flags several commands share, each declared here once so that its names and check
 // are the same everywhere. `help` is the command's own wording (its default, what it

@@ -5,6 +5,7 @@
 
 #include "compare/cli/command.h"
 #include "compare/cli/picture_flags.h"
+#include "compare/cli/usage_errors.h"
 #include "compare/run/parallel.h"
 #include "compare/verdict/compare_scene.h"
 
@@ -37,6 +38,13 @@ int compare(const CompareArguments& args, const GlobalFlags& flags) {
   check_output_dir(request.output_dir);
   request.limits = flags.limits(request.output_dir);
   if (args.runs.empty()) request.runs = requested_runs(args.solvers, request.scene);
+  if (request.pictures) {
+    // Drawn after the runs, their solvers gone: a peak of its own.
+    ResourceNeed need = pictures_need(
+        args.pictures.footprint(args.runs.empty() ? request.runs.size() : args.runs.size()));
+    need.remedy += ", or --no-pictures";
+    check_resources(need, request.limits, "drawing the pictures");
+  }
   request.saved_runs.assign(args.runs.begin(), args.runs.end());
   request.refine = args.refine;
   request.no_refine = args.no_refine;
@@ -71,7 +79,7 @@ Command add_compare(CLI::App& app, GlobalFlags& flags) {
   cmd->add_option("--refine", args->refine,
                   "Error bars: rerun each run with its step halved, quartered... N times "
                   "(default: the scene's compare.refine, else 2; a run's refine=N wins)")
-      ->check(CLI::Range(0, kMaxRefineLevels));
+      ->check(whole_number(0, kMaxRefineLevels));
   cmd->add_flag("--no-refine", args->no_refine, "No step refinement, no error bars");
   add_matched_flags(cmd, args->matched, args->no_matched,
                     "Require the matched runs: mycloth with the model of the bullet-deformable "

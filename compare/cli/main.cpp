@@ -1,8 +1,10 @@
 // clothcmp: validate a cloth solver against Bullet on the same scene. One file per
 // command in compare/cli/; exit codes in command.h.
+#include <string>
 #include <vector>
 
 #include "compare/cli/command.h"
+#include "compare/cli/usage_errors.h"
 #include "core/run_files.h"
 
 int main(int argc, char** argv) {
@@ -24,7 +26,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& help) {
     return app.exit(help);
   } catch (const CLI::ParseError& error) {
-    return bad_input(error.what());
+    return bad_input(usage_error_line(app, error, std::vector<std::string>(argv + 1, argv + argc)));
   }
   for (const Command& command : commands) {
     if (command.app->parsed()) return guarded(command.run);

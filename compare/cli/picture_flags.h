@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "compare/comparison/pictures.h"
+#include "compare/run/resources.h"
 
 namespace clothcmp::cli {
 
@@ -22,6 +23,10 @@ struct PictureFlags {
   void add_to(CLI::App* command);
   // Throws BadInput for a bad shading name.
   PictureOptions options(bool progress) const;
+  // The pictures of `panels` runs side by side as the memory estimate sees them, the
+  // texture's size read from its PNG header. Throws BadInput for a texture that is not a
+  // regular file or not a PNG.
+  PictureFootprint footprint(std::size_t panels) const;
 };
 
 }  // namespace clothcmp::cli

@@ -5,6 +5,7 @@
 
 #include "compare/cli/command.h"
 #include "compare/cli/picture_flags.h"
+#include "compare/cli/usage_errors.h"
 #include "compare/comparison/compare.h"
 #include "compare/run/run_dir.h"
 #include "compare/stability/forensics_picture.h"
@@ -77,6 +78,10 @@ int render(const RenderArguments& args, const GlobalFlags& flags) {
   const std::filesystem::path output_dir = args.output_dir.empty()
                                                ? std::filesystem::path(args.runs.front()) / "render"
                                                : std::filesystem::path(args.output_dir);
+  // The forensics picture puts --count states side by side, the others one panel a run.
+  check_resources(pictures_need(args.pictures.footprint(
+                      args.forensics ? static_cast<std::size_t>(args.count) : args.runs.size())),
+                  flags.limits(output_dir), "drawing the pictures");
   if (args.forensics) return render_forensics(args, output_dir, flags);
   PictureOptions picture_options = args.pictures.options(flags.progress());
   std::vector<RunSummary> summaries;  // each read once
@@ -112,10 +117,11 @@ Command add_render(CLI::App& app, GlobalFlags& flags) {
       "--forensics", args->forensics,
       "Draw a failed run's last states before its failure side by side (forensics.png)");
   cmd->add_option("--count", args->count, "With --forensics: how many states to draw")
-      ->check(CLI::Range(1, 64))
+      ->check(whole_number(1, 64))
       ->needs(forensics)
       ->capture_default_str();
   add_quiet_flag(cmd, flags, "No progress bar");
+  add_memory_flag(cmd, flags);
   return {cmd, [args, &flags] { return render(*args, flags); }};
 }
 

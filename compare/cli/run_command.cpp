@@ -51,10 +51,11 @@ int run(const RunArguments& args, const GlobalFlags& flags) {
     const FrameSample& last = record.samples.back();
     std::printf(
         "%s: %lld steps, %.3f s simulated, %.2f s wall (%.1f us/step); final kinetic %.3g J, "
-        "max penetration %.3g m, max strain %.3g\nwrote %s\n",
+        "max penetration %.3g mm, max strain %.3g %%\nwrote %s\n",
         record.label.c_str(), static_cast<long long>(record.steps), last.time, record.wall_seconds,
         record.steps ? 1e6 * record.wall_seconds / record.steps : 0.0, last.energies.kinetic,
-        last.figures.max_penetration, last.figures.max_strain, options.output_dir.string().c_str());
+        1e3 * last.figures.max_penetration, 100.0 * last.figures.max_strain,
+        options.output_dir.string().c_str());
   }
   for (const std::string& line : notice_lines(record)) {
     std::fprintf(stderr, "clothcmp: %s\n", line.c_str());

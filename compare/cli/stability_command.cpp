@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "compare/cli/command.h"
+#include "compare/cli/usage_errors.h"
 #include "compare/draw/html.h"
 #include "compare/draw/work_precision_plot.h"
 #include "compare/run/parallel.h"
@@ -144,10 +145,10 @@ Command add_stability(CLI::App& app, GlobalFlags& flags) {
                   "With --max-step: a ladder of ks (N/m), each case searched at each, for "
                   "the plot of max stable step against ks")
       ->delimiter(',')
-      ->check(CLI::Range(1e-6, 1e12));
+      ->check(number_in(1e-6, 1e12));
   cmd->add_option("--tolerance", args->tolerance,
                   "With --max-step: stop bisecting when unstable/stable <= 1 + this")
-      ->check(CLI::Range(1e-4, 1.0));
+      ->check(number_in(1e-4, 1.0));
   add_quiet_flag(cmd, flags, "No progress bar or table");
   add_resource_flags(cmd, flags);
   return {cmd, [args, cmd, &flags] {

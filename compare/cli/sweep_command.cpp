@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "compare/cli/command.h"
+#include "compare/cli/usage_errors.h"
 #include "compare/draw/image.h"
 #include "compare/run/parallel.h"
 #include "compare/sweep/plan.h"
@@ -142,18 +143,18 @@ Command add_sweep(CLI::App& app, GlobalFlags& flags) {
                   "Ladder of steps per frame for families that give none, e.g. 1,2,4,8 "
                   "(default: mycloth 1..64, Bullet 5..40, doubling)")
       ->delimiter(',')
-      ->check(CLI::Range(1, 1000000));
+      ->check(whole_number(1, 1000000));
   cmd->add_option("--reference-factor", args->reference_factor,
                   "Reference = this x the finest steps per frame of each ladder (default 8)")
-      ->check(CLI::Range(2, 1000));
+      ->check(whole_number(2, 1000));
   cmd->add_option("--repeats", args->repeats, "Timed runs per configuration, median (default 3)")
-      ->check(CLI::Range(1, 1000));
+      ->check(whole_number(1, 1000));
   add_threads_flag(cmd, args->threads);
   cmd->add_option("--error", args->error,
                   "The verdict's error threshold in the measure's unit: mm, or percentage points "
                   "for drape_last (default: the smallest round value both mycloth and Bullet "
                   "reach)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_option("--measure", args->measure,
                   "Error the verdict and front use: rms_mean (default), rms_last, chamfer_last, "
                   "centre_height, drape_last, rms_fall, rms_impact, rms_settling or rms_rest. "

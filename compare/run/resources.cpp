@@ -262,6 +262,31 @@ ResourceNeed suite_need(const std::vector<RunFootprint>& runs, int concurrent) {
   return runs_need(runs, concurrent, false, false, 0, output);
 }
 
+ResourceNeed pictures_need(const PictureFootprint& pictures) {
+  // Bytes per pixel, measured with OSMesa (docs/hardening.md): the buffer's RGBA, Mesa's
+  // colour and depth-stencil buffers; a texel decoded as RGB, in GL as RGBA with its
+  // mipmaps (4/3) and Mesa's copy of them; a picture's RGB.
+  constexpr std::uint64_t kOffscreenBytes = 12, kTexelBytes = 12, kPictureBytes = 3;
+  const std::uint64_t side = count(pictures.supersample);
+  const std::uint64_t panel = mul(count(pictures.panel_width), count(pictures.panel_height));
+  const std::uint64_t offscreen = mul(mul(panel, mul(side, side)), kOffscreenBytes);
+  // A panel, the side-by-side picture and its PNG (at most about the picture's size).
+  const std::uint64_t images =
+      mul(mul(panel, kPictureBytes), add(mul(2, static_cast<std::uint64_t>(pictures.panels)), 1));
+  ResourceNeed need;
+  need.memory = add(kProcessBaseBytes,
+                    add(offscreen, add(images, mul(pictures.texture_pixels, kTexelBytes))));
+  need.detail = format_text("%zu panel%s of %d x %d px drawn at %dx", pictures.panels,
+                            pictures.panels == 1 ? "" : "s", pictures.panel_width,
+                            pictures.panel_height, pictures.supersample);
+  if (pictures.texture_pixels > 0) {
+    need.detail += format_text(", a texture of %llu pixels",
+                               static_cast<unsigned long long>(pictures.texture_pixels));
+  }
+  need.remedy = "use a smaller --panel-size or --texture";
+  return need;
+}
+
 ResourceLimits resource_limits(std::uint64_t max_memory, std::uint64_t max_disk,
                                const std::filesystem::path& output_dir) {
   ResourceLimits limits;
@@ -294,10 +319,12 @@ void check_resources(const ResourceNeed& need, const ResourceLimits& limits,
     const bool given = source.starts_with("--");
     throw BadInput(what + " needs about " + format_size(needed) + " of " + kind + " (" +
                    need.detail + "), over the " + format_size(available) +
-                   (given ? " allowed (" : " available (") + source +
-                   "); use a smaller grid (cloth.num_width_points, num_height_points), a shorter "
-                   "duration or fewer runs, or " +
-                   (given ? "raise " : "set ") + flag + " to start anyway");
+                   (given ? " allowed (" : " available (") + source + "); " +
+                   (need.remedy.empty()
+                        ? "use a smaller grid (cloth.num_width_points, num_height_points), a "
+                          "shorter duration or fewer runs"
+                        : need.remedy) +
+                   ", or " + (given ? "raise " : "set ") + flag + " to start anyway");
   };
   if (limits.memory > 0 && need.memory > limits.memory) {
     refuse("memory", need.memory, limits.memory, limits.memory_source, "--max-memory");

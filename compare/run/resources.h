@@ -52,6 +52,8 @@ struct ResourceNeed {
   std::uint64_t scratch = 0;
   std::uint64_t output = 0;
   std::string detail;
+  // What lowers it, as a refusal suggests; "" for the grid, the duration or the runs.
+  std::string remedy;
 };
 
 // Peak resident bytes of one run while it steps: the solver and its model, the stability
@@ -77,6 +79,21 @@ ResourceNeed saved_runs_need(const SceneDef& scene, std::size_t count, int concu
 // `clothcmp stability`: every case's runs, the dearest `concurrent` at once, each able to
 // write its lead-up (forensics.bin) when it fails, and the verdict tables.
 ResourceNeed suite_need(const std::vector<RunFootprint>& runs, int concurrent);
+
+// The pictures of a comparison or a render as the estimate sees them: each drawn into one
+// offscreen buffer of the panel size times the supersampling, then side by side.
+struct PictureFootprint {
+  int panel_width = 0;  // px, each panel of the final picture
+  int panel_height = 0;
+  int supersample = 1;               // the offscreen buffer's multiple of the panel size
+  std::size_t panels = 0;            // runs drawn side by side
+  std::uint64_t texture_pixels = 0;  // the --texture PNG's, 0 for the built-in checker
+};
+// Peak resident bytes while the pictures are drawn (the process's fixed share included):
+// the offscreen colour and depth buffers and Mesa's own copy of them, the texture decoded
+// and as GL holds it with its mipmaps, and a panel, the side-by-side picture and its PNG.
+// The runs' solvers are gone by then, so it is checked on its own, not added to theirs.
+ResourceNeed pictures_need(const PictureFootprint& pictures);
 
 // The limits a command is held to: --max-memory / --max-disk when given (already
 // parsed, 0: not given), else what this machine has.
