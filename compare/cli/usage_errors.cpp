@@ -89,11 +89,16 @@ std::string usage_error_line(CLI::App& app, const CLI::ParseError& error,
 }
 
 CLI::Validator whole_number(std::int64_t min, std::int64_t max) {
+  const bool bounded = max < std::numeric_limits<int>::max();
   const std::string expected =
-      max < std::numeric_limits<int>::max()
-          ? "a whole number from " + std::to_string(min) + " to " + std::to_string(max)
+      bounded    ? "a whole number from " + std::to_string(min) + " to " + std::to_string(max)
       : min == 1 ? "a positive whole number"
                  : "a whole number of at least " + std::to_string(min);
+  // What --help shows after the type.
+  const std::string range = bounded
+                                ? "in [" + std::to_string(min) + ", " + std::to_string(max) + "]"
+                            : min == 1 ? "POSITIVE"
+                                       : ">= " + std::to_string(min);
   return CLI::Validator(
       [min, max, expected](std::string& value) -> std::string {
         std::int64_t number = 0;
@@ -102,14 +107,14 @@ CLI::Validator whole_number(std::int64_t min, std::int64_t max) {
         if (problem == std::errc() && stop == end && number >= min && number <= max) return "";
         return "expected " + expected + ", got \"" + value + "\"";
       },
-      "INT", "whole number");
+      range, "whole number");
 }
 
 namespace {
 
 // A check of a number read whole by strtod (in the C locale, as JSON numbers are).
-CLI::Validator number_check(const std::function<bool(double)>& admits,
-                            const std::string& expected) {
+CLI::Validator number_check(const std::function<bool(double)>& admits, const std::string& expected,
+                            const std::string& range) {
   return CLI::Validator(
       [admits, expected](std::string& value) -> std::string {
         char* stop = nullptr;
@@ -118,18 +123,19 @@ CLI::Validator number_check(const std::function<bool(double)>& admits,
         if (whole && std::isfinite(number) && admits(number)) return "";
         return "expected " + expected + ", got \"" + value + "\"";
       },
-      "NUMBER", "number");
+      range, "number");
 }
 
 }  // namespace
 
 CLI::Validator number_in(double min, double max) {
   return number_check([min, max](double x) { return x >= min && x <= max; },
-                      "a number from " + format_text("%g", min) + " to " + format_text("%g", max));
+                      "a number from " + format_text("%g", min) + " to " + format_text("%g", max),
+                      "in [" + format_text("%g", min) + ", " + format_text("%g", max) + "]");
 }
 
 CLI::Validator positive_number() {
-  return number_check([](double x) { return x > 0.0; }, "a positive number");
+  return number_check([](double x) { return x > 0.0; }, "a positive number", "POSITIVE");
 }
 
 CLI::Validator output_directory() {
