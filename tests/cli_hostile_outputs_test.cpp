@@ -152,7 +152,9 @@ TEST_F(CliHostileOutputs, ARunCutAtAnyStepOfItsCommitIsTheNewRunWhole) {
     setenv("CLOTHCMP_FAULT_COMMIT_STEP", fault.c_str(), 1);
     EXPECT_EQ(run(target).exit_code, -1);  // ended by the signal
     unsetenv("CLOTHCMP_FAULT_COMMIT_STEP");
-    if (!fault.ends_with("KILL")) EXPECT_EQ(contents(target), expected);
+    if (!fault.ends_with("KILL")) {
+      EXPECT_EQ(contents(target), expected);
+    }
     // Finished by the next writer's lock, or by a reader.
     if (fault[0] % 2 == 0) {
       const clothcmp::OutputLock lock(target);
