@@ -10,8 +10,8 @@
 #include <cstring>
 #include <system_error>
 
-#include "compare/run/run.h"
 #include "compare/run/output_dir.h"
+#include "compare/run/run.h"
 #include "core/bounded_file.h"
 #include "core/file_set.h"
 #include "core/json_input.h"
@@ -278,8 +278,8 @@ void finish_interrupted_commit(const fs::path& run_dir) {
     throw;
   } catch (const std::exception& e) {
     throw BadInput(one_line(run_dir.string() + ": its last commit was cut short (" +
-                            std::string(kCommitJournal) + ") and cannot be finished here: " +
-                            e.what()));
+                            std::string(kCommitJournal) +
+                            ") and cannot be finished here: " + e.what()));
   }
 }
 
