@@ -163,38 +163,36 @@ void FileSet::add(const fs::path& path, std::string_view bytes) {
   file.finish();
 }
 
-fs::path FileSet::add_written_elsewhere(const fs::path& path) {
+// A new entry for `path`, where `allowed` ("a regular file", "a directory") or nothing is;
+// its temporary's name freed of a dead process's file of that name, or a planted one.
+FileSet::Entry& FileSet::add_entry(const fs::path& path, std::string_view allowed) {
   const std::string found = file_kind_at(path);
-  if (found != "nothing" && found != "a regular file") {
-    throw BadInput(path.string() + ": expected a regular file or nothing there, found " + found +
-                   "; not replaced");
+  if (found != "nothing" && found != allowed) {
+    throw BadInput(path.string() + ": expected " + std::string(allowed) +
+                   " or nothing there, found " + found + "; not replaced");
   }
   auto& entry = entries_.emplace_back(std::make_unique<Entry>());
   entry->destination = path;
   entry->temporary = temporary_name(path);
-  remove_entry(entry->temporary);  // a dead process's of the same pid, or planted
-  entry->on_signal = std::make_unique<RemoveOnSignal>(entry->temporary, RemoveOnSignal::Kind::file);
-  return entry->temporary;
+  remove_entry(entry->temporary);
+  return *entry;
+}
+
+fs::path FileSet::add_written_elsewhere(const fs::path& path) {
+  Entry& entry = add_entry(path, "a regular file");
+  entry.on_signal = std::make_unique<RemoveOnSignal>(entry.temporary, RemoveOnSignal::Kind::file);
+  return entry.temporary;
 }
 
 fs::path FileSet::add_directory(const fs::path& path) {
-  const std::string found = file_kind_at(path);
-  if (found != "nothing" && found != "a directory") {
-    throw BadInput(path.string() + ": expected a directory or nothing there, found " + found +
-                   "; not replaced");
+  Entry& entry = add_entry(path, "a directory");
+  entry.directory = true;
+  entry.on_signal =
+      std::make_unique<RemoveOnSignal>(entry.temporary, RemoveOnSignal::Kind::directory);
+  if (::mkdir(entry.temporary.c_str(), 0777) != 0) {
+    throw std::runtime_error(entry.temporary.string() + ": cannot create: " + std::strerror(errno));
   }
-  auto& entry = entries_.emplace_back(std::make_unique<Entry>());
-  entry->destination = path;
-  entry->temporary = temporary_name(path);
-  entry->directory = true;
-  remove_entry(entry->temporary);
-  if (::mkdir(entry->temporary.c_str(), 0777) != 0) {
-    throw std::runtime_error(entry->temporary.string() +
-                             ": cannot create: " + std::strerror(errno));
-  }
-  entry->on_signal =
-      std::make_unique<RemoveOnSignal>(entry->temporary, RemoveOnSignal::Kind::directory);
-  return entry->temporary;
+  return entry.temporary;
 }
 
 void FileSet::remove_on_commit(const fs::path& path) { stale_.push_back(path); }

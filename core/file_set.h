@@ -55,6 +55,7 @@ class FileSet {
 
  private:
   struct Entry;
+  Entry& add_entry(const std::filesystem::path& path, std::string_view allowed);
   std::vector<std::unique_ptr<Entry>> entries_;
   std::vector<std::filesystem::path> stale_;
 };

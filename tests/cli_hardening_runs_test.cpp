@@ -28,6 +28,7 @@
 #include "compare/run/parallel.h"
 #include "core/run_files.h"
 #include "scratch_dir.h"
+#include "short_drape_cli.h"
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define CLOTHCMP_SANITIZED 1
@@ -57,25 +58,8 @@ std::size_t line_count(const std::string& text) {
   return lines + (!text.empty() && text.back() != '\n');
 }
 
-class CliHardeningRuns : public ScratchDirTest {
+class CliHardeningRuns : public ShortDrapeCliTest {
  protected:
-  void SetUp() override {
-    ScratchDirTest::SetUp();
-    scene_ = dir_ / "short.json";
-    cli_process::write_short_drape(scene_);
-  }
-
-  Result clothcmp(const std::vector<std::string>& arguments) const {
-    return cli_process::run(CLOTHCMP_BINARY, arguments, dir_);
-  }
-  // `clothcmp run` of the short scene into dir_/name.
-  fs::path make_run(const std::string& name, const std::string& solver, int expected_exit = 0) {
-    const fs::path out = dir_ / name;
-    const Result r =
-        clothcmp({"run", scene_.string(), "--solver", solver, "-o", out.string(), "-q"});
-    EXPECT_EQ(r.exit_code, expected_exit) << r.err;
-    return out;
-  }
   Result compare_runs(const fs::path& a, const fs::path& b, bool quiet = true) const {
     std::vector<std::string> arguments = {
         "compare", scene_.string(),         "--runs",       a.string() + "," + b.string(),
@@ -83,8 +67,6 @@ class CliHardeningRuns : public ScratchDirTest {
     if (quiet) arguments.push_back("-q");
     return clothcmp(arguments);
   }
-
-  fs::path scene_;
 };
 
 // The bytes of a states.bin record (velocities present, checksum after them).

@@ -15,7 +15,7 @@
 
 #include "cli_process.h"
 #include "compare/run/output_dir.h"
-#include "scratch_dir.h"
+#include "short_drape_cli.h"
 
 namespace {
 
@@ -49,21 +49,16 @@ std::map<std::string, std::string> contents(const fs::path& dir) {
   return entries;
 }
 
-class CliHostileOutputs : public ScratchDirTest {
+class CliHostileOutputs : public ShortDrapeCliTest {
  protected:
   void SetUp() override {
-    ScratchDirTest::SetUp();
-    scene_ = dir_ / "short.json";
-    cli_process::write_short_drape(scene_);
+    ShortDrapeCliTest::SetUp();
     victim_ = dir_ / "victim.txt";
     write_text(victim_, "victim");
   }
   void TearDown() override {
     unsetenv("CLOTHCMP_FAULT_COMMIT_STEP");
-    ScratchDirTest::TearDown();
-  }
-  Result clothcmp(const std::vector<std::string>& arguments) const {
-    return cli_process::run(CLOTHCMP_BINARY, arguments, dir_);
+    ShortDrapeCliTest::TearDown();
   }
   // `clothcmp run` of the short scene into `out`, with extra arguments.
   Result run(const fs::path& out, const std::string& solver = "mycloth") const {
@@ -74,7 +69,6 @@ class CliHostileOutputs : public ScratchDirTest {
                      out.string(), "-q", "--panel-size", "64", "48"});
   }
 
-  fs::path scene_;
   fs::path victim_;
 };
 

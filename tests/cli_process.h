@@ -68,6 +68,18 @@ inline Result run(const std::string& program, const std::vector<std::string>& ar
   return result;
 }
 
+// The pid of a process that has ended and been waited for: one no process holds now
+// (until the system hands it out again).
+inline pid_t dead_pid() {
+  char program[] = "/bin/true";
+  char* argv[] = {program, nullptr};
+  pid_t pid = 0;
+  if (posix_spawn(&pid, program, nullptr, nullptr, argv, environ) != 0) return -1;
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return pid;
+}
+
 // The canonical sphere drape at 10x10 for 0.1 s (10 frames, before the sphere), written to
 // `path`: the quick scene of the CLI tests that need runs but not physics.
 inline void write_short_drape(const std::filesystem::path& path) {

@@ -28,17 +28,7 @@ using nlohmann::json;
 
 const fs::path kGit = "/usr/bin/git";
 const fs::path kSource = CLOTHCMP_SOURCE_DIR;
-
-// The pid of a process that has ended and been waited for.
-pid_t dead_pid() {
-  char program[] = "/bin/true";
-  char* argv[] = {program, nullptr};
-  pid_t pid = 0;
-  if (posix_spawn(&pid, program, nullptr, nullptr, argv, environ) != 0) return -1;
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return pid;
-}
+using cli_process::dead_pid;
 
 std::size_t line_count(const std::string& text) {
   std::size_t lines = 0;

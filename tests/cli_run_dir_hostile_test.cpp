@@ -24,6 +24,7 @@
 #include "core/run_files.h"
 #include "core/text.h"
 #include "scratch_dir.h"
+#include "short_drape_cli.h"
 
 namespace {
 
@@ -60,25 +61,8 @@ std::string nested_array(std::size_t depth) {
   return std::string(depth, '[') + std::string(depth, ']');
 }
 
-class CliRunDirHostile : public ScratchDirTest {
+class CliRunDirHostile : public ShortDrapeCliTest {
  protected:
-  void SetUp() override {
-    ScratchDirTest::SetUp();
-    scene_ = dir_ / "short.json";
-    cli_process::write_short_drape(scene_);
-  }
-
-  Result clothcmp(const std::vector<std::string>& arguments) const {
-    return cli_process::run(CLOTHCMP_BINARY, arguments, dir_);
-  }
-  // `clothcmp run` of the short scene into dir_/name.
-  fs::path make_run(const std::string& name, const std::string& solver, int expected_exit = 0) {
-    const fs::path out = dir_ / name;
-    const Result r =
-        clothcmp({"run", scene_.string(), "--solver", solver, "-o", out.string(), "-q"});
-    EXPECT_EQ(r.exit_code, expected_exit) << r.err;
-    return out;
-  }
   Result compare_runs(const fs::path& a, const fs::path& b, bool quiet = true) const {
     std::vector<std::string> arguments = {
         "compare", scene_.string(),         "--runs",       a.string() + "," + b.string(),
@@ -113,8 +97,6 @@ class CliRunDirHostile : public ScratchDirTest {
     edit(summary);
     write_text(run / "summary.json", summary.dump(2));
   }
-
-  fs::path scene_;
 };
 
 // ---- defect 4: a run directory is one consistent snapshot ----

@@ -5,7 +5,6 @@
 // and unfinished DIR.tmp-PID are removed; what belongs to a live process, and a link of
 // such a name, is left alone.
 #include <gtest/gtest.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -13,29 +12,18 @@
 #include <string>
 #include <vector>
 
+#include "cli_process.h"
 #include "compare/regress/directory_swap.h"
 #include "scratch_dir.h"
 #include "test_files.h"
-
-extern char** environ;
 
 namespace clothcmp {
 namespace {
 
 namespace fs = std::filesystem;
+using cli_process::dead_pid;
 using test_files::read_text;
 using test_files::write_text;
-
-// The pid of a process that has ended (and been waited for): a pid no process holds now.
-pid_t dead_pid() {
-  char program[] = "/bin/true";
-  char* argv[] = {program, nullptr};
-  pid_t pid = 0;
-  if (posix_spawn(&pid, program, nullptr, nullptr, argv, environ) != 0) return -1;
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return pid;
-}
 
 // A directory holding one file, `marker`, with `text`.
 void make_dir(const fs::path& dir, const std::string& text) {

@@ -12,6 +12,7 @@
 #include <map>
 #include <string>
 
+#include "cli_process.h"
 #include "core/file_set.h"
 #include "core/run_files.h"
 #include "core/text.h"
@@ -34,14 +35,7 @@ std::map<std::string, std::string> contents(const fs::path& dir) {
   }
   return files;
 }
-
-// A pid that no process has: a child's, reaped.
-pid_t dead_pid() {
-  const pid_t pid = fork();
-  if (pid == 0) _exit(0);
-  waitpid(pid, nullptr, 0);
-  return pid;
-}
+using cli_process::dead_pid;
 
 class RunFilesCommit : public ScratchDirTest {
  protected:
