@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <climits>
 #include <csignal>
@@ -13,6 +14,7 @@
 #include <stdexcept>
 #include <string>
 #include <system_error>
+#include <utility>
 
 #include "core/bounded_file.h"
 #include "core/json_input.h"
@@ -54,35 +56,21 @@ void remove_entry(const fs::path& path) {
   if (error) throw std::runtime_error(path.string() + ": cannot remove: " + error.message());
 }
 
-// A test's fault injection (tests/file_set_interrupt_test.cpp): with
-// CLOTHCMP_FAULT_COMMIT_STEP=N:SIGNAL in the environment (SIGNAL one of KILL, INT, TERM,
-// HUP), a commit raises SIGNAL once it has made N steps, a step being its journal
-// written, or one removal or rename done.
-class CommitSteps {
- public:
-  CommitSteps() {
-    const char* fault = std::getenv("CLOTHCMP_FAULT_COMMIT_STEP");
-    if (fault == nullptr) return;
-    const std::string text = fault;
-    const std::size_t colon = text.find(':');
-    if (colon == std::string::npos) return;
-    fault_step_ = std::atoi(text.substr(0, colon).c_str());
-    const std::string name = text.substr(colon + 1);
-    signal_ = name == "KILL"   ? SIGKILL
-              : name == "INT"  ? SIGINT
-              : name == "TERM" ? SIGTERM
-              : name == "HUP"  ? SIGHUP
-                               : 0;
-  }
-  void done() {
-    if (++made_ == fault_step_ && signal_ != 0) ::raise(signal_);
-  }
-
- private:
-  int made_ = 0;
-  int fault_step_ = -1;
-  int signal_ = 0;
-};
+// CLOTHCMP_FAULT_COMMIT_STEP=N:SIGNAL: {N, the signal}; {-1, 0} without it.
+std::pair<int, int> commit_fault() {
+  const char* fault = std::getenv("CLOTHCMP_FAULT_COMMIT_STEP");
+  if (fault == nullptr) return {-1, 0};
+  const std::string text = fault;
+  const std::size_t colon = text.find(':');
+  if (colon == std::string::npos) return {-1, 0};
+  const std::string name = text.substr(colon + 1);
+  const int signal = name == "KILL"   ? SIGKILL
+                     : name == "INT"  ? SIGINT
+                     : name == "TERM" ? SIGTERM
+                     : name == "HUP"  ? SIGHUP
+                                      : 0;
+  return {std::atoi(text.substr(0, colon).c_str()), signal};
+}
 
 // `path` relative to `dir`, for the journal; every file of a set is under its directory.
 std::string journal_path(const fs::path& dir, const fs::path& path) {
@@ -227,21 +215,20 @@ void FileSet::commit() {
   const nlohmann::json journal = {{"version", 1}, {"renames", renames}, {"removals", removals}};
 
   const DeferredSignals deferred;  // from the journal to its removal, in one piece
-  CommitSteps steps;
   write_file_atomically(dir / kCommitJournal, journal.dump() + "\n");
-  steps.done();
+  commit_step_done();
   // The last file's older version goes first: a reader then finds no last file rather
   // than an older one beside new files.
   remove_entry(entries_.back()->destination);
-  steps.done();
+  commit_step_done();
   for (const auto& entry : entries_) {
     if (entry == entries_.back()) continue;
     remove_entry(entry->destination);
-    steps.done();
+    commit_step_done();
   }
   for (const fs::path& path : stale) {
     remove_entry(path);
-    steps.done();
+    commit_step_done();
   }
   for (const auto& entry : entries_) {
     if (entry->file) {
@@ -256,11 +243,17 @@ void FileSet::commit() {
       entry->on_signal->release();
       entry->on_signal.reset();
     }
-    steps.done();
+    commit_step_done();
   }
   remove_entry(dir / kCommitJournal);
   entries_.clear();
   stale_.clear();
+}
+
+void commit_step_done() {
+  static std::atomic<int> made{0};                   // steps counted while a fault is asked for
+  const std::pair<int, int> fault = commit_fault();  // read each time: a test sets it late
+  if (fault.second != 0 && ++made == fault.first) ::raise(fault.second);
 }
 
 bool complete_interrupted_commit(const fs::path& dir) {

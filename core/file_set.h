@@ -63,6 +63,12 @@ class FileSet {
 // The journal's name, in the directory it commits.
 inline constexpr std::string_view kCommitJournal = ".clothcmp-commit";
 
+// A test's fault injection (docs/hardening.md): counts one step of a commit (a journal
+// written, a removal or a rename done, a directory swapped in) and, with
+// CLOTHCMP_FAULT_COMMIT_STEP=N:SIGNAL in the environment (SIGNAL one of KILL, INT, TERM,
+// HUP), raises SIGNAL when the process has made N steps.
+void commit_step_done();
+
 // Finishes the commit of `dir` that its journal records, if one was cut short; true when
 // there was one. A journal that is not one this tool writes (a link, a path outside
 // `dir`, a name that is not a temporary's) is refused with BadInput naming it, and

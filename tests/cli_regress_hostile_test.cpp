@@ -9,6 +9,7 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -132,6 +133,34 @@ TEST_F(RegressHostile, ABaselineAKilledUpdateLeftBesideItsPlaceIsPutBack) {
       << r.err;
   EXPECT_TRUE(fs::exists(baselines_ / "tiny/baseline.json"));
   EXPECT_FALSE(fs::exists(left));
+}
+
+// `regress --update` over an older baseline (other springs), cut by a signal after each
+// step of its swap (the new directory exchanged in, the old one removed): the next check
+// finds the new baseline whole, and nothing of the update beside it.
+TEST_F(RegressHostile, AnUpdateCutAtAnyStepLeavesTheNewBaselineWhole) {
+  const std::string newer = read_text(scene_);
+  json older = json::parse(newer);
+  older["cloth"]["ks"] = 4000.0;
+  for (const char* fault : {"1:KILL", "2:KILL", "1:INT", "2:TERM"}) {
+    SCOPED_TRACE(fault);
+    write_text(scene_, older.dump(2));
+    ASSERT_EQ(update().exit_code, 0);
+    const std::string old_baseline = read_text(baselines_ / "tiny/baseline.json");
+    write_text(scene_, newer);
+    setenv("CLOTHCMP_FAULT_COMMIT_STEP", fault, 1);
+    const Result cut = update();
+    unsetenv("CLOTHCMP_FAULT_COMMIT_STEP");
+    EXPECT_EQ(cut.exit_code, -1) << "not ended by the signal: " << cut.err;
+    const Result r = check(baselines_);
+    EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+    EXPECT_NE(read_text(baselines_ / "tiny/baseline.json"), old_baseline);
+    std::vector<std::string> beside;
+    for (const auto& entry : fs::directory_iterator(baselines_)) {
+      beside.push_back(entry.path().filename().string());
+    }
+    EXPECT_EQ(beside, std::vector<std::string>{"tiny"});
+  }
 }
 
 TEST_F(RegressHostile, AMalformedBaselineIsBadInputNamingTheFileAndTheField) {

@@ -9,6 +9,7 @@
 #include <optional>
 #include <system_error>
 
+#include "core/file_set.h"
 #include "core/run_files.h"
 
 namespace clothcmp {
@@ -51,6 +52,7 @@ void swap_by_renames(const fs::path& fresh, const fs::path& dir) {
   {
     const DeferredSignals deferred;
     fs::rename(dir, old);
+    commit_step_done();
     try {
       fs::rename(fresh, dir);
     } catch (...) {
@@ -59,7 +61,9 @@ void swap_by_renames(const fs::path& fresh, const fs::path& dir) {
       throw;
     }
   }
+  commit_step_done();
   fs::remove_all(old);
+  commit_step_done();
 }
 
 void swap_in_directory(const fs::path& fresh, const fs::path& dir) {
@@ -69,7 +73,9 @@ void swap_in_directory(const fs::path& fresh, const fs::path& dir) {
     return;
   }
   if (::renameat2(AT_FDCWD, fresh.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) == 0) {
+    commit_step_done();
     fs::remove_all(fresh);  // the old directory, now
+    commit_step_done();
     return;
   }
   if (errno != EINVAL && errno != ENOSYS && errno != ENOTSUP && errno != EOPNOTSUPP) {
