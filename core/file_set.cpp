@@ -27,7 +27,7 @@ namespace {
 
 constexpr std::uintmax_t kJournalBytes = std::uintmax_t{16} << 20;
 constexpr std::size_t kJournalEntries = 1'000'000;
-constexpr int kStaleDepth = 2;  // DIR, DIR/render, DIR/render/x: where the tool writes
+constexpr int kStaleDepth = 1;  // DIR and DIR/obj/: where the tool writes temporaries
 
 std::string temporary_name(const fs::path& path) {
   return path.string() + ".tmp-" + std::to_string(::getpid());

@@ -75,10 +75,10 @@ void commit_step_done();
 // nothing is moved. Call it holding the directory's lock.
 bool complete_interrupted_commit(const std::filesystem::path& dir);
 
-// Removes what a process that no longer runs left in `dir` and its subdirectories (two
-// levels down): temporaries named NAME.tmp-PID, files and directories, whose PID is not
-// alive. Links are removed, never followed. Call it holding the directory's lock, after
-// complete_interrupted_commit().
+// Removes what a process that no longer runs left in `dir` and in its subdirectories (one
+// level down, where a run writes obj/): temporaries named NAME.tmp-PID, files and
+// directories, whose PID is not alive. Links are removed, never followed. Call it holding
+// the directory's lock, after complete_interrupted_commit().
 void remove_stale_temporaries(const std::filesystem::path& dir);
 
 }  // namespace clothcmp

@@ -103,8 +103,10 @@ TEST_F(CliHardeningPictures, AnOutputPathWithAQuoteGetsItsAnimation) {
   const Result r = clothcmp({"compare", scene_.string(), "--runs", runs(), "-o", out.string(),
                              "--animation", "--frames", "0", "-q"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_FALSE(fs::exists(out / ".animation-frames.tmp"));
-  EXPECT_FALSE(fs::exists(out / "animation.tmp.mp4"));
+  for (const fs::directory_entry& entry : fs::recursive_directory_iterator(out)) {
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos)
+        << "a temporary left: " << entry.path();
+  }
   if (on_path("ffmpeg").empty()) {
     // Without ffmpeg the frames are kept as PNGs, and the user is told where.
     EXPECT_NE(r.err.find("ffmpeg not found"), std::string::npos) << r.err;
