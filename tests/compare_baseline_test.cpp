@@ -327,6 +327,17 @@ TEST(BaselineRoundTrip, InfiniteValueComesBackInfinite) {
   EXPECT_EQ(check.failures(), 0u) << all_failures(check);
 }
 
+// A baseline is untrusted: text a failure prints from it reaches the terminal escaped.
+TEST(BaselineRoundTrip, ControlCharactersInItsTextComeBackEscaped) {
+  TempDir tmp;
+  const fs::path dir = tmp.path() / "tiny";
+  RegressResult r = small_result();
+  r.runs.back().failure = "blew up \x1b[2J\x1b]0;owned\x07 at frame 6";
+  write_baseline(dir, r);
+  const RegressResult b = read_baseline(dir);
+  EXPECT_EQ(b.runs.back().failure, "blew up \\x1b[2J\\x1b]0;owned\\x07 at frame 6");
+}
+
 // Fixed (found by this test): write_baseline writes what read_baseline then refuses, for settings a
 // scene may have: core/scene_sections.cpp allow every_frames and state_every_frames up to INT_MAX
 // but compare/regress/baseline_file.cpp read at most 1000000; and the side-by-side picture is runs

@@ -18,6 +18,7 @@
 #include "core/figure_table.h"
 #include "core/json_input.h"
 #include "core/run_files.h"
+#include "core/text.h"
 
 namespace clothcmp {
 
@@ -239,14 +240,15 @@ RunResult read_run(const JsonObject& run, const RegressResult& r, const fs::path
                    std::set<std::string>& states_names, std::size_t& states_budget) {
   const JsonInput& input = run.input();
   RunResult rr;
-  rr.label = run.text("label");
-  rr.solver = run.text("solver");
-  rr.spec = run.text("spec");
+  // Text a person reads in a failure, printed escaped: the baseline is untrusted input.
+  rr.label = printable(run.text("label"));
+  rr.solver = printable(run.text("solver"));
+  rr.spec = printable(run.text("spec"));
   rr.status = run.text("status");
   if (rr.status != "ok" && rr.status != "failed") {
     input.fail(run.path_of("status"), "\"ok\" or \"failed\"", describe_json(*run.find("status")));
   }
-  rr.failure = run.text("failure");
+  rr.failure = printable(run.text("failure"));
   rr.last_frame = run.integer("last_frame", 0, r.frames.back());
   const JsonObject hashes = run.object("final_state_sha256");
   const std::string& precision = r.provenance.bullet_precision;
@@ -298,7 +300,7 @@ void read_figures(const JsonObject& top, RegressResult& r) {
   for (std::size_t i = 0; i < figures.size(); ++i) {
     const JsonObject f(top.input(), figures[i], top.path_of("figures") + "/" + std::to_string(i));
     FigureSeries s;
-    s.owner = f.text("owner");
+    s.owner = printable(f.text("owner"));
     s.figure = std::string(current_figure_name(f.text("figure")));  // an old name as now
     s.unit = f.text("unit");
     s.spread = f.number("spread", NumberRange::at_least(0.0));
