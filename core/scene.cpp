@@ -16,6 +16,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "core/bounded_file.h"
 #include "core/json_input.h"
 #include "core/scene_sections.h"
 
@@ -76,15 +77,13 @@ SceneDef parse_scene(const std::string& json_text, const std::string& source) {
 }
 
 SceneDef load_scene(const std::string& path) {
-  const auto close = [](std::FILE* file) { std::fclose(file); };
-  const std::unique_ptr<std::FILE, decltype(close)> file(std::fopen(path.c_str(), "rb"), close);
-  if (!file) throw SceneError(one_line(path + ": cannot open: " + std::strerror(errno)));
+  // A regular file only, read to a bound: a FIFO or a device named as a scene is refused,
+  // not waited on or read until memory runs out.
   std::string text;
-  char buffer[1 << 16];
-  std::size_t count = 0;
-  while ((count = std::fread(buffer, 1, sizeof buffer, file.get())) > 0) text.append(buffer, count);
-  if (std::ferror(file.get())) {
-    throw SceneError(one_line(path + ": cannot read: " + std::strerror(errno)));
+  try {
+    text = read_regular_file(path, kMaxSceneBytes, "a scene file");
+  } catch (const BadInput& error) {
+    throw SceneError(error.what());
   }
   return parse_scene(text, path);
 }

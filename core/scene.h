@@ -189,6 +189,10 @@ struct SceneDef {
 };
 
 // Bad input: a message of the form "FILE: JSON_PATH: expected ..., got ..." (one line).
+// The most a scene file may hold: a scene is a few kB of text; this leaves room for long
+// lists of pinned points, and bounds what a hostile path (a device) makes the tool read.
+inline constexpr std::uintmax_t kMaxSceneBytes = std::uintmax_t{16} << 20;
+
 class SceneError : public BadInput {
  public:
   using BadInput::BadInput;

@@ -223,6 +223,26 @@ TEST_F(CliRunDirHostile, AFifoAsARunsFileIsRefusedWithoutWaiting) {
       << r.err;
 }
 
+// A scene named on the command line is read as a regular file too: a FIFO is refused
+// without waiting for a writer, a device without reading it.
+TEST_F(CliRunDirHostile, ASceneThatIsAFifoOrADeviceIsRefusedUnread) {
+  const fs::path fifo = dir_ / "scene.json";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const Result r = without_waiting_on(fifo, [&] {
+    return clothcmp({"run", fifo.string(), "-o", (dir_ / "out").string(), "-q"});
+  });
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(one_short_line(r.err)) << r.err;
+  EXPECT_NE(r.err.find(fifo.string() + ": expected a regular file, got a FIFO"), std::string::npos)
+      << r.err;
+  const Result device = clothcmp({"run", "/dev/zero", "-o", (dir_ / "out").string(), "-q"});
+  EXPECT_EQ(device.exit_code, 2) << device.err;
+  EXPECT_NE(device.err.find("/dev/zero: expected a regular file, got a character device"),
+            std::string::npos)
+      << device.err;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+}
+
 // A sparse states.bin whose size matches a header of millions of vertices, one record:
 // refused before a record is read or allocated (50 M took 2.4 GB and 97 s before), for more
 // vertices than any scene has, or for the scene's 100.

@@ -359,7 +359,8 @@ TEST(SceneBadFiles, MissingFileAndDirectoryAreOneLine) {
     load_scene(bad_scene_dir().string());
     FAIL();
   } catch (const SceneError& error) {
-    EXPECT_EQ(std::string(error.what()).rfind(bad_scene_dir().string() + ": cannot ", 0), 0u);
+    EXPECT_EQ(std::string(error.what()),
+              bad_scene_dir().string() + ": expected a regular file, got a directory");
   }
 }
 

@@ -35,9 +35,6 @@ std::string scene_path_of(const std::filesystem::path& run_dir, const std::strin
   return stored;
 }
 
-// A scene is a few kB; a summary naming a larger file (or /dev/zero) is refused unread.
-constexpr std::uintmax_t kMaxSceneBytes = std::uintmax_t{16} << 20;
-
 // The scene file `summary` names, read as untrusted input: a regular file of at most
 // kMaxSceneBytes. The summary may name any file, so a message names it and never shows
 // what it holds; --scene FILE, a file the user chose, gives the scene loader's own reasons.
