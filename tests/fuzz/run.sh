@@ -17,11 +17,11 @@ if [[ ! -f "$build/build.ninja" ]]; then
     -DCLOTHCMP_FUZZ=ON -DCLOTHCMP_BUILD_TESTS=OFF -DCLOTHCMP_BUILD_BENCH=OFF \
     -DCLOTHCMP_FLOAT_TWIN=OFF >/dev/null
 fi
-cmake --build "$build" --target scene_fuzzer run_dir_fuzzer
+cmake --build "$build" --target scene_fuzzer run_dir_fuzzer baseline_fuzzer
 scratch="$(mktemp -d)"
 trap 'rm -rf "$scratch"' EXIT
-mkdir -p "$scratch/scene" "$scratch/run_dir"
-# The two targets run side by side (one core each); each one's output goes to its log,
+mkdir -p "$scratch/scene" "$scratch/run_dir" "$scratch/baseline"
+# The three targets run side by side (on two cores); each one's output goes to its log,
 # printed when it ends. OSMesa is linked into run_dir_fuzzer but never called, so no leak
 # needs suppressing.
 fuzz() {
@@ -34,10 +34,13 @@ fuzz scene_fuzzer "$scratch/scene" tests/fuzz/scene_corpus scenes scenes/hard sc
 scene_pid=$!
 fuzz run_dir_fuzzer "$scratch/run_dir" tests/fuzz/run_dir_corpus &
 run_dir_pid=$!
+fuzz baseline_fuzzer "$scratch/baseline" tests/baselines &
+baseline_pid=$!
 failed=()
 wait "$scene_pid" || failed+=(scene_fuzzer)
 wait "$run_dir_pid" || failed+=(run_dir_fuzzer)
-for target in scene_fuzzer run_dir_fuzzer; do
+wait "$baseline_pid" || failed+=(baseline_fuzzer)
+for target in scene_fuzzer run_dir_fuzzer baseline_fuzzer; do
   echo "== $target"
   # The whole log of a target that failed; the final statistics of one that did not.
   if [[ " ${failed[*]} " == *" $target "* ]]; then
