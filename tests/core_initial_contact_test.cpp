@@ -125,15 +125,15 @@ TEST(InitialContact, ARestingClothIsNotInsideAPlane) {
 TEST(InitialContact, NamesEachColliderByItsPathInTheFile) {
   json document = small_cloth();
   document["plane"] = plane_at(0.0);
-  document["planes"] = {plane_at(0.5), plane_at(1.05)};
+  document["planes"] = json::array({plane_at(0.5), plane_at(1.05)});
   EXPECT_EQ(collider_json_path(scene_of(document), false, 0), "/plane");
   EXPECT_EQ(collider_json_path(scene_of(document), false, 2), "/planes/1");
   EXPECT_NE(refusal(document).find("inside.json: /planes/1: "), std::string::npos);
 
   json listed = with_sphere_through_the_cloth(small_cloth());
-  listed["spheres"] = {listed["sphere"]};
+  listed["spheres"] = json::array({listed["sphere"]});
   listed.erase("sphere");
-  listed["planes"] = {plane_at(1.05)};
+  listed["planes"] = json::array({plane_at(1.05)});
   const std::string message = refusal(listed);
   EXPECT_EQ(message.rfind("inside.json: /spheres/0: ", 0), 0u) << message;
   EXPECT_NE(message.find("; also in /planes/0;"), std::string::npos) << message;
