@@ -19,6 +19,16 @@
 
 extern char** environ;
 
+// Defined when the suite is built with ASan or TSan, for the tests whose memory or timing
+// figures do not hold there.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define CLOTHCMP_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define CLOTHCMP_SANITIZED 1
+#endif
+#endif
+
 namespace cli_process {
 
 // The test suite's read_text and write_text (tests/test_files.h), also in cli_process.
@@ -66,6 +76,19 @@ inline Result run(const std::string& program, const std::vector<std::string>& ar
   result.out = read_text(out);
   result.err = read_text(err);
   return result;
+}
+
+// The lines of `text`, without their newlines (a last line without one included).
+inline std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> lines;
+  std::size_t begin = 0;
+  while (begin < text.size()) {
+    const std::size_t end = text.find('\n', begin);
+    lines.push_back(text.substr(begin, end - begin));
+    if (end == std::string::npos) break;
+    begin = end + 1;
+  }
+  return lines;
 }
 
 // The pid of a process that has ended and been waited for: one no process holds now

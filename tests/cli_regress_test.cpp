@@ -17,6 +17,7 @@
 namespace {
 
 namespace fs = std::filesystem;
+using cli_process::lines_of;
 using cli_process::read_text;
 using cli_process::Result;
 using nlohmann::json;
@@ -44,18 +45,6 @@ class RegressCli : public ScratchDirTest {
     return copy.string();
   }
 };
-
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> lines;
-  std::size_t begin = 0;
-  while (begin < text.size()) {
-    const std::size_t end = text.find('\n', begin);
-    lines.push_back(text.substr(begin, end - begin));
-    if (end == std::string::npos) break;
-    begin = end + 1;
-  }
-  return lines;
-}
 
 bool has_line(const std::string& text, const std::string& a, const std::string& b = "") {
   for (const std::string& line : lines_of(text)) {

@@ -16,22 +16,11 @@
 namespace {
 
 namespace fs = std::filesystem;
+using cli_process::lines_of;
 using cli_process::read_text;
 using cli_process::Result;
 
 const std::string kSmallScene = std::string(CLOTHCMP_SOURCE_DIR) + "/tests/data/sweep_small.json";
-
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> lines;
-  std::size_t begin = 0;
-  while (begin < text.size()) {
-    const std::size_t end = text.find('\n', begin);
-    lines.push_back(text.substr(begin, end - begin));
-    if (end == std::string::npos) break;
-    begin = end + 1;
-  }
-  return lines;
-}
 
 class SweepPlanHostile : public ScratchDirTest {
  protected:

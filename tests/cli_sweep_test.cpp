@@ -21,15 +21,9 @@ using json = nlohmann::json;
 
 const std::string kSmallScene = std::string(CLOTHCMP_SOURCE_DIR) + "/tests/data/sweep_small.json";
 
+using cli_process::lines_of;
 using cli_process::read_text;
 using cli_process::Result;
-
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
-}
 
 // The fields of a CSV line without quoted commas (sweep.csv's failure column is empty here).
 std::vector<std::string> fields_of(const std::string& line) {
