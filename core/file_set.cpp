@@ -43,8 +43,6 @@ pid_t temporary_pid(const std::string& name) {
   return static_cast<pid_t>(std::stol(digits));
 }
 
-bool process_alive(pid_t pid) { return ::kill(pid, 0) == 0 || errno == EPERM; }
-
 // Removes a file, a link or (removing what it holds, never following a link) a directory.
 void remove_entry(const fs::path& path) {
   std::error_code error;
@@ -249,6 +247,8 @@ void FileSet::commit() {
   entries_.clear();
   stale_.clear();
 }
+
+bool process_alive(pid_t pid) { return ::kill(pid, 0) == 0 || errno == EPERM; }
 
 void commit_step_done() {
   static std::atomic<int> made{0};                   // steps counted while a fault is asked for

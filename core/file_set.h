@@ -18,6 +18,8 @@
 // older files as they were.
 //
 // docs/run-files.md describes the journal; docs/hardening.md how it is tested.
+#include <sys/types.h>
+
 #include <filesystem>
 #include <memory>
 #include <string_view>
@@ -62,6 +64,10 @@ class FileSet {
 
 // The journal's name, in the directory it commits.
 inline constexpr std::string_view kCommitJournal = ".clothcmp-commit";
+
+// Whether a process `pid` runs (one of another user's included): what the leftovers of a
+// process that does not are told by.
+bool process_alive(pid_t pid);
 
 // A test's fault injection (docs/hardening.md): counts one step of a commit (a journal
 // written, a removal or a rename done, a directory swapped in) and, with

@@ -22,8 +22,6 @@ fs::path sibling(const fs::path& dir, const std::string& suffix, long pid) {
   return dir.parent_path() / (dir.filename().string() + suffix + std::to_string(pid));
 }
 
-bool process_alive(long pid) { return ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM; }
-
 // The pid of NAME when it is DIRNAME + suffix + digits, of a process that is not alive.
 std::optional<long> dead_owner(const std::string& name, const std::string& prefix) {
   if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) {
@@ -34,7 +32,7 @@ std::optional<long> dead_owner(const std::string& name, const std::string& prefi
     return std::nullopt;
   }
   const long pid = std::stol(digits);
-  if (pid <= 0 || pid == getpid() || process_alive(pid)) return std::nullopt;
+  if (pid <= 0 || pid == getpid() || process_alive(static_cast<pid_t>(pid))) return std::nullopt;
   return pid;
 }
 
