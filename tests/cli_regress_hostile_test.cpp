@@ -182,11 +182,13 @@ TEST_F(RegressHostile, AMalformedBaselineIsBadInputNamingTheFileAndTheField) {
   write_text(copy / "tiny/baseline.json", good);
 
   // A picture of another size: the baseline's, not a change now.
-  clothcmp::render::write_png(copy / "tiny/last_frame.png", clothcmp::render::Image(50, 40));
+  const fs::path picture =
+      copy / "tiny" / json::parse(good).at("pictures").at(0).at("file").get<std::string>();
+  clothcmp::render::write_png(picture, clothcmp::render::Image(50, 40));
   r = check(copy);
   EXPECT_EQ(r.exit_code, 2) << r.out << r.err;
   EXPECT_EQ(line_count(r.err), 1u) << r.err;
-  EXPECT_NE(r.err.find((copy / "tiny/last_frame.png").string()), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(picture.string()), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("/settings/picture_width"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir_ / "out")) << "refused before anything ran";
 }

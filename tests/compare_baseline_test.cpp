@@ -94,8 +94,8 @@ RegressResult small_result() {
   r.scene = "tests/regression/tiny.json";
   r.scene_name = "tiny";
   r.scene_sha256 = std::string(64, 'a');
-  r.provenance = {"0123abcd", true,    "2024-05-01T12:00:00Z", "GCC 13.2", "Release -O2",
-                  325,        "double"};
+  r.provenance = {
+      "0123abcd", true, "2024-05-01T12:00:00Z", "GCC 13.2", "Release -O2", 325, "double", "", ""};
   r.settings.every_frames = 2;
   r.settings.state_every_frames = 4;
   r.settings.short_horizon = 0.05;  // frames 0 and 2
@@ -135,10 +135,13 @@ RegressResult small_result() {
       {"bullet-classic", "elastic", "J", {0.0, 1.5, 2.5, 3.5}, 0.0, {}},
       {"mycloth vs bullet-classic", "rms", "m", {0.0, 0.01, 0.02, 0.03}, 0.002, {"b1", "b2"}},
   };
-  r.picture_frame = 6;
-  r.picture = gradient(render::side_by_side_width(2, 16), 16);  // the two runs' panels
-  r.picture_spread = 0.01;
-  r.picture_spread_builds = {kOtherBuild};
+  // The two runs' panels at frame 6.
+  r.pictures = {{6,
+                 "last frame",
+                 "picture_6.png",
+                 gradient(render::side_by_side_width(2, 16), 16),
+                 0.01,
+                 {kOtherBuild}}};
   return r;
 }
 
@@ -269,12 +272,16 @@ TEST(BaselineRoundTrip, EveryFieldComesBack) {
   }
   EXPECT_TRUE(std::isnan(b.find("mycloth/max_penetration")->values[0]));
 
-  EXPECT_EQ(b.picture_frame, 6);
-  EXPECT_EQ(b.picture.width, 34);
-  EXPECT_EQ(b.picture.height, 16);
-  EXPECT_EQ(b.picture.rgb, r.picture.rgb);
-  EXPECT_EQ(b.picture_spread, 0.01);
-  EXPECT_EQ(b.picture_spread_builds, std::vector<std::string>{kOtherBuild});
+  ASSERT_EQ(b.pictures.size(), 1u);
+  EXPECT_EQ(b.pictures[0].frame, 6);
+  EXPECT_EQ(b.pictures[0].reason, "last frame");
+  EXPECT_EQ(b.pictures[0].file, "picture_6.png");
+  EXPECT_EQ(b.pictures[0].image.width, 34);
+  EXPECT_EQ(b.pictures[0].image.height, 16);
+  EXPECT_EQ(b.pictures[0].image.rgb, r.pictures[0].image.rgb);
+  EXPECT_EQ(b.pictures[0].spread, 0.01);
+  EXPECT_EQ(b.pictures[0].spread_builds, std::vector<std::string>{kOtherBuild});
+  EXPECT_TRUE(b.pictures_from_states);
 
   // What was read back checks clean against what was written.
   const SceneCheck check = check_against_baseline(b, r);
@@ -289,7 +296,7 @@ TEST(BaselineRoundTrip, WriteReplacesTheOldDirectoryWholeAndLeavesNoSibling) {
   write_text(dir / "stray.txt", "left over");
   write_text(dir / "states" / "gone.bin", "left over");
   r.runs.pop_back();  // the second write has one run only
-  r.picture = gradient(16, 16);
+  r.pictures[0].image = gradient(16, 16);
   r.series.back().values[1] = 0.25;
   write_baseline(dir, r);
 
@@ -353,7 +360,7 @@ TEST(BaselineRoundTrip, WhatIsWrittenCanBeReadBack) {
   // scene's picture_width first).
   r = small_result();
   r.settings.picture_width = 4096;
-  r.picture = gradient(3 * 4096 + 2 * 4, 16);
+  r.pictures[0].image = gradient(3 * 4096 + 2 * 4, 16);
   EXPECT_THROW(write_baseline(tmp.path() / "wide", r), std::invalid_argument);
   EXPECT_FALSE(fs::exists(tmp.path() / "wide"));
 }
@@ -434,11 +441,13 @@ TEST(BaselineRefused, MalformedFieldsNameTheFileAndTheJsonPath) {
       {"/figures/0/spread", json(nullptr), "/figures/0/spread"},
       {"/figures/0/spread_builds", json::array({1}), "/figures/0/spread_builds/0"},
       {"/figures/0/owner", std::nullopt, "/figures/0/owner"},
-      {"/picture/frame", 9, "/picture/frame"},
-      {"/picture/frame", -1, "/picture/frame"},
-      {"/picture/spread", 1.5, "/picture/spread"},
-      {"/picture/file", "other.png", "/picture/file"},
-      {"/picture/file", "../last_frame.png", "/picture/file"},
+      {"/pictures/0/frame", 9, "/pictures/0/frame"},
+      {"/pictures/0/frame", -1, "/pictures/0/frame"},
+      {"/pictures/0/spread", 1.5, "/pictures/0/spread"},
+      {"/pictures/0/file", "other.png", "/pictures/0/file"},
+      {"/pictures/0/file", "../picture_6.png", "/pictures/0/file"},
+      {"/pictures/0/file", "picture_4.png", "/pictures/0/file"},  // not its frame's
+      {"/pictures", json::array(), "/pictures"},
   };
   for (const JsonEdit& edit : edits) {
     SCOPED_TRACE(edit.pointer + " = " + (edit.value ? edit.value->dump() : "(removed)"));
@@ -536,14 +545,14 @@ TEST(BaselineRefused, MissingOrBrokenPicture) {
   TempDir tmp;
   const fs::path dir = tmp.path() / "tiny";
   write_baseline(dir, small_result());
-  const std::string png = read_text(dir / "last_frame.png");
-  fs::remove(dir / "last_frame.png");
-  expect_refused(dir, {"last_frame.png"});
-  write_text(dir / "last_frame.png", "not a picture at all");
-  expect_refused(dir, {"last_frame.png"});
-  write_text(dir / "last_frame.png", png.substr(0, png.size() / 2));  // truncated
-  expect_refused(dir, {"last_frame.png"});
-  write_text(dir / "last_frame.png", png);
+  const std::string png = read_text(dir / "picture_6.png");
+  fs::remove(dir / "picture_6.png");
+  expect_refused(dir, {"picture_6.png"});
+  write_text(dir / "picture_6.png", "not a picture at all");
+  expect_refused(dir, {"picture_6.png"});
+  write_text(dir / "picture_6.png", png.substr(0, png.size() / 2));  // truncated
+  expect_refused(dir, {"picture_6.png"});
+  write_text(dir / "picture_6.png", png);
   EXPECT_NO_THROW(read_baseline(dir));
 }
 
@@ -555,14 +564,14 @@ TEST(BaselineRefused, APictureOfAnotherSizeNamesTheFileAndTheSettings) {
   const fs::path dir = tmp.path() / "tiny";
   RegressResult r = small_result();
   write_baseline(dir, r);
-  const std::string png = read_text(dir / "last_frame.png");
+  const std::string png = read_text(dir / "picture_6.png");
   for (const auto& [width, height] : {std::pair{33, 16}, std::pair{34, 17}, std::pair{16, 16}}) {
     SCOPED_TRACE(std::to_string(width) + " x " + std::to_string(height));
-    render::write_png(dir / "last_frame.png", gradient(width, height));
-    expect_refused(dir, {"last_frame.png", "expected 34 x 16 pixels", "/settings/picture_width",
+    render::write_png(dir / "picture_6.png", gradient(width, height));
+    expect_refused(dir, {"picture_6.png", "expected 34 x 16 pixels", "/settings/picture_width",
                          std::to_string(width) + " x " + std::to_string(height)});
   }
-  write_text(dir / "last_frame.png", png);
+  write_text(dir / "picture_6.png", png);
   EXPECT_NO_THROW(read_baseline(dir));
 }
 
@@ -576,7 +585,7 @@ TEST(BaselineRefused, AFifoOrADeviceAsAnyOfItsFilesIsRefusedWithoutWaiting) {
   const std::string states =
       json::parse(read_text(dir / "baseline.json")).at("runs").at(0).at("states");
   for (const fs::path& file :
-       {dir / "last_frame.png", dir / "states" / states, dir / "baseline.json"}) {
+       {dir / "picture_6.png", dir / "states" / states, dir / "baseline.json"}) {
     SCOPED_TRACE(file.string());
     const std::string bytes = read_text(file);
     fs::remove(file);
@@ -650,10 +659,11 @@ TEST(RegressCheck, IdenticalResultsPassEveryCheck) {
   const SceneCheck check = check_against_baseline(r, r);
   EXPECT_EQ(check.failures(), 0u) << all_failures(check);
   EXPECT_TRUE(check.notes.empty());
-  // Per run status and final state; per (tight by default) figure tight and measured; the picture.
-  EXPECT_EQ(check.checks.size(), 2 * r.runs.size() + 2 * r.series.size() + 1);
+  // Per run status and final state; per (tight by default) figure tight and measured; per
+  // picture the picture and its redraw, which no renderer recorded here leaves unchecked.
+  EXPECT_EQ(check.checks.size(), 2 * r.runs.size() + 2 * r.series.size() + 2 * r.pictures.size());
   for (const FigureCheck& c : check.checks) {
-    EXPECT_TRUE(c.checked) << c.name();
+    EXPECT_EQ(c.checked, c.figure != "render") << c.name();
     EXPECT_TRUE(c.pass) << c.name() << ": " << c.detail;
     EXPECT_EQ(c.scene, "tiny");
   }
@@ -908,8 +918,8 @@ TEST(Spread, AddSpreadTakesTheLargestDifferenceOverCommonFrames) {
   RegressResult result = small_result();
   result.settings.time_tolerance_frames = 0.0;  // pointwise here: the window has its own test
   for (FigureSeries& s : result.series) s.spread_builds.clear();
-  result.picture_spread = 0.0;
-  result.picture_spread_builds.clear();
+  result.pictures[0].spread = 0.0;
+  result.pictures[0].spread_builds.clear();
   series(result, "mycloth/elastic").spread = 0.0;
   RegressResult other = small_result();
   other.provenance.compiler = "Clang 17";
@@ -919,7 +929,7 @@ TEST(Spread, AddSpreadTakesTheLargestDifferenceOverCommonFrames) {
   // The other build's run got less far: only three common values.
   series(other, "bullet-classic/elastic").values = {0.1, 1.5, 2.5};
   series(result, "bullet-classic/elastic").values = {0.0, 1.5, 2.5, 9.0};
-  for (int k = 0; k < 4; ++k) other.picture.pixel(3 + k, 5)[1] += 50;
+  for (int k = 0; k < 4; ++k) other.pictures[0].image.pixel(3 + k, 5)[1] += 50;
 
   add_spread(result, other);
   add_spread(result, other);  // the same build again: recorded once, nothing wider
@@ -933,8 +943,8 @@ TEST(Spread, AddSpreadTakesTheLargestDifferenceOverCommonFrames) {
   for (const FigureSeries& s : result.series) {
     EXPECT_EQ(s.spread_builds, std::vector<std::string>{build_id(other.provenance)}) << s.name();
   }
-  EXPECT_DOUBLE_EQ(result.picture_spread, 4.0 / (34 * 16));  // 4 of the picture's pixels
-  EXPECT_EQ(result.picture_spread_builds, std::vector<std::string>{build_id(other.provenance)});
+  EXPECT_DOUBLE_EQ(result.pictures[0].spread, 4.0 / (34 * 16));  // 4 of the picture's pixels
+  EXPECT_EQ(result.pictures[0].spread_builds, std::vector<std::string>{build_id(other.provenance)});
 
   // A larger spread already there stays.
   series(result, "mycloth/elastic").spread = 5.0;
@@ -960,17 +970,17 @@ TEST(Spread, KeepSpreadNeverLowersASpread) {
   series(older, "mycloth/com_y").spread = 0.2;
   series(result, "mycloth/elastic").spread_builds = {"x"};
   series(older, "mycloth/elastic").spread_builds = {"x", "y"};
-  older.picture_spread = 0.2;
-  older.picture_spread_builds = {"z", kOtherBuild};
+  older.pictures[0].spread = 0.2;
+  older.pictures[0].spread_builds = {"z", kOtherBuild};
   keep_spread(result, older);
   EXPECT_EQ(result.find("mycloth/elastic")->spread, 0.3);
   EXPECT_EQ(result.find("mycloth/com_y")->spread, 0.5);
   EXPECT_EQ(result.find("mycloth/elastic")->spread_builds, (std::vector<std::string>{"x", "y"}));
-  EXPECT_EQ(result.picture_spread, 0.2);
-  EXPECT_EQ(result.picture_spread_builds, (std::vector<std::string>{kOtherBuild, "z"}));
-  older.picture_spread = 0.0;
+  EXPECT_EQ(result.pictures[0].spread, 0.2);
+  EXPECT_EQ(result.pictures[0].spread_builds, (std::vector<std::string>{kOtherBuild, "z"}));
+  older.pictures[0].spread = 0.0;
   keep_spread(result, older);
-  EXPECT_EQ(result.picture_spread, 0.2);
+  EXPECT_EQ(result.pictures[0].spread, 0.2);
 }
 
 // ---- 5. update_changes ----
@@ -1215,7 +1225,8 @@ TEST(MeasuredScene, RoundTripOfATinyScene) {
   EXPECT_EQ(r.runs[0].final_state_sha256,
             state_sha256(r.runs[0].last_frame, measured.runs[0].positions.back(),
                          measured.runs[0].velocities.back()));
-  EXPECT_GT(r.picture.width, 0);
+  ASSERT_FALSE(r.pictures.empty());
+  EXPECT_GT(r.pictures[0].image.width, 0);
 
   const fs::path dir = baseline_dir(tmp.path() / "baselines", r.scene_name);
   EXPECT_EQ(dir, tmp.path() / "baselines" / "drape_tiny");
@@ -1229,7 +1240,10 @@ TEST(MeasuredScene, RoundTripOfATinyScene) {
     EXPECT_EQ(b.series[i].name(), r.series[i].name());
     expect_same_series(b.series[i].values, r.series[i].values, r.series[i].name());
   }
-  EXPECT_EQ(b.picture.rgb, r.picture.rgb);
+  ASSERT_EQ(b.pictures.size(), r.pictures.size());
+  for (std::size_t i = 0; i < r.pictures.size(); ++i) {
+    EXPECT_EQ(b.pictures[i].image.rgb, r.pictures[i].image.rgb) << r.pictures[i].file;
+  }
   const SceneCheck check = check_against_baseline(b, r);
   EXPECT_EQ(check.failures(), 0u) << all_failures(check);
   for (const FigureCheck& c : check.checks) EXPECT_TRUE(c.checked) << c.name();

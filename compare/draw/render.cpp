@@ -571,6 +571,26 @@ Image Renderer::render_panel(const Model& model, const Panel& panel, const Camer
   return image;
 }
 
+std::array<std::string, 2> Renderer::gl_identity() {
+  impl_->make_current();
+  const auto text = [](GLenum name) {
+    const GLubyte* value = glGetString(name);
+    return value == nullptr ? std::string("unknown")
+                            : std::string(reinterpret_cast<const char*>(value));
+  };
+  return {text(GL_RENDERER), text(GL_VERSION)};
+}
+
+const std::array<std::string, 2>& renderer_identity() {
+  static const std::array<std::string, 2> identity = [] {
+    RenderOptions small;
+    small.panel_width = small.panel_height = 16;
+    small.supersample = 1;
+    return Renderer(small).gl_identity();
+  }();
+  return identity;
+}
+
 int side_by_side_width(int panels, int panel_width) {
   return panels * panel_width + (panels - 1) * kSeparatorWidth;
 }

@@ -96,10 +96,18 @@ class Renderer {
   // colour bar with its scale in millimetres on the right, shared by all panels.
   Image side_by_side(const Model& model, std::span<const Panel> panels, const Camera& camera);
 
+  // The GL implementation that draws: glGetString(GL_RENDERER) and (GL_VERSION), e.g.
+  // "llvmpipe (LLVM 15.0.6, 256 bits)" and "4.5 (Compatibility Profile) Mesa 22.3.6".
+  std::array<std::string, 2> gl_identity();
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// gl_identity() of the renderer every Renderer of this process uses (asked once): two
+// pictures are the same pixels only from the same one.
+const std::array<std::string, 2>& renderer_identity();
 
 // Where p appears in a width x height picture taken with `camera`: pixel coordinates,
 // x to the right and y down from the top-left corner.

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "bullet_ref/bullet_ref.h"
@@ -62,9 +63,10 @@ double pair_figure_value(FigureId id, const PairMetrics& metrics) {
   return row->value(metrics);
 }
 
-render::Image side_by_side_picture(const Model& model, const std::vector<SampledRun>& runs,
-                                   std::int64_t frame, const RegressDef& settings,
-                                   double frame_interval) {
+// Every run side by side at `frame`, one panel per state, the common camera of them all.
+render::Image side_by_side_picture(const Model& model, const std::vector<std::string>& labels,
+                                   const std::vector<std::vector<Vec3>>& states, std::int64_t frame,
+                                   const RegressDef& settings, double frame_interval) {
   render::RenderOptions options;
   options.panel_width = settings.picture_width;
   options.panel_height = settings.picture_height;
@@ -72,11 +74,64 @@ render::Image side_by_side_picture(const Model& model, const std::vector<Sampled
   std::vector<render::Panel> panels;
   char time[32];
   std::snprintf(time, sizeof time, "   t = %.3f s", static_cast<double>(frame) * frame_interval);
-  for (const SampledRun& run : runs) {
-    panels.push_back({run.positions[static_cast<std::size_t>(frame)], run.record.label + time, {}});
-  }
+  for (std::size_t i = 0; i < states.size(); ++i)
+    panels.push_back({states[i], labels[i] + time, {}});
   return renderer.side_by_side(model, panels,
                                render::camera_for_panels(model, panels, renderer.options()));
+}
+
+// Adds a frame to those chosen, or its reason to the frame's when it is chosen already.
+void add_picture_frame(std::vector<PictureFrame>& chosen, std::int64_t frame,
+                       const std::string& reason) {
+  for (PictureFrame& p : chosen) {
+    if (p.frame == frame) {
+      p.reason += " + " + reason;
+      return;
+    }
+  }
+  chosen.push_back({frame, reason});
+}
+
+// Chooses the pictured frames of a measured scene, adds them to every run's stored states
+// and draws the pictures from those states as stored, so that the baseline redraws them.
+void add_pictures(MeasuredScene& measured, std::int64_t last) {
+  RegressResult& result = measured.result;
+  std::vector<const FigureSeries*> rms;
+  for (const FigureSeries& s : result.series) {
+    if (s.figure == "rms" && s.owner.find(" vs ") != std::string::npos) rms.push_back(&s);
+  }
+  const std::vector<std::int64_t> state_frames =
+      sampled_frames(last, result.settings.state_every_frames);
+  const std::vector<PictureFrame> pictured = choose_picture_frames(
+      *measured.model, measured.runs.front().positions, state_frames, result.frames, rms, last);
+  auto source = std::make_shared<PictureSource>();
+  source->model = measured.model;
+  for (std::size_t i = 0; i < measured.runs.size(); ++i) {
+    const SampledRun& run = measured.runs[i];
+    source->labels.push_back(run.record.label);
+    source->positions.push_back(run.positions);
+    std::vector<CompactFrame>& states = result.runs[i].states;
+    for (const PictureFrame& p : pictured) {
+      const auto at = std::lower_bound(
+          states.begin(), states.end(), p.frame,
+          [](const CompactFrame& s, std::int64_t frame) { return s.frame < frame; });
+      if (at != states.end() && at->frame == p.frame) continue;
+      const auto x = run.positions[static_cast<std::size_t>(p.frame)];
+      states.insert(at, {p.frame, std::vector<Vec3>(x.begin(), x.end())});
+    }
+    // The states as read back from the baseline, so that this result, checked as a
+    // baseline, redraws its pictures as the file does.
+    for (CompactFrame& s : states) s.positions = as_stored(s.positions);
+  }
+  result.drawing = source;
+  for (const PictureFrame& p : pictured) {
+    StoredPicture picture;
+    picture.frame = p.frame;
+    picture.reason = p.reason;
+    picture.file = picture_file_name(p.frame);
+    picture.image = *picture_of_runs(result, p.frame);
+    result.pictures.push_back(std::move(picture));
+  }
 }
 
 }  // namespace
@@ -95,6 +150,13 @@ const RunResult* RegressResult::find_run(const std::string& label) const {
   return nullptr;
 }
 
+const StoredPicture* RegressResult::find_picture(std::int64_t frame) const {
+  for (const StoredPicture& p : pictures) {
+    if (p.frame == frame) return &p;
+  }
+  return nullptr;
+}
+
 Provenance this_build() {
   Provenance p;
 #if defined(__clang__)
@@ -107,7 +169,121 @@ Provenance this_build() {
   p.build = CLOTHCMP_BUILD_FLAGS;
   p.bullet_version = bullet_ref::bullet_version();
   p.bullet_precision = bullet_ref::uses_double_precision() ? "double" : "float";
+  const std::array<std::string, 2>& renderer = render::renderer_identity();
+  p.gl_renderer = renderer[0];
+  p.gl_version = renderer[1];
   return p;
+}
+
+bool same_picture_build(const Provenance& a, const Provenance& b) {
+  return build_id(a) == build_id(b) && !a.gl_renderer.empty() && a.gl_renderer == b.gl_renderer &&
+         a.gl_version == b.gl_version;
+}
+
+std::vector<Vec3> as_stored(std::span<const Vec3> positions) {
+  const std::vector<CompactFrame> one = {
+      {0, std::vector<Vec3>(positions.begin(), positions.end())}};
+  return decode_compact_states(encode_compact_states(one), positions.size(), "a state to store")
+      .front()
+      .positions;
+}
+
+double collider_gap(const Model& model, std::span<const Vec3> positions) {
+  double gap = std::numeric_limits<double>::infinity();
+  for (const Vec3& x : positions) {
+    for (const SphereDef& s : model.spheres) gap = std::min(gap, (x - s.origin).norm() - s.radius);
+    for (const PlaneDef& p : model.planes) gap = std::min(gap, (x - p.point).dot(p.normal));
+  }
+  return gap;
+}
+
+std::vector<PictureFrame> choose_picture_frames(const Model& model, const FrameStore& first_run,
+                                                const std::vector<std::int64_t>& state_frames,
+                                                const std::vector<std::int64_t>& frames,
+                                                const std::vector<const FigureSeries*>& rms,
+                                                std::int64_t last) {
+  std::vector<PictureFrame> chosen;
+  // Mid-fall: while the cloth is still more than half its first gap above the collider,
+  // the oblique camera sees the collider beside and under it (a sphere, a plane's
+  // floor); nearer, a cloth covers a sphere, and on a plane nothing shows how it fell.
+  // From the stored-state frames, so that every build has a state there to compare.
+  std::vector<std::int64_t> candidates;
+  for (std::int64_t f : state_frames) {
+    if (f <= last && static_cast<std::size_t>(f) < first_run.size()) candidates.push_back(f);
+  }
+  if (!candidates.empty()) {
+    const double initial = collider_gap(model, first_run[static_cast<std::size_t>(candidates[0])]);
+    std::optional<std::int64_t> mid_fall;
+    if (std::isfinite(initial) && initial > 0.0) {
+      for (std::size_t k = 1; k < candidates.size(); ++k) {
+        if (collider_gap(model, first_run[static_cast<std::size_t>(candidates[k])]) <=
+            0.5 * initial) {
+          mid_fall = candidates[k - 1];
+          break;
+        }
+      }
+    }
+    if (mid_fall) {
+      add_picture_frame(chosen, *mid_fall, "mid-fall");
+    } else {  // no collider, or a cloth that never falls halfway to it
+      std::int64_t middle = candidates.front();
+      for (std::int64_t f : candidates) {
+        if (std::abs(2 * f - last) < std::abs(2 * middle - last)) middle = f;
+      }
+      add_picture_frame(chosen, middle, "mid-run");
+    }
+  }
+  // The largest difference between runs, from the state frames too: a build whose own
+  // largest difference falls elsewhere still stores its state there.
+  double largest = -1.0;
+  std::int64_t at = -1;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    if (frames[k] > last ||
+        !std::binary_search(state_frames.begin(), state_frames.end(), frames[k])) {
+      continue;
+    }
+    for (const FigureSeries* s : rms) {
+      if (k < s->values.size() && std::isfinite(s->values[k]) && s->values[k] > largest) {
+        largest = s->values[k];
+        at = frames[k];
+      }
+    }
+  }
+  if (at >= 0) add_picture_frame(chosen, at, "largest difference");
+  add_picture_frame(chosen, last, "last frame");
+  std::sort(chosen.begin(), chosen.end(),
+            [](const PictureFrame& a, const PictureFrame& b) { return a.frame < b.frame; });
+  return chosen;
+}
+
+std::optional<render::Image> picture_from_states(const RegressResult& result, std::int64_t frame,
+                                                 const Model& model) {
+  std::vector<std::string> labels;
+  std::vector<std::vector<Vec3>> states;
+  for (const RunResult& run : result.runs) {
+    const auto state = std::find_if(run.states.begin(), run.states.end(),
+                                    [frame](const CompactFrame& s) { return s.frame == frame; });
+    if (state == run.states.end() ||
+        state->positions.size() != static_cast<std::size_t>(model.vertex_count())) {
+      return std::nullopt;
+    }
+    labels.push_back(run.label);
+    states.push_back(state->positions);
+  }
+  if (states.empty()) return std::nullopt;
+  return side_by_side_picture(model, labels, states, frame, result.settings, result.frame_interval);
+}
+
+std::optional<render::Image> picture_of_runs(const RegressResult& result, std::int64_t frame) {
+  const PictureSource* source = result.drawing.get();
+  if (source == nullptr || source->positions.empty() || frame < 0) return std::nullopt;
+  std::vector<std::vector<Vec3>> states;
+  for (const FrameStore& run : source->positions) {
+    if (static_cast<std::size_t>(frame) >= run.size()) return std::nullopt;
+    states.push_back(as_stored(run[static_cast<std::size_t>(frame)]));
+  }
+  return side_by_side_picture(*source->model, source->labels, states, frame, result.settings,
+                              result.frame_interval);
 }
 
 std::string build_id(const Provenance& p) {
@@ -191,7 +367,6 @@ MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions&
       result.series.push_back(std::move(s));
     }
   }
-  result.picture_frame = picture_frame;
   if (static_cast<long long>(settings.picture_width) *
           static_cast<long long>(measured.runs.size()) >
       kMaxBaselinePictureWidth - 100) {
@@ -200,8 +375,7 @@ MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions&
                    " px for " + std::to_string(measured.runs.size()) + " runs side by side, got " +
                    std::to_string(settings.picture_width));
   }
-  result.picture =
-      side_by_side_picture(model, measured.runs, picture_frame, settings, result.frame_interval);
+  add_pictures(measured, picture_frame);
   return measured;
 }
 
@@ -253,16 +427,25 @@ void add_spread(RegressResult& result, const RegressResult& other) {
     }
     add_build(s.spread_builds, other_build);
   }
-  if (other.picture.width == result.picture.width &&
-      other.picture.height == result.picture.height) {
-    const ImageDiff diff =
-        diff_images(other.picture, result.picture, result.settings.picture_channel_tolerance);
-    if (diff.pixels > 0) {
-      result.picture_spread =
-          std::max(result.picture_spread,
-                   static_cast<double>(diff.pixels_outside) / static_cast<double>(diff.pixels));
+  for (StoredPicture& picture : result.pictures) {
+    // Other's picture of this frame, else other's states there drawn as this build draws
+    // them (its own largest difference may fall on another frame).
+    std::optional<render::Image> theirs;
+    if (const StoredPicture* same = other.find_picture(picture.frame)) {
+      theirs = same->image;
+    } else if (result.drawing) {
+      theirs = picture_from_states(other, picture.frame, *result.drawing->model);
     }
-    add_build(result.picture_spread_builds, other_build);
+    if (!theirs || theirs->width != picture.image.width || theirs->height != picture.image.height) {
+      continue;
+    }
+    const ImageDiff diff =
+        diff_images(*theirs, picture.image, result.settings.picture_channel_tolerance);
+    if (diff.pixels > 0) {
+      picture.spread = std::max(picture.spread, static_cast<double>(diff.pixels_outside) /
+                                                    static_cast<double>(diff.pixels));
+    }
+    add_build(picture.spread_builds, other_build);
   }
 }
 
@@ -273,9 +456,17 @@ void keep_spread(RegressResult& result, const RegressResult& older) {
     s.spread = std::max(s.spread, o->spread);
     for (const std::string& b : o->spread_builds) add_build(s.spread_builds, b);
   }
-  result.picture_spread = std::max(result.picture_spread, older.picture_spread);
-  for (const std::string& b : older.picture_spread_builds)
-    add_build(result.picture_spread_builds, b);
+  // A picture keeps the spread of the older one of its frame, else of its reason (the
+  // frame of the largest difference may move with a change).
+  for (StoredPicture& picture : result.pictures) {
+    const StoredPicture* o = older.find_picture(picture.frame);
+    for (const StoredPicture& candidate : older.pictures) {
+      if (o == nullptr && candidate.reason == picture.reason) o = &candidate;
+    }
+    if (o == nullptr) continue;
+    picture.spread = std::max(picture.spread, o->spread);
+    for (const std::string& b : o->spread_builds) add_build(picture.spread_builds, b);
+  }
 }
 
 }  // namespace clothcmp

@@ -2,11 +2,13 @@
 // What `clothcmp regress` measures on one scene, and the baseline it keeps of it
 // (tests/baselines/<scene name>/, docs/regress.md): per RunSpec of the scene's compare
 // section the figures every k-th frame, a hash of the exact final state and a few compact
-// states for pictures; per pair of runs the cross-solver distances; the side-by-side
-// picture of the last frame; which build made it. A baseline read back is untrusted input.
+// states for pictures; per pair of runs the cross-solver distances; side-by-side pictures
+// of the runs at a few frames, drawn from the stored states; which build made it. A baseline read
+// back is untrusted input.
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,10 +31,17 @@ struct Provenance {
   std::string build;  // build type and the flags that change results
   int bullet_version = 0;
   std::string bullet_precision;  // "double" or "float"
+  // compare/draw's GL renderer, glGetString(GL_RENDERER) and (GL_VERSION); "" in a
+  // baseline made before they were recorded.
+  std::string gl_renderer;
+  std::string gl_version;
 };
-// This binary's compiler, flags and Bullet; commit and date left empty.
+// This binary's compiler, flags, Bullet and renderer; commit and date left empty.
 Provenance this_build();
 std::string build_id(const Provenance& provenance);
+// Whether two builds draw the same states as the same pixels: the same build_id and the
+// same (recorded) renderer.
+bool same_picture_build(const Provenance& a, const Provenance& b);
 
 // One figure over the sampled frames.
 struct FigureSeries {
@@ -56,7 +65,29 @@ struct RunResult {
   std::string failure;  // the failure line; "" when ok
   std::int64_t last_frame = 0;
   std::string final_state_sha256;    // of the last frame reached, positions and velocities
-  std::vector<CompactFrame> states;  // a few frames, for pictures only
+  std::vector<CompactFrame> states;  // a few frames and every picture's, for pictures only
+};
+
+// One stored picture: every run side by side at one frame, drawn from the runs' states as
+// the baseline stores them (quantised, core/baseline_states.h), so that the same build
+// redraws it pixel for pixel from the baseline's own states.
+struct StoredPicture {
+  std::int64_t frame = 0;
+  std::string reason;  // why this frame: "mid-fall", "largest difference", "last frame"
+  std::string file;    // "picture_<frame>.png"
+  render::Image image;
+  // The fraction of pixels outside the channel tolerance between builds (add_spread), the
+  // largest over the builds named; the measured picture check allows twice it.
+  double spread = 0.0;
+  std::vector<std::string> spread_builds;
+};
+
+// What draws a measured result's runs at any of their frames (set by measure_scene, null
+// in a baseline read back): the frames are shared with the runs, not copied.
+struct PictureSource {
+  std::shared_ptr<const Model> model;
+  std::vector<std::string> labels;
+  std::vector<FrameStore> positions;  // per run, [frame][vertex]
 };
 
 struct RegressResult {
@@ -70,13 +101,15 @@ struct RegressResult {
   std::vector<std::int64_t> frames;  // sampled frames: every_frames apart, and the last
   std::vector<RunResult> runs;
   std::vector<FigureSeries> series;
-  std::int64_t picture_frame = 0;
-  render::Image picture;        // every run side by side at picture_frame
-  double picture_spread = 0.0;  // fraction of pixels outside the channel tolerance across builds
-  std::vector<std::string> picture_spread_builds;
+  std::vector<StoredPicture> pictures;  // in increasing frame order
+  // false for a baseline of the older format, whose one picture (last_frame.png) was drawn
+  // from the exact states: no state it stores redraws it.
+  bool pictures_from_states = true;
+  std::shared_ptr<const PictureSource> drawing;
 
   const FigureSeries* find(const std::string& name) const;
   const RunResult* find_run(const std::string& label) const;
+  const StoredPicture* find_picture(std::int64_t frame) const;
   double time_of(std::int64_t frame) const { return static_cast<double>(frame) * frame_interval; }
 };
 
@@ -97,6 +130,40 @@ struct MeasureOptions {
 // none) and measures the figures. Throws BadInput for a scene that cannot be run.
 MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions& options);
 
+// ---- pictures (baseline.cpp) ----
+
+// A state as a baseline stores it: quantised in its box and decoded again.
+std::vector<Vec3> as_stored(std::span<const Vec3> positions);
+
+// The frames pictured and why, in increasing order (a frame chosen twice is pictured once,
+// with both reasons). From the frames every build stores a state of (`state_frames`):
+// "mid-fall", the last one before the first run's cloth has closed half of its initial gap
+// to the nearest collider (else "mid-run", the one nearest half the run); "largest
+// difference", the first of the largest `rms` of any pair (`rms` series by pair, at
+// `frames`); and "last frame", `last`.
+struct PictureFrame {
+  std::int64_t frame;
+  std::string reason;
+};
+std::vector<PictureFrame> choose_picture_frames(const Model& model, const FrameStore& first_run,
+                                                const std::vector<std::int64_t>& state_frames,
+                                                const std::vector<std::int64_t>& frames,
+                                                const std::vector<const FigureSeries*>& rms,
+                                                std::int64_t last);
+
+// The smallest distance of a vertex to a sphere's or a plane's surface (+inf without
+// colliders), m.
+double collider_gap(const Model& model, std::span<const Vec3> positions);
+
+// `result`'s runs side by side at `frame` as a stored picture is drawn (panels of
+// result.settings' size), from the stored states of `result`'s runs, with `model`'s mesh
+// and colliders; nullopt unless every run stores a state at `frame`.
+std::optional<render::Image> picture_from_states(const RegressResult& result, std::int64_t frame,
+                                                 const Model& model);
+// The same from a measured result's runs (result.drawing), quantised as stored; nullopt
+// without them or when a run ended before `frame`.
+std::optional<render::Image> picture_of_runs(const RegressResult& result, std::int64_t frame);
+
 // ---- the baseline on disk (baseline_file.cpp) ----
 
 // The hex SHA-256 of a state: vertex count, frame, positions and velocities as
@@ -109,6 +176,9 @@ std::string file_sha256(const std::filesystem::path& path);
 // safe in a path (states files, failure pictures).
 std::string file_name_of(const std::string& label);
 
+// The file of a baseline's picture at `frame`: picture_FRAME.png.
+std::string picture_file_name(std::int64_t frame);
+
 // The widest picture a baseline holds, px: what read_png reads back.
 inline constexpr int kMaxBaselinePictureWidth = 8192;
 
@@ -116,8 +186,8 @@ inline constexpr int kMaxBaselinePictureWidth = 8192;
 std::filesystem::path baseline_dir(const std::filesystem::path& baselines,
                                    const std::string& scene_name);
 
-// Writes baseline.json, states/<run>.bin and last_frame.png into `dir`, replacing what
-// was there as a whole (written beside it, then renamed into place).
+// Writes baseline.json, states/<run>.bin and each picture's picture_<frame>.png into `dir`,
+// replacing what was there as a whole (written beside it, then renamed into place).
 void write_baseline(const std::filesystem::path& dir, const RegressResult& result);
 // Reads a baseline written by write_baseline. Throws BadInput naming the file and the JSON
 // path for anything malformed, oversized or inconsistent.
@@ -128,8 +198,10 @@ RegressResult read_baseline(const std::filesystem::path& dir);
 // The measured spread: for every figure of `result` also in `other` (another build's
 // result of the same scene), spread = max(spread, the largest distance of one of other's
 // values outside the range of this build's values within the tube's time window around
-// it): the band other needs to pass the measured class. The picture's fraction of pixels
-// outside the channel tolerance likewise.
+// it): the band other needs to pass the measured class. Each picture's fraction of pixels
+// outside the channel tolerance likewise, against other's picture of the same frame, else
+// other's stored states at that frame redrawn with result.drawing's model (skipped when
+// other has neither).
 void add_spread(RegressResult& result, const RegressResult& other);
 // Carries the spreads of an older baseline over to `result` (figure by figure), so that an
 // update never narrows a band that was measured.

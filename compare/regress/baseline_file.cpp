@@ -1,4 +1,4 @@
-// A baseline on disk: baseline.json, the states files and the picture, written whole
+// A baseline on disk: baseline.json, the states files and the pictures, written whole
 // and read back as untrusted input (every field checked, naming the file and the JSON
 // path, through core/json_input.h).
 #include <openssl/evp.h>
@@ -123,7 +123,9 @@ json provenance_json(const Provenance& p) {
           {"compiler", p.compiler},
           {"build", p.build},
           {"bullet_version", p.bullet_version},
-          {"bullet_precision", p.bullet_precision}};
+          {"bullet_precision", p.bullet_precision},
+          {"gl_renderer", p.gl_renderer},
+          {"gl_version", p.gl_version}};
 }
 
 json values_json(const std::vector<double>& values) {
@@ -161,6 +163,9 @@ Provenance provenance_from(const JsonObject& in) {
   p.build = in.text("build");
   p.bullet_version = static_cast<int>(in.integer("bullet_version", 0, 100000));
   p.bullet_precision = in.text("bullet_precision");
+  // Absent in a baseline made before the renderer was recorded: never the same renderer.
+  if (in.has("gl_renderer")) p.gl_renderer = printable(in.text("gl_renderer"));
+  if (in.has("gl_version")) p.gl_version = printable(in.text("gl_version"));
   return p;
 }
 
@@ -314,42 +319,85 @@ void read_figures(const JsonObject& top, RegressResult& r) {
   }
 }
 
-void read_picture(const JsonObject& top, const fs::path& dir, RegressResult& r) {
-  const JsonObject picture = top.object("picture");
-  r.picture_frame = picture.integer("frame", 0, r.frames.back());
-  r.picture_spread = picture.number("spread", NumberRange::closed(0.0, 1.0));
-  r.picture_spread_builds = texts(picture, "spread_builds");
-  if (picture.text("file") != "last_frame.png") {
-    picture.input().fail(picture.path_of("file"), "\"last_frame.png\"",
-                         describe_json(*picture.find("file")));
-  }
-  // The runs side by side at the baseline's own panel size: anything else is not the
-  // picture this baseline made, and a check against it would fail for no change.
+// A stored picture's file: every run side by side at the baseline's own panel size, read
+// up to the bound its size gives. Anything else is not the picture this baseline made, and
+// a check against it would fail for no change.
+render::Image read_picture_file(const JsonObject& top, const fs::path& dir, const RegressResult& r,
+                                const std::string& name) {
   const int panels = static_cast<int>(r.runs.size());
   const std::uint64_t width = static_cast<std::uint64_t>(panels) * r.settings.picture_width;
   if (width > kMaxBaselinePictureWidth) {
-    picture.input().fail(top.path_of("runs"),
-                         "at most " + std::to_string(kMaxBaselinePictureWidth) +
-                             " px of panels side by side (settings/picture_width each)",
-                         std::to_string(panels) + " runs");
+    top.input().fail(top.path_of("runs"),
+                     "at most " + std::to_string(kMaxBaselinePictureWidth) +
+                         " px of panels side by side (settings/picture_width each)",
+                     std::to_string(panels) + " runs");
   }
   const int expected_width = render::side_by_side_width(panels, r.settings.picture_width);
   const int expected_height = r.settings.picture_height;
-  const fs::path file = dir / "last_frame.png";
+  const fs::path file = dir / name;
   // A PNG is never much larger than its pixels: three bytes each and a filter byte a row.
   const std::uint64_t raw = (3ull * expected_width + 1) * expected_height;
   const std::string bytes = read_bytes(file, 2 * raw + (64u << 10));
-  r.picture = render::decode_png(bytes, file.string());
-  if (r.picture.width != expected_width || r.picture.height != expected_height) {
+  render::Image image = render::decode_png(bytes, file.string());
+  if (image.width != expected_width || image.height != expected_height) {
     throw BadInput(file.string() + ": expected " + std::to_string(expected_width) + " x " +
                    std::to_string(expected_height) + " pixels, " + std::to_string(panels) +
                    (panels == 1 ? " run" : " runs") +
                    " side by side at baseline.json's /settings/picture_width x "
                    "picture_height, got " +
-                   std::to_string(r.picture.width) + " x " + std::to_string(r.picture.height));
+                   std::to_string(image.width) + " x " + std::to_string(image.height));
+  }
+  return image;
+}
+
+// One entry of /pictures (or the older /picture): its frame, reason, spread and file.
+StoredPicture read_picture_entry(const JsonObject& top, const JsonObject& entry,
+                                 const fs::path& dir, const RegressResult& r, bool old_format) {
+  StoredPicture p;
+  p.frame = entry.integer("frame", 0, r.frames.back());
+  p.reason = old_format ? "last frame" : printable(entry.text("reason"));
+  p.spread = entry.number("spread", NumberRange::closed(0.0, 1.0));
+  p.spread_builds = texts(entry, "spread_builds");
+  // The name is the frame's, never a path the file chooses.
+  const std::string expected = old_format ? "last_frame.png" : picture_file_name(p.frame);
+  p.file = entry.text("file");
+  if (p.file != expected) {
+    entry.input().fail(entry.path_of("file"), "\"" + expected + "\"",
+                       describe_json(*entry.find("file")));
+  }
+  p.image = read_picture_file(top, dir, r, p.file);
+  return p;
+}
+
+constexpr std::size_t kMaxPictures = 64;
+
+// /pictures, the pictures in increasing frame order, or an older baseline's /picture: its
+// one last_frame.png, read as a picture at its frame that was drawn from the exact states.
+void read_pictures(const JsonObject& top, const fs::path& dir, RegressResult& r) {
+  const JsonInput& input = top.input();
+  if (top.has("picture") && !top.has("pictures")) {
+    r.pictures_from_states = false;
+    r.pictures.push_back(read_picture_entry(top, top.object("picture"), dir, r, true));
+    return;
+  }
+  const json& list = top.array("pictures", kMaxPictures);
+  if (list.empty())
+    input.fail(top.path_of("pictures"), "at least one picture", describe_json(list));
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const JsonObject entry(input, list[i], top.path_of("pictures") + "/" + std::to_string(i));
+    StoredPicture p = read_picture_entry(top, entry, dir, r, false);
+    if (!r.pictures.empty() && p.frame <= r.pictures.back().frame) {
+      input.fail(entry.path_of("frame"), "frames in increasing order",
+                 describe_json(*entry.find("frame")));
+    }
+    r.pictures.push_back(std::move(p));
   }
 }
 }  // namespace
+
+std::string picture_file_name(std::int64_t frame) {
+  return "picture_" + std::to_string(frame) + ".png";
+}
 
 std::string file_name_of(const std::string& label) {
   std::string name;
@@ -382,9 +430,10 @@ fs::path baseline_dir(const fs::path& baselines, const std::string& scene_name) 
 }
 
 void write_baseline(const fs::path& dir, const RegressResult& result) {
-  if (result.picture.width > kMaxBaselinePictureWidth ||
-      result.picture.height > kMaxBaselinePictureWidth) {
-    throw std::invalid_argument("write_baseline: a picture wider than read_png reads back");
+  for (const StoredPicture& p : result.pictures) {
+    if (p.image.width > kMaxBaselinePictureWidth || p.image.height > kMaxBaselinePictureWidth) {
+      throw std::invalid_argument("write_baseline: a picture wider than read_png reads back");
+    }
   }
   json runs = json::array();
   std::set<std::string> taken;
@@ -434,14 +483,19 @@ void write_baseline(const fs::path& dir, const RegressResult& result) {
                        {"values", values_json(s.values)}};
     text += "    " + line.dump() + (i + 1 < result.series.size() ? ",\n" : "\n");
   }
-  text += "  ],\n";
-  field("picture",
-        json{{"file", "last_frame.png"},
-             {"frame", result.picture_frame},
-             {"spread", result.picture_spread},
-             {"spread_builds", result.picture_spread_builds}},
-        true);
-  text += "}\n";
+  // Each picture's file is named by its frame: an older baseline's last_frame.png read back
+  // and written again is picture_FRAME.png (its renderer unrecorded, it is never redrawn).
+  text += "  ],\n  \"pictures\": [\n";
+  for (std::size_t i = 0; i < result.pictures.size(); ++i) {
+    const StoredPicture& p = result.pictures[i];
+    const json line = {{"file", picture_file_name(p.frame)},
+                       {"frame", p.frame},
+                       {"reason", p.reason},
+                       {"spread", p.spread},
+                       {"spread_builds", p.spread_builds}};
+    text += "    " + line.dump() + (i + 1 < result.pictures.size() ? ",\n" : "\n");
+  }
+  text += "  ]\n}\n";
 
   // Everything is written beside the old baseline, then swapped in whole, so that a reader
   // never sees a new baseline.json with old states, nor no baseline.
@@ -453,7 +507,9 @@ void write_baseline(const fs::path& dir, const RegressResult& result) {
     fs::create_directories(fresh / "states");
     write_file_atomically(fresh / "baseline.json", text);
     for (const auto& [name, bytes] : states) write_file_atomically(fresh / "states" / name, bytes);
-    render::write_png(fresh / "last_frame.png", result.picture);
+    for (const StoredPicture& p : result.pictures) {
+      render::write_png(fresh / picture_file_name(p.frame), p.image);
+    }
     swap_in_directory(fresh, dir);
   } catch (...) {
     std::error_code ignored;
@@ -480,7 +536,7 @@ RegressResult read_baseline(const fs::path& dir) {
   read_header(top, r);
   read_runs(top, dir, r);
   read_figures(top, r);
-  read_picture(top, dir, r);
+  read_pictures(top, dir, r);
   return r;
 }
 }  // namespace clothcmp

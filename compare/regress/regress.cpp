@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <ctime>
 #include <limits>
+#include <optional>
 #include <set>
 
 #include "compare/draw/html.h"
@@ -211,22 +212,34 @@ std::vector<FigureCheck> series_checks(const RegressResult& baseline, const Regr
   return checks;
 }
 
-// The side-by-side picture now against the baseline's: drawn at the same frame, at the
-// same size, with few enough pixels out of the channel tolerance.
-FigureCheck picture_check(const RegressResult& baseline, const RegressResult& now) {
+// A stored picture's name in a check's detail: its file and why that frame.
+std::string picture_name(const StoredPicture& picture) {
+  return picture.file + " (" + picture.reason + ")";
+}
+
+// Across builds: the runs drawn now at a stored picture's frame (from their states quantised
+// as stored) against it, at the same size, with at most max(2 x its spread,
+// picture_max_outside) of the pixels outside the channel tolerance.
+FigureCheck picture_check(const RegressResult& baseline, const StoredPicture& expected,
+                          const RegressResult& now) {
   const RegressDef& settings = now.settings;
   FigureCheck picture = whole_run_check(now, "all runs", "picture");
-  picture.frame = baseline.picture_frame;
-  picture.time = baseline.time_of(baseline.picture_frame);
-  if (now.picture_frame != baseline.picture_frame) {
+  picture.frame = expected.frame;
+  picture.time = baseline.time_of(expected.frame);
+  std::optional<render::Image> drawn;
+  if (const StoredPicture* same = now.find_picture(expected.frame)) {
+    drawn = same->image;
+  } else {
+    drawn = picture_of_runs(now, expected.frame);
+  }
+  if (!drawn) {
     picture.pass = false;
-    picture.detail = "drawn at frame " + std::to_string(now.picture_frame) + ", expected frame " +
-                     std::to_string(baseline.picture_frame);
+    picture.detail =
+        picture_name(expected) + ": a run now ends before frame " + std::to_string(expected.frame);
     return picture;
   }
-  const ImageDiff diff =
-      diff_images(baseline.picture, now.picture, settings.picture_channel_tolerance);
-  const double allowed = std::max(2.0 * baseline.picture_spread, settings.picture_max_outside);
+  const ImageDiff diff = diff_images(expected.image, *drawn, settings.picture_channel_tolerance);
+  const double allowed = std::max(2.0 * expected.spread, settings.picture_max_outside);
   const double outside = !diff.same_size   ? 1.0
                          : diff.pixels > 0 ? static_cast<double>(diff.pixels_outside) /
                                                  static_cast<double>(diff.pixels)
@@ -236,17 +249,72 @@ FigureCheck picture_check(const RegressResult& baseline, const RegressResult& no
   picture.upper = allowed;
   picture.unit = "of the pixels";
   picture.pass = diff.same_size && outside <= allowed;
-  picture.detail = !diff.same_size
-                       ? "the picture is " + std::to_string(now.picture.width) + "x" +
-                             std::to_string(now.picture.height) + ", expected " +
-                             std::to_string(baseline.picture.width) + "x" +
-                             std::to_string(baseline.picture.height)
-                       : std::to_string(diff.pixels_outside) + " pixels differ by more than " +
-                             std::to_string(settings.picture_channel_tolerance) +
-                             " in a channel (largest difference " +
-                             std::to_string(diff.max_channel_difference) + "), allowed " +
-                             number_text(allowed * 100.0) + " %";
+  picture.detail =
+      picture_name(expected) + ": " +
+      (!diff.same_size
+           ? "the picture is " + std::to_string(drawn->width) + "x" +
+                 std::to_string(drawn->height) + ", expected " +
+                 std::to_string(expected.image.width) + "x" + std::to_string(expected.image.height)
+           : std::to_string(diff.pixels_outside) + " pixels differ by more than " +
+                 std::to_string(settings.picture_channel_tolerance) +
+                 " in a channel (largest difference " +
+                 std::to_string(diff.max_channel_difference) + "), allowed " +
+                 number_text(allowed * 100.0) + " %");
   return picture;
+}
+
+// In the same build: the baseline's own stored states redrawn now must give its stored
+// picture pixel for pixel, so that any change of the renderer (or of how a state is drawn)
+// fails. Another build or renderer is not held to it: another GL implementation, or another
+// compiler's rounding in the camera, moves pixels along every edge.
+FigureCheck render_check(const RegressResult& baseline, const StoredPicture& expected,
+                         const RegressResult& now) {
+  FigureCheck render = whole_run_check(now, "all runs", "render");
+  render.frame = expected.frame;
+  render.time = baseline.time_of(expected.frame);
+  render.unit = "pixels";
+  const Provenance& a = baseline.provenance;
+  const Provenance& b = now.provenance;
+  if (!same_picture_build(a, b)) {
+    render.checked = false;
+    render.detail = picture_name(expected) +
+                    ": not checked: the baseline was drawn by another build or renderer (" +
+                    (a.gl_renderer.empty() ? "renderer not recorded" : a.gl_renderer) +
+                    "; this is " + b.gl_renderer +
+                    "): pixel for pixel holds within one build; the picture check holds across";
+    return render;
+  }
+  if (!baseline.pictures_from_states || !now.drawing) {
+    render.checked = false;
+    render.detail = picture_name(expected) +
+                    (now.drawing ? ": not checked: an older baseline's picture, drawn from the "
+                                   "exact states (update the baseline to check it)"
+                                 : ": not checked: no model to redraw it with");
+    return render;
+  }
+  const std::optional<render::Image> redrawn =
+      picture_from_states(baseline, expected.frame, *now.drawing->model);
+  if (!redrawn) {
+    render.pass = false;
+    render.detail = picture_name(expected) +
+                    ": the baseline stores no state of every run at frame " +
+                    std::to_string(expected.frame) + " of " + std::to_string(now.vertices) +
+                    " vertices to redraw it from";
+    return render;
+  }
+  const ImageDiff diff = diff_images(expected.image, *redrawn, 0);
+  render.expected = 0.0;
+  render.got = static_cast<double>(diff.pixels_outside);
+  render.pass = diff.same_size && diff.pixels_outside == 0;
+  render.detail =
+      picture_name(expected) + " redrawn from the baseline's states: " +
+      (render.pass
+           ? std::string("pixel for pixel equal")
+           : std::to_string(diff.pixels_outside) + " of " + std::to_string(diff.pixels) +
+                 " pixels differ (largest channel difference " +
+                 std::to_string(diff.max_channel_difference) + ", first at x " +
+                 std::to_string(diff.first_x) + ", y " + std::to_string(diff.first_y) + ")");
+  return render;
 }
 
 }  // namespace
@@ -265,7 +333,7 @@ ToleranceClass figure_class(const RegressDef& settings, const std::string& owner
   for (const auto& [key, tolerance] : settings.classes) {
     if (key == figure) return tolerance;
   }
-  if (figure == "final_state") return ToleranceClass::exact;
+  if (figure == "final_state" || figure == "render") return ToleranceClass::exact;
   if (figure == "picture" || figure == "status") return ToleranceClass::measured;
   return ToleranceClass::tight;
 }
@@ -297,7 +365,10 @@ SceneCheck check_against_baseline(const RegressResult& baseline, const RegressRe
       add_check(out, std::move(c), strictest);
     }
   }
-  add_check(out, picture_check(baseline, now), strictest);
+  for (const StoredPicture& picture : baseline.pictures) {
+    add_check(out, picture_check(baseline, picture, now), strictest);
+    add_check(out, render_check(baseline, picture, now), strictest);
+  }
   return out;
 }
 
@@ -461,18 +532,34 @@ std::vector<std::string> update_changes(const RegressResult& older, const Regres
     }
     lines.push_back(line);
   }
-  if (older.picture.width == newer.picture.width && older.picture.height == newer.picture.height) {
-    const ImageDiff diff =
-        diff_images(older.picture, newer.picture, newer.settings.picture_channel_tolerance);
-    if (diff.pixels_outside > 0) {
-      lines.push_back(scene + "picture: " + std::to_string(diff.pixels_outside) +
-                      " pixels changed by more than " +
+  // Per picture: any pixel that moved (the same build's check is pixel for pixel).
+  for (const StoredPicture& picture : newer.pictures) {
+    const StoredPicture* old = older.find_picture(picture.frame);
+    const std::string name = scene + "picture " + picture_name(picture) + ": ";
+    if (old == nullptr) {
+      lines.push_back(name + "new picture");
+      continue;
+    }
+    const ImageDiff diff = diff_images(old->image, picture.image, 0);
+    if (!diff.same_size) {
+      lines.push_back(name + "size changed");
+    } else if (diff.pixels_outside > 0) {
+      const ImageDiff outside =
+          diff_images(old->image, picture.image, newer.settings.picture_channel_tolerance);
+      lines.push_back(name + std::to_string(diff.pixels_outside) + " pixels changed, " +
+                      std::to_string(outside.pixels_outside) + " by more than " +
                       std::to_string(newer.settings.picture_channel_tolerance));
+    } else if (picture.spread != old->spread) {
+      lines.push_back(name + "pixels unchanged; measured spread " + number_text(old->spread) +
+                      " -> " + number_text(picture.spread));
     } else {
       ++unchanged;
     }
-  } else {
-    lines.push_back(scene + "picture: size changed");
+  }
+  for (const StoredPicture& picture : older.pictures) {
+    if (newer.find_picture(picture.frame) == nullptr) {
+      lines.push_back(scene + "picture " + picture_name(picture) + ": removed");
+    }
   }
   lines.push_back(scene + std::to_string(unchanged) + " figures unchanged");
   return lines;

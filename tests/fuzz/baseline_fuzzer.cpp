@@ -1,6 +1,6 @@
 // libFuzzer target: read_baseline, the reader of a stored regression baseline, which a
 // repository someone else writes hands to clothcmp. The input is baseline.json; beside it
-// are the states and the picture of tests/baselines/drape_sphere_small, so that an input
+// are the states and the pictures of tests/baselines/drape_sphere_small, so that an input
 // that parses goes on to the states and picture checks. Every input is a baseline or one
 // BadInput, nothing else.
 // Run: build-fuzz/tests/fuzz/baseline_fuzzer -max_total_time=60 NEW_CORPUS_DIR
@@ -20,7 +20,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A scratch baseline directory of this process, with the real states and picture.
+// A scratch baseline directory of this process, with the real states and pictures.
 const fs::path& baseline_dir() {
   static const ScratchDir scratch("baseline_fuzzer");
   static const fs::path dir = [] {
@@ -28,7 +28,10 @@ const fs::path& baseline_dir() {
     const fs::path copy = scratch.path() / "drape_sphere_small";
     fs::create_directories(copy);
     fs::copy(real / "states", copy / "states", fs::copy_options::recursive);
-    fs::copy_file(real / "last_frame.png", copy / "last_frame.png");
+    for (const auto& entry : fs::directory_iterator(real)) {  // the pictures
+      if (entry.path().extension() == ".png")
+        fs::copy_file(entry.path(), copy / entry.path().filename());
+    }
     return copy;
   }();
   return dir;
