@@ -330,6 +330,39 @@ TEST(RegressPictureFrames, AFrameChosenTwiceIsPicturedOnceWithBothReasons) {
   EXPECT_EQ(chosen[1].frame, 10);
 }
 
+// ---- the spread of each picture across builds ----
+
+TEST_F(RegressPictures, EachPictureHasItsOwnSpreadEvenWhereTheOtherBuildPicturedNothing) {
+  RegressResult result = now();
+  const StoredPicture& mid = *with_reason(result, "mid-fall");
+  RegressResult other = stored();
+  other.provenance.compiler = "Clang 14";
+  // The other build chose other frames: no picture of mid-fall's, only its states there,
+  // where its last run's cloth is 5 cm to the side.
+  std::erase_if(other.pictures, [&mid](const StoredPicture& p) { return p.frame == mid.frame; });
+  for (CompactFrame& s : other.runs.back().states) {
+    if (s.frame != mid.frame) continue;
+    for (Vec3& x : s.positions) x.x() += 0.05;
+  }
+  add_spread(result, other);
+  const std::string other_build = build_id(other.provenance);
+  const StoredPicture& measured = *result.find_picture(mid.frame);
+  EXPECT_GT(measured.spread, 0.001);
+  EXPECT_LT(measured.spread, 0.5);
+  EXPECT_EQ(measured.spread_builds, std::vector<std::string>{other_build});
+  // The last frame, pictured by both and the same: no spread, but measured.
+  const StoredPicture& last = result.pictures.back();
+  EXPECT_EQ(last.spread, 0.0);
+  EXPECT_EQ(last.spread_builds, std::vector<std::string>{other_build});
+
+  // An update where the frame of a picture moved keeps the spread of its reason.
+  RegressResult updated = now();
+  RegressResult older = result;
+  older.pictures.front().frame += 1;
+  keep_spread(updated, older);
+  EXPECT_EQ(updated.pictures.front().spread, measured.spread);
+}
+
 // ---- (c) a baseline of the older format ----
 
 // `dir`'s baseline rewritten as the older format: one last_frame.png of the last frame.
