@@ -129,16 +129,19 @@ RegressResult small_result() {
   r.runs = {a, b};
 
   r.series = {
-      {"mycloth", "elastic", "J", {0.0, 1.0, 2.0, 3.0, 4.0}, 0.01, {kOtherBuild}},
-      {"mycloth", "com_y", "m", {0.5, 0.5, 0.5, 0.5, 0.5}, 0.05, {}},
-      {"mycloth", "max_penetration", "m", {kNaN, kNaN, 0.001, 0.002, kNaN}, 0.0, {}},
-      {"bullet-classic", "elastic", "J", {0.0, 1.5, 2.5, 3.5}, 0.0, {}},
-      {"mycloth vs bullet-classic", "rms", "m", {0.0, 0.01, 0.02, 0.03}, 0.002, {"b1", "b2"}},
+      {"mycloth", "elastic", "J", {0.0, 1.0, 2.0, 3.0, 4.0}, {{"double", {0.01, {kOtherBuild}}}}},
+      {"mycloth", "com_y", "m", {0.5, 0.5, 0.5, 0.5, 0.5}, {{"double", {0.05, {}}}}},
+      {"mycloth", "max_penetration", "m", {kNaN, kNaN, 0.001, 0.002, kNaN}, {}},
+      {"bullet-classic", "elastic", "J", {0.0, 1.5, 2.5, 3.5}, {}},
+      {"mycloth vs bullet-classic",
+       "rms",
+       "m",
+       {0.0, 0.01, 0.02, 0.03},
+       {{"double", {0.002, {"b1", "b2"}}}}},
   };
   r.picture_frame = 6;
   r.picture = gradient(render::side_by_side_width(2, 16), 16);  // the two runs' panels
-  r.picture_spread = 0.01;
-  r.picture_spread_builds = {kOtherBuild};
+  r.picture_spreads = {{"double", {0.01, {kOtherBuild}}}};
   return r;
 }
 
@@ -263,8 +266,12 @@ TEST(BaselineRoundTrip, EveryFieldComesBack) {
     EXPECT_EQ(got.owner, want.owner);
     EXPECT_EQ(got.figure, want.figure);
     EXPECT_EQ(got.unit, want.unit);
-    EXPECT_EQ(got.spread, want.spread) << want.name();
-    EXPECT_EQ(got.spread_builds, want.spread_builds) << want.name();
+    ASSERT_EQ(got.spreads.size(), want.spreads.size()) << want.name();
+    for (const auto& [name, spread] : want.spreads) {
+      ASSERT_TRUE(got.spreads.contains(name)) << want.name() << " " << name;
+      EXPECT_EQ(got.spreads.at(name).spread, spread.spread) << want.name();
+      EXPECT_EQ(got.spreads.at(name).builds, spread.builds) << want.name();
+    }
     expect_same_series(got.values, want.values, want.name());
   }
   EXPECT_TRUE(std::isnan(b.find("mycloth/max_penetration")->values[0]));
@@ -273,8 +280,9 @@ TEST(BaselineRoundTrip, EveryFieldComesBack) {
   EXPECT_EQ(b.picture.width, 34);
   EXPECT_EQ(b.picture.height, 16);
   EXPECT_EQ(b.picture.rgb, r.picture.rgb);
-  EXPECT_EQ(b.picture_spread, 0.01);
-  EXPECT_EQ(b.picture_spread_builds, std::vector<std::string>{kOtherBuild});
+  ASSERT_TRUE(b.picture_spreads.contains("double"));
+  EXPECT_EQ(b.picture_spreads.at("double").spread, 0.01);
+  EXPECT_EQ(b.picture_spreads.at("double").builds, std::vector<std::string>{kOtherBuild});
 
   // What was read back checks clean against what was written.
   const SceneCheck check = check_against_baseline(b, r);
@@ -394,7 +402,7 @@ TEST(BaselineRefused, MalformedFieldsNameTheFileAndTheJsonPath) {
   const std::string hash = r.runs[0].final_state_sha256;
 
   const std::vector<JsonEdit> edits = {
-      {"/format", "clothcmp-baseline/2", "/format"},
+      {"/format", "clothcmp-baseline/1", "/format"},
       {"/format", std::nullopt, "/format"},
       {"/scene", 5, "/scene"},
       {"/provenance/dirty", "yes", "/provenance/dirty"},
@@ -430,13 +438,15 @@ TEST(BaselineRefused, MalformedFieldsNameTheFileAndTheJsonPath) {
       {"/runs/0/states", ".bin", "/runs/0/states"},
       {"/figures/0/values", json::array({0, 1, 2, 3, 4, 5}), "/figures/0/values"},
       {"/figures/0/values/1", "1", "/figures/0/values/1"},
-      {"/figures/0/spread", -1.0, "/figures/0/spread"},
-      {"/figures/0/spread", json(nullptr), "/figures/0/spread"},
-      {"/figures/0/spread_builds", json::array({1}), "/figures/0/spread_builds/0"},
+      {"/figures/0/spreads/double/spread", -1.0, "/figures/0/spreads/double/spread"},
+      {"/figures/0/spreads/double/spread", json(nullptr), "/figures/0/spreads/double/spread"},
+      {"/figures/0/spreads/double/builds", json::array({1}), "/figures/0/spreads/double/builds/0"},
+      {"/figures/0/spreads/quad", json::object(), "/figures/0/spreads/quad"},
+      {"/figures/0/spreads", json::array(), "/figures/0/spreads"},
       {"/figures/0/owner", std::nullopt, "/figures/0/owner"},
       {"/picture/frame", 9, "/picture/frame"},
       {"/picture/frame", -1, "/picture/frame"},
-      {"/picture/spread", 1.5, "/picture/spread"},
+      {"/picture/spreads/double/spread", 1.5, "/picture/spreads/double/spread"},
       {"/picture/file", "other.png", "/picture/file"},
       {"/picture/file", "../last_frame.png", "/picture/file"},
   };
@@ -874,13 +884,58 @@ TEST(RegressCheck, ReportOnlyNeverFails) {
 TEST(RegressCheck, MeasuredBandIsTwiceTheSpreadOrTheTightLevel) {
   RegressDef s;
   s.tight_relative = 1e-3;
-  FigureSeries f{"mycloth", "elastic", "J", {-10.0, kNaN, 3.0, kInf}, 0.3, {}};
-  EXPECT_DOUBLE_EQ(measured_band(f, s), 0.6);
-  f.spread = 0.001;
-  EXPECT_DOUBLE_EQ(measured_band(f, s), 1e-3 * 10.0);  // scale: largest finite |value|
-  f.spread = 0.0;
+  FigureSeries f{"mycloth", "elastic", "J", {-10.0, kNaN, 3.0, kInf}, {}};
+  EXPECT_DOUBLE_EQ(measured_band(f, s, 0.3), 0.6);
+  EXPECT_DOUBLE_EQ(measured_band(f, s, 0.001), 1e-3 * 10.0);  // scale: largest finite |value|
   f.values = {};
-  EXPECT_EQ(measured_band(f, s), 0.0);
+  EXPECT_EQ(measured_band(f, s, 0.0), 0.0);
+}
+
+// Each build class is checked with its own spread; a class not measured borrows the widest,
+// except the baseline's own class, which is no spread from itself.
+TEST(RegressCheck, SpreadForClassPicksTheCheckedBuildsClass) {
+  const ClassSpreads spreads = {{"double", {0.0, {"Clang"}}}, {"float", {0.4, {"float twin"}}}};
+  bool measured = false;
+  EXPECT_EQ(spread_for_class(spreads, "double", "double", &measured), 0.0);
+  EXPECT_TRUE(measured);
+  EXPECT_EQ(spread_for_class(spreads, "float", "double", &measured), 0.4);
+  EXPECT_TRUE(measured);
+  const ClassSpreads float_only = {{"float", {0.4, {}}}};
+  EXPECT_EQ(spread_for_class(float_only, "double", "double", &measured), 0.0);
+  EXPECT_TRUE(measured);
+  const ClassSpreads double_only = {{"double", {0.1, {}}}};
+  EXPECT_EQ(spread_for_class(double_only, "float", "double", &measured), 0.1);
+  EXPECT_FALSE(measured);
+  EXPECT_EQ(spread_for_class({}, "float", "double", &measured), 0.0);
+  EXPECT_FALSE(measured);
+}
+
+// A change far smaller than the float build's spread fails a double build at the measured
+// class (its own class's band is the tight level) and passes a float build.
+TEST(RegressCheck, MeasuredClassUsesTheBandOfTheBuildsOwnClass) {
+  RegressResult baseline = small_result();
+  baseline.settings.classes = {{"com_y", ToleranceClass::measured}};
+  series(baseline, "mycloth/com_y").spreads = {{"double", {0.0, {"Clang"}}},
+                                               {"float", {0.05, {"float twin"}}}};
+  RegressResult now = baseline;
+  series(now, "mycloth/com_y").values[2] += 0.02;  // 2 % of its scale: inside 2 x 0.05
+  SceneCheck check = check_against_baseline(baseline, now);
+  const FigureCheck& on_double = only_check(check, "mycloth/com_y");
+  EXPECT_TRUE(on_double.failed()) << on_double.detail;
+  EXPECT_NEAR(on_double.upper - on_double.expected, 1e-6 * 0.5, 1e-15);  // the tight level
+  EXPECT_TRUE(contains(on_double.detail, "double builds")) << on_double.detail;
+
+  now.provenance.bullet_precision = "float";
+  check = check_against_baseline(baseline, now, ToleranceClass::measured);
+  const FigureCheck& on_float = only_check(check, "mycloth/com_y");
+  EXPECT_TRUE(on_float.pass) << on_float.detail;
+  EXPECT_TRUE(contains(on_float.detail, "float builds")) << on_float.detail;
+
+  // A float build against a baseline that measured no float build: the widest class's band,
+  // said so.
+  series(baseline, "mycloth/com_y").spreads.erase("float");
+  check = check_against_baseline(baseline, now, ToleranceClass::measured);
+  EXPECT_TRUE(contains(only_check(check, "mycloth/com_y").detail, "no spread measured for float"));
 }
 
 // ---- 4. the measured spread ----
@@ -894,12 +949,13 @@ TEST(Spread, AStepOneFrameEarlierInTheOtherBuildNeedsNoBand) {
     result.settings.time_tolerance_frames = frames_of_tolerance;
     FigureSeries& step = series(result, "mycloth/elastic");
     step.values = {0.0, 0.0, 1.0, 1.0, 1.0};
-    step.spread = 0.0;
+    step.spreads.clear();
     RegressResult other = result;
     other.provenance.compiler = "Clang 17";
     series(other, "mycloth/elastic").values = {0.0, 1.0, 1.0, 1.0, 1.0};
     add_spread(result, other);
-    EXPECT_DOUBLE_EQ(result.find("mycloth/elastic")->spread, frames_of_tolerance > 0 ? 0.0 : 1.0)
+    EXPECT_DOUBLE_EQ(result.find("mycloth/elastic")->spreads.at("double").spread,
+                     frames_of_tolerance > 0 ? 0.0 : 1.0)
         << frames_of_tolerance;
   }
 }
@@ -907,10 +963,9 @@ TEST(Spread, AStepOneFrameEarlierInTheOtherBuildNeedsNoBand) {
 TEST(Spread, AddSpreadTakesTheLargestDifferenceOverCommonFrames) {
   RegressResult result = small_result();
   result.settings.time_tolerance_frames = 0.0;  // pointwise here: the window has its own test
-  for (FigureSeries& s : result.series) s.spread_builds.clear();
-  result.picture_spread = 0.0;
-  result.picture_spread_builds.clear();
-  series(result, "mycloth/elastic").spread = 0.0;
+  for (FigureSeries& s : result.series) s.spreads["double"].builds.clear();
+  result.picture_spreads.clear();
+  series(result, "mycloth/elastic").spreads["double"].spread = 0.0;
   RegressResult other = small_result();
   other.provenance.compiler = "Clang 17";
   ASSERT_NE(build_id(other.provenance), build_id(result.provenance));
@@ -923,23 +978,41 @@ TEST(Spread, AddSpreadTakesTheLargestDifferenceOverCommonFrames) {
 
   add_spread(result, other);
   add_spread(result, other);  // the same build again: recorded once, nothing wider
-  EXPECT_DOUBLE_EQ(result.find("mycloth/elastic")->spread, 0.5);
-  const double penetration = result.find("mycloth/max_penetration")->spread;
+  EXPECT_DOUBLE_EQ(result.find("mycloth/elastic")->spreads.at("double").spread, 0.5);
+  const double penetration = result.find("mycloth/max_penetration")->spreads.at("double").spread;
   EXPECT_TRUE(std::isfinite(penetration));
   EXPECT_DOUBLE_EQ(penetration, std::abs(0.0015 - 0.001));
-  EXPECT_DOUBLE_EQ(result.find("bullet-classic/elastic")->spread, 0.1);
-  EXPECT_EQ(result.find("mycloth/com_y")->spread, 0.05);  // equal values: never lowered
-  EXPECT_EQ(result.find("mycloth vs bullet-classic/rms")->spread, 0.002);
+  EXPECT_DOUBLE_EQ(result.find("bullet-classic/elastic")->spreads.at("double").spread, 0.1);
+  EXPECT_EQ(result.find("mycloth/com_y")->spreads.at("double").spread,
+            0.05);  // equal values: never lowered
+  EXPECT_EQ(result.find("mycloth vs bullet-classic/rms")->spreads.at("double").spread, 0.002);
   for (const FigureSeries& s : result.series) {
-    EXPECT_EQ(s.spread_builds, std::vector<std::string>{build_id(other.provenance)}) << s.name();
+    EXPECT_EQ(s.spreads.at("double").builds, std::vector<std::string>{build_id(other.provenance)})
+        << s.name();
   }
-  EXPECT_DOUBLE_EQ(result.picture_spread, 4.0 / (34 * 16));  // 4 of the picture's pixels
-  EXPECT_EQ(result.picture_spread_builds, std::vector<std::string>{build_id(other.provenance)});
+  EXPECT_DOUBLE_EQ(result.picture_spreads.at("double").spread,
+                   4.0 / (34 * 16));  // 4 of the picture's pixels
+  EXPECT_EQ(result.picture_spreads.at("double").builds,
+            std::vector<std::string>{build_id(other.provenance)});
 
   // A larger spread already there stays.
-  series(result, "mycloth/elastic").spread = 5.0;
+  series(result, "mycloth/elastic").spreads["double"].spread = 5.0;
   add_spread(result, other);
-  EXPECT_EQ(result.find("mycloth/elastic")->spread, 5.0);
+  EXPECT_EQ(result.find("mycloth/elastic")->spreads.at("double").spread, 5.0);
+}
+
+TEST(Spread, AnotherClassesBuildAddsToItsOwnClass) {
+  RegressResult result = small_result();
+  result.settings.time_tolerance_frames = 0.0;
+  RegressResult other = small_result();
+  other.provenance.bullet_precision = "float";
+  series(other, "mycloth/elastic").values = {0.0, 1.25, 2.0, 3.0, 4.0};
+  add_spread(result, other);
+  const FigureSeries& elastic = *result.find("mycloth/elastic");
+  EXPECT_EQ(elastic.spreads.at("double").spread, 0.01);  // untouched
+  EXPECT_DOUBLE_EQ(elastic.spreads.at("float").spread, 0.25);
+  EXPECT_EQ(elastic.spreads.at("float").builds,
+            std::vector<std::string>{build_id(other.provenance)});
 }
 
 TEST(Spread, AddSpreadRefusesOtherFrames) {
@@ -954,23 +1027,25 @@ TEST(Spread, AddSpreadRefusesOtherFrames) {
 TEST(Spread, KeepSpreadNeverLowersASpread) {
   RegressResult result = small_result();
   RegressResult older = small_result();
-  series(result, "mycloth/elastic").spread = 0.1;
-  series(older, "mycloth/elastic").spread = 0.3;
-  series(result, "mycloth/com_y").spread = 0.5;
-  series(older, "mycloth/com_y").spread = 0.2;
-  series(result, "mycloth/elastic").spread_builds = {"x"};
-  series(older, "mycloth/elastic").spread_builds = {"x", "y"};
-  older.picture_spread = 0.2;
-  older.picture_spread_builds = {"z", kOtherBuild};
+  series(result, "mycloth/elastic").spreads["double"].spread = 0.1;
+  series(older, "mycloth/elastic").spreads["double"].spread = 0.3;
+  series(result, "mycloth/com_y").spreads["double"].spread = 0.5;
+  series(older, "mycloth/com_y").spreads["double"].spread = 0.2;
+  series(result, "mycloth/elastic").spreads["double"].builds = {"x"};
+  series(older, "mycloth/elastic").spreads["double"].builds = {"x", "y"};
+  older.picture_spreads["double"].spread = 0.2;
+  older.picture_spreads["double"].builds = {"z", kOtherBuild};
   keep_spread(result, older);
-  EXPECT_EQ(result.find("mycloth/elastic")->spread, 0.3);
-  EXPECT_EQ(result.find("mycloth/com_y")->spread, 0.5);
-  EXPECT_EQ(result.find("mycloth/elastic")->spread_builds, (std::vector<std::string>{"x", "y"}));
-  EXPECT_EQ(result.picture_spread, 0.2);
-  EXPECT_EQ(result.picture_spread_builds, (std::vector<std::string>{kOtherBuild, "z"}));
-  older.picture_spread = 0.0;
+  EXPECT_EQ(result.find("mycloth/elastic")->spreads.at("double").spread, 0.3);
+  EXPECT_EQ(result.find("mycloth/com_y")->spreads.at("double").spread, 0.5);
+  EXPECT_EQ(result.find("mycloth/elastic")->spreads.at("double").builds,
+            (std::vector<std::string>{"x", "y"}));
+  EXPECT_EQ(result.picture_spreads.at("double").spread, 0.2);
+  EXPECT_EQ(result.picture_spreads.at("double").builds,
+            (std::vector<std::string>{kOtherBuild, "z"}));
+  older.picture_spreads["double"].spread = 0.0;
   keep_spread(result, older);
-  EXPECT_EQ(result.picture_spread, 0.2);
+  EXPECT_EQ(result.picture_spreads.at("double").spread, 0.2);
 }
 
 // ---- 5. update_changes ----

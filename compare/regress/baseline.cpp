@@ -110,6 +110,19 @@ Provenance this_build() {
   return p;
 }
 
+std::string build_class(const Provenance& p) { return p.bullet_precision; }
+
+double spread_for_class(const ClassSpreads& spreads, const std::string& build_class,
+                        const std::string& baseline_class, bool* measured) {
+  const auto own = spreads.find(build_class);
+  if (measured != nullptr) *measured = own != spreads.end() || build_class == baseline_class;
+  if (own != spreads.end()) return own->second.spread;
+  if (build_class == baseline_class) return 0.0;
+  double widest = 0.0;
+  for (const auto& entry : spreads) widest = std::max(widest, entry.second.spread);
+  return widest;
+}
+
 std::string build_id(const Provenance& p) {
   return p.compiler + "; " + p.build + "; Bullet " + std::to_string(p.bullet_version) + " " +
          p.bullet_precision;
@@ -165,7 +178,7 @@ MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions&
     const Model& run_model = run.model ? *run.model : model;
     for (const FigureId id : kRegressRunFigures) {
       FigureSeries s{
-          r.label, std::string(figure(id).name), std::string(figure(id).unit.si), {}, 0.0, {}};
+          r.label, std::string(figure(id).name), std::string(figure(id).unit.si), {}, {}};
       for (std::int64_t f : result.frames) {
         if (f > r.last_frame) break;
         s.values.push_back(run_figure_value(id, run, run_model, static_cast<std::size_t>(f)));
@@ -180,7 +193,6 @@ MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions&
                      std::string(figure(id).name),
                      std::string(figure(id).unit.si),
                      {},
-                     0.0,
                      {}};
       std::size_t k = 0;
       for (std::int64_t f : result.frames) {
@@ -213,6 +225,7 @@ void add_spread(RegressResult& result, const RegressResult& other) {
   }
   const std::string other_build = build_id(other.provenance);
   if (other_build == build_id(result.provenance)) return;  // no spread between a build and itself
+  const std::string other_class = build_class(other.provenance);
   for (FigureSeries& s : result.series) {
     const FigureSeries* o = other.find(s.name());
     if (o == nullptr) continue;
@@ -221,6 +234,7 @@ void add_spread(RegressResult& result, const RegressResult& other) {
     // contact that comes a frame earlier there is the tube's to absorb, not the band's.
     const double window = result.settings.time_tolerance_frames * result.frame_interval;
     const std::size_t n = std::min(s.values.size(), o->values.size());
+    ClassSpread& spread = s.spreads[other_class];
     for (std::size_t k = 0; k < n; ++k) {
       const double b = o->values[k];
       const double t = result.time_of(result.frames[k]);
@@ -249,33 +263,41 @@ void add_spread(RegressResult& result, const RegressResult& other) {
       if (std::isnan(b) && nan_here) continue;
       const double d = std::max({0.0, b - hi, lo - b});
       // A figure one build cannot compute is no spread to widen a band by.
-      if (std::isfinite(d)) s.spread = std::max(s.spread, d);
+      if (std::isfinite(d)) spread.spread = std::max(spread.spread, d);
     }
-    add_build(s.spread_builds, other_build);
+    add_build(spread.builds, other_build);
   }
   if (other.picture.width == result.picture.width &&
       other.picture.height == result.picture.height) {
     const ImageDiff diff =
         diff_images(other.picture, result.picture, result.settings.picture_channel_tolerance);
+    ClassSpread& spread = result.picture_spreads[other_class];
     if (diff.pixels > 0) {
-      result.picture_spread =
-          std::max(result.picture_spread,
-                   static_cast<double>(diff.pixels_outside) / static_cast<double>(diff.pixels));
+      spread.spread = std::max(spread.spread, static_cast<double>(diff.pixels_outside) /
+                                                  static_cast<double>(diff.pixels));
     }
-    add_build(result.picture_spread_builds, other_build);
+    add_build(spread.builds, other_build);
   }
 }
+
+namespace {
+
+void keep_spreads(ClassSpreads& spreads, const ClassSpreads& older) {
+  for (const auto& [name, old] : older) {
+    ClassSpread& spread = spreads[name];
+    spread.spread = std::max(spread.spread, old.spread);
+    for (const std::string& b : old.builds) add_build(spread.builds, b);
+  }
+}
+
+}  // namespace
 
 void keep_spread(RegressResult& result, const RegressResult& older) {
   for (FigureSeries& s : result.series) {
     const FigureSeries* o = older.find(s.name());
-    if (o == nullptr) continue;
-    s.spread = std::max(s.spread, o->spread);
-    for (const std::string& b : o->spread_builds) add_build(s.spread_builds, b);
+    if (o != nullptr) keep_spreads(s.spreads, o->spreads);
   }
-  result.picture_spread = std::max(result.picture_spread, older.picture_spread);
-  for (const std::string& b : older.picture_spread_builds)
-    add_build(result.picture_spread_builds, b);
+  keep_spreads(result.picture_spreads, older.picture_spreads);
 }
 
 }  // namespace clothcmp

@@ -6,6 +6,7 @@
 // picture of the last frame; which build made it. A baseline read back is untrusted input.
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -33,6 +34,19 @@ struct Provenance {
 // This binary's compiler, flags and Bullet; commit and date left empty.
 Provenance this_build();
 std::string build_id(const Provenance& provenance);
+// The class of builds whose results hold together: the precision of their Bullet ("double"
+// or "float"). Builds of one class differ far less than builds of two (docs/regress.md,
+// "Bands per build class"), so each class is checked against its own measured spread.
+std::string build_class(const Provenance& provenance);
+
+// How far builds of one class lie outside the baseline's tube, the largest over the builds
+// named (build_id): what such a build needs to pass the measured class.
+struct ClassSpread {
+  double spread = 0.0;
+  std::vector<std::string> builds;
+};
+// Per build class (build_class); a class with no entry was not measured.
+using ClassSpreads = std::map<std::string, ClassSpread>;
 
 // One figure over the sampled frames.
 struct FigureSeries {
@@ -41,10 +55,9 @@ struct FigureSeries {
                        // (core/scene.h); a baseline's old name is read as the name now
   std::string unit;
   std::vector<double> values;  // at RegressResult::frames, as far as the owner reached
-  // How far another build's values lie outside this build's tube (add_spread), the
-  // largest over the builds named (build_id); the measured class's band is made from it.
-  double spread = 0.0;
-  std::vector<std::string> spread_builds;
+  // How far other builds' values lie outside this build's tube (add_spread), per build
+  // class; the measured class's band is made from the checked build's class.
+  ClassSpreads spreads;
   std::string name() const { return owner + "/" + figure; }
 };
 
@@ -71,9 +84,9 @@ struct RegressResult {
   std::vector<RunResult> runs;
   std::vector<FigureSeries> series;
   std::int64_t picture_frame = 0;
-  render::Image picture;        // every run side by side at picture_frame
-  double picture_spread = 0.0;  // fraction of pixels outside the channel tolerance across builds
-  std::vector<std::string> picture_spread_builds;
+  render::Image picture;  // every run side by side at picture_frame
+  // Fraction of pixels outside the channel tolerance in other builds, per build class.
+  ClassSpreads picture_spreads;
 
   const FigureSeries* find(const std::string& name) const;
   const RunResult* find_run(const std::string& label) const;
@@ -126,13 +139,19 @@ RegressResult read_baseline(const std::filesystem::path& dir);
 // ---- spreads across builds (baseline.cpp) ----
 
 // The measured spread: for every figure of `result` also in `other` (another build's
-// result of the same scene), spread = max(spread, the largest distance of one of other's
-// values outside the range of this build's values within the tube's time window around
-// it): the band other needs to pass the measured class. The picture's fraction of pixels
-// outside the channel tolerance likewise.
+// result of the same scene), the spread of other's build class = max(itself, the largest
+// distance of one of other's values outside the range of this build's values within the
+// tube's time window around it): the band other needs to pass the measured class. The
+// picture's fraction of pixels outside the channel tolerance likewise.
 void add_spread(RegressResult& result, const RegressResult& other);
-// Carries the spreads of an older baseline over to `result` (figure by figure), so that an
-// update never narrows a band that was measured.
+// Carries the spreads of an older baseline over to `result` (figure by figure and class by
+// class), so that an update never narrows a band that was measured.
 void keep_spread(RegressResult& result, const RegressResult& older);
+
+// The spread a build of `build_class` is checked with: its class's, measured; none measured
+// for it: 0 when it is the baseline's own class (a build is no spread from itself), else
+// the widest of the classes measured (`measured` set false: a band borrowed, not measured).
+double spread_for_class(const ClassSpreads& spreads, const std::string& build_class,
+                        const std::string& baseline_class, bool* measured = nullptr);
 
 }  // namespace clothcmp

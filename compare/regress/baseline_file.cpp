@@ -27,7 +27,8 @@ using nlohmann::json;
 
 namespace {
 
-constexpr const char* kFormat = "clothcmp-baseline/1";
+// /2: spreads per build class (/1 had one spread per figure, across every build).
+constexpr const char* kFormat = "clothcmp-baseline/2";
 constexpr std::uintmax_t kMaxBaselineJsonBytes = 64u << 20;
 constexpr std::uintmax_t kMaxStatesBytes = 64u << 20;
 constexpr std::size_t kMaxDecodedStates = std::size_t{128} << 20;  // all runs' payloads
@@ -35,7 +36,8 @@ constexpr std::size_t kMaxVertices = std::size_t{1} << 24;
 constexpr std::size_t kMaxFrames = 1000000;
 constexpr std::size_t kMaxRuns = 1000;
 constexpr std::size_t kMaxFigures = 100000;
-constexpr std::size_t kMaxBuilds = 1000;  // names in a spread_builds list
+constexpr std::size_t kMaxBuilds = 1000;     // names in a spread's builds list
+constexpr std::size_t kMaxBuildClasses = 2;  // "double" and "float"
 
 std::string hex(const unsigned char* bytes, unsigned size) {
   static const char* digits = "0123456789abcdef";
@@ -126,6 +128,15 @@ json provenance_json(const Provenance& p) {
           {"bullet_precision", p.bullet_precision}};
 }
 
+// {"double": {"spread": x, "builds": [...]}, ...}: one entry per build class measured.
+json spreads_json(const ClassSpreads& spreads) {
+  json out = json::object();
+  for (const auto& [name, spread] : spreads) {
+    out[name] = {{"spread", spread.spread}, {"builds", spread.builds}};
+  }
+  return out;
+}
+
 json values_json(const std::vector<double>& values) {
   json out = json::array();
   for (double v : values) {
@@ -187,6 +198,27 @@ std::vector<std::string> texts(const JsonObject& object, std::string_view key) {
   return out;
 }
 
+// What spreads_json wrote, each spread in `range`.
+ClassSpreads spreads_from(const JsonObject& owner, std::string_view key, NumberRange range) {
+  const JsonObject in = owner.object(key);
+  if (in.value().size() > kMaxBuildClasses) {
+    in.input().fail(in.path(), "at most " + std::to_string(kMaxBuildClasses) + " build classes",
+                    std::to_string(in.value().size()));
+  }
+  ClassSpreads spreads;
+  for (const auto& item : in.value().items()) {
+    if (item.key() != "double" && item.key() != "float") {
+      in.input().fail(in.path_of(item.key()), "a build class, \"double\" or \"float\"",
+                      "\"" + printable(item.key()) + "\"");
+    }
+    const JsonObject entry = in.object(item.key());
+    ClassSpread& spread = spreads[item.key()];
+    spread.spread = entry.number("spread", range);
+    spread.builds = texts(entry, "builds");
+  }
+  return spreads;
+}
+
 std::string read_bytes(const fs::path& path, std::uintmax_t limit) {
   return read_regular_file(path.string(), limit, "a baseline file");
 }
@@ -203,7 +235,10 @@ bool is_sha256_hex(const json& value) {
 void read_header(const JsonObject& top, RegressResult& r) {
   const JsonInput& input = top.input();
   if (top.text("format") != kFormat) {
-    input.fail(top.path_of("format"), std::string("\"") + kFormat + "\"",
+    input.fail(top.path_of("format"),
+               std::string("\"") + kFormat +
+                   "\" (an older format is an older clothcmp's: remake the baseline with "
+                   "`regress --update`)",
                describe_json(*top.find("format")));
   }
   r.scene = top.text("scene");
@@ -303,8 +338,7 @@ void read_figures(const JsonObject& top, RegressResult& r) {
     s.owner = printable(f.text("owner"));
     s.figure = std::string(current_figure_name(f.text("figure")));  // an old name as now
     s.unit = f.text("unit");
-    s.spread = f.number("spread", NumberRange::at_least(0.0));
-    s.spread_builds = texts(f, "spread_builds");
+    s.spreads = spreads_from(f, "spreads", NumberRange::at_least(0.0));
     const json& values = f.array("values", r.frames.size());
     for (std::size_t k = 0; k < values.size(); ++k) {
       s.values.push_back(
@@ -317,8 +351,7 @@ void read_figures(const JsonObject& top, RegressResult& r) {
 void read_picture(const JsonObject& top, const fs::path& dir, RegressResult& r) {
   const JsonObject picture = top.object("picture");
   r.picture_frame = picture.integer("frame", 0, r.frames.back());
-  r.picture_spread = picture.number("spread", NumberRange::closed(0.0, 1.0));
-  r.picture_spread_builds = texts(picture, "spread_builds");
+  r.picture_spreads = spreads_from(picture, "spreads", NumberRange::closed(0.0, 1.0));
   if (picture.text("file") != "last_frame.png") {
     picture.input().fail(picture.path_of("file"), "\"last_frame.png\"",
                          describe_json(*picture.find("file")));
@@ -429,8 +462,7 @@ void write_baseline(const fs::path& dir, const RegressResult& result) {
     const json line = {{"owner", s.owner},
                        {"figure", s.figure},
                        {"unit", s.unit},
-                       {"spread", s.spread},
-                       {"spread_builds", s.spread_builds},
+                       {"spreads", spreads_json(s.spreads)},
                        {"values", values_json(s.values)}};
     text += "    " + line.dump() + (i + 1 < result.series.size() ? ",\n" : "\n");
   }
@@ -438,8 +470,7 @@ void write_baseline(const fs::path& dir, const RegressResult& result) {
   field("picture",
         json{{"file", "last_frame.png"},
              {"frame", result.picture_frame},
-             {"spread", result.picture_spread},
-             {"spread_builds", result.picture_spread_builds}},
+             {"spreads", spreads_json(result.picture_spreads)}},
         true);
   text += "}\n";
 

@@ -176,6 +176,18 @@ FigureCheck final_state_check(const RegressResult& baseline, const RegressResult
   return hash;
 }
 
+// Where the band's spread comes from, for a check's detail.
+std::string spread_origin(const ClassSpreads& spreads, const std::string& now_class,
+                          bool class_measured) {
+  if (!class_measured) {
+    return "no spread measured for " + now_class + " builds: the band is the widest class's";
+  }
+  const auto own = spreads.find(now_class);
+  const std::size_t builds = own == spreads.end() ? 0 : own->second.builds.size();
+  return "band from the spread of " + now_class + " builds, measured against " +
+         std::to_string(builds) + " other build" + (builds == 1 ? "" : "s");
+}
+
 // One baseline series against now, by its class: exact (every sample equal over the whole
 // run), or tight (relative to its scale, over the short horizon) and measured (the band of
 // measured_band, time_tolerance_frames frames in time); a report-only figure as measured,
@@ -198,15 +210,15 @@ std::vector<FigureCheck> series_checks(const RegressResult& baseline, const Regr
                    TubeTolerance{settings.tight_relative * scale_of(expected.values), 0.0, 0.0}));
   }
   const double frame_time = settings.time_tolerance_frames * now.frame_interval;
+  const std::string now_class = build_class(now.provenance);
+  bool class_measured = true;
+  const double spread = spread_for_class(expected.spreads, now_class,
+                                         build_class(baseline.provenance), &class_measured);
   FigureCheck measured =
       tube_check(baseline, now, expected, got,
                  tolerance == ToleranceClass::report_only ? tolerance : ToleranceClass::measured,
-                 full, TubeTolerance{measured_band(expected, settings), 0.0, frame_time});
-  if (!expected.spread_builds.empty()) {
-    measured.detail += "; band from the spread measured against " +
-                       std::to_string(expected.spread_builds.size()) + " other build" +
-                       (expected.spread_builds.size() > 1 ? "s" : "");
-  }
+                 full, TubeTolerance{measured_band(expected, settings, spread), 0.0, frame_time});
+  measured.detail += "; " + spread_origin(expected.spreads, now_class, class_measured);
   checks.push_back(std::move(measured));
   return checks;
 }
@@ -226,7 +238,9 @@ FigureCheck picture_check(const RegressResult& baseline, const RegressResult& no
   }
   const ImageDiff diff =
       diff_images(baseline.picture, now.picture, settings.picture_channel_tolerance);
-  const double allowed = std::max(2.0 * baseline.picture_spread, settings.picture_max_outside);
+  const double spread = spread_for_class(baseline.picture_spreads, build_class(now.provenance),
+                                         build_class(baseline.provenance));
+  const double allowed = std::max(2.0 * spread, settings.picture_max_outside);
   const double outside = !diff.same_size   ? 1.0
                          : diff.pixels > 0 ? static_cast<double>(diff.pixels_outside) /
                                                  static_cast<double>(diff.pixels)
@@ -270,9 +284,9 @@ ToleranceClass figure_class(const RegressDef& settings, const std::string& owner
   return ToleranceClass::tight;
 }
 
-double measured_band(const FigureSeries& baseline, const RegressDef& settings) {
+double measured_band(const FigureSeries& baseline, const RegressDef& settings, double spread) {
   // Twice the spread: one pair of builds is one sample of how far builds drift apart.
-  return std::max(2.0 * baseline.spread, settings.tight_relative * scale_of(baseline.values));
+  return std::max(2.0 * spread, settings.tight_relative * scale_of(baseline.values));
 }
 
 SceneCheck check_against_baseline(const RegressResult& baseline, const RegressResult& now,
@@ -394,6 +408,19 @@ std::vector<std::string> failure_lines(const SceneCheck& check) {
   return lines;
 }
 
+namespace {
+
+// "double 0 m, float 0.0021 m", or "none" when no class was measured.
+std::string spread_text(const ClassSpreads& spreads, const std::string& unit) {
+  std::string text;
+  for (const auto& [name, spread] : spreads) {
+    text += (text.empty() ? "" : ", ") + name + " " + with_unit(spread.spread, unit);
+  }
+  return text.empty() ? "none" : text;
+}
+
+}  // namespace
+
 std::vector<std::string> update_changes(const RegressResult& older, const RegressResult& newer) {
   std::vector<std::string> lines;
   std::size_t unchanged = 0;
@@ -436,7 +463,8 @@ std::vector<std::string> update_changes(const RegressResult& older, const Regres
       }
     }
     const bool same_frames = older.frames == newer.frames && s.values.size() == old->values.size();
-    if (largest == 0.0 && same_frames && s.spread == old->spread) {
+    const bool same_spreads = spread_text(s.spreads, s.unit) == spread_text(old->spreads, s.unit);
+    if (largest == 0.0 && same_frames && same_spreads) {
       ++unchanged;
       continue;
     }
@@ -455,9 +483,9 @@ std::vector<std::string> update_changes(const RegressResult& older, const Regres
       line += "; " + std::to_string(old->values.size()) + " -> " + std::to_string(s.values.size()) +
               " samples";
     }
-    if (s.spread != old->spread) {
-      line += "; measured spread " + with_unit(old->spread, s.unit) + " -> " +
-              with_unit(s.spread, s.unit);
+    if (!same_spreads) {
+      line += "; measured spread " + spread_text(old->spreads, s.unit) + " -> " +
+              spread_text(s.spreads, s.unit);
     }
     lines.push_back(line);
   }

@@ -51,9 +51,10 @@ ToleranceClass figure_class(const RegressDef& settings, const std::string& owner
 SceneCheck check_against_baseline(const RegressResult& baseline, const RegressResult& now,
                                   ToleranceClass strictest = ToleranceClass::exact);
 
-// The band of the measured class for one figure: max(2 x spread, tight level) in value,
-// time_tolerance_frames frames in time.
-double measured_band(const FigureSeries& baseline, const RegressDef& settings);
+// The band of the measured class for one figure: max(2 x spread, tight level) in value
+// (the spread of the checked build's class, spread_for_class), time_tolerance_frames frames
+// in time.
+double measured_band(const FigureSeries& baseline, const RegressDef& settings, double spread);
 
 // The side-by-side picture of each run whose check failed (its first failure in the
 // checks' order): baseline and now at the first frame out of band (the nearest stored
