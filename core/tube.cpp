@@ -121,12 +121,16 @@ TubeResult compare_in_tube(const Series& baseline, const Series& current,
   }
   result.value_tolerance = tol.absolute + tol.relative * scale;
   const std::size_t n = current.times.size();
+  result.worst_index = n;
   if (baseline.times.empty() && n == 0) return result;
 
   result.pass = false;
   if (baseline.times.empty()) {
     result.samples_outside = n;
     result.worst_excess = kInf;
+    result.worst_index = 0;
+    result.worst_time = current.times[0];
+    result.worst_distance = kInf;
     result.reason = format_text("baseline has no samples, run has %zu", n);
     describe(result, 0, current.times[0], current.values[0], Window{});
     return result;
@@ -144,33 +148,39 @@ TubeResult compare_in_tube(const Series& baseline, const Series& current,
     const double t = current.times[i], v = current.values[i];
     const Window w = window_at(baseline, t, tol.time);
     std::string reason;
-    double excess = 0.0;
+    double distance = 0.0;  // outside the band, in the figure's unit
     if (!w.exists) {
       reason = format_text("no baseline sample within %g s of t = %g s", tol.time, t);
-      excess = kInf;
+      distance = kInf;
     } else if (!std::isfinite(v)) {
       if (!w.holds_non_finite(v)) {
         reason = "not finite";
-        excess = kInf;
+        distance = kInf;
       }
     } else if (!w.has_finite()) {
       reason = "finite where the baseline is not";
-      excess = kInf;
+      distance = kInf;
     } else {
       const double lower = w.min - result.value_tolerance;
       const double upper = w.max + result.value_tolerance;
-      // Positive / 0 is +inf: any excess over a zero tolerance is infinitely many tolerances.
       if (v < lower) {
         reason = "outside the band";
-        excess = (lower - v) / result.value_tolerance;
+        distance = lower - v;
       } else if (v > upper) {
         reason = "outside the band";
-        excess = (v - upper) / result.value_tolerance;
+        distance = v - upper;
       }
     }
     if (reason.empty()) continue;
     ++result.samples_outside;
+    // Positive / 0 is +inf: any excess over a zero tolerance is infinitely many tolerances.
+    const double excess = std::isinf(distance) ? kInf : distance / result.value_tolerance;
     result.worst_excess = std::max(result.worst_excess, excess);
+    if (result.worst_index == n || distance > result.worst_distance) {
+      result.worst_index = i;
+      result.worst_time = t;
+      result.worst_distance = distance;
+    }
     if (!found) {
       found = true;
       result.reason = reason;

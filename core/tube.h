@@ -39,6 +39,13 @@ struct TubeResult {
   // (not finite, no baseline there) and when the run is too short or empty.
   double worst_excess = 0.0;
   double value_tolerance = 0.0;  // absolute + relative * scale
+  // The current sample farthest outside the band (the first of equals): its index, time and
+  // how far outside the band it lies, in the figure's unit (+inf when it is outside for
+  // another reason than its value: not finite, no baseline there). Index
+  // current.times.size() and distance 0 when no sample is outside (a run only too short).
+  std::size_t worst_index = 0;
+  double worst_time = 0.0;      // s
+  double worst_distance = 0.0;  // beyond lower or upper
   // "" on pass; else one of "outside the band", "not finite", "finite where the baseline
   // is not", "no baseline sample within 0.033 s of t = 3.1 s", "run ends at t = 1.2 s,
   // baseline at 3 s", "run starts at t = 0.5 s, baseline at 0 s", "no samples, baseline

@@ -340,5 +340,34 @@ TEST(Tube, BadArgumentsThrow) {
   EXPECT_THROW(compare_in_tube(good, good, nan_tolerance), std::invalid_argument);
 }
 
+TEST(Tube, TheWorstSampleIsTheFarthestOutsideNotTheFirst) {
+  const Series baseline = sampled(20, [](double) { return 1.0; });
+  Series now = baseline;
+  now.values[5] = 1.3;   // 0.2 beyond the band's top 1.1
+  now.values[12] = 0.5;  // 0.4 below its bottom 0.9: the farther
+  now.values[15] = 0.6;
+  TubeTolerance tol;
+  tol.absolute = 0.1;
+  const TubeResult result = compare_in_tube(baseline, now, tol);
+  ASSERT_FALSE(result.pass);
+  EXPECT_EQ(result.first_index, 5u);
+  EXPECT_EQ(result.samples_outside, 3u);
+  EXPECT_EQ(result.worst_index, 12u);
+  EXPECT_DOUBLE_EQ(result.worst_time, 12 * kDt);
+  EXPECT_NEAR(result.worst_distance, 0.4, 1e-12);
+  EXPECT_NEAR(result.worst_excess, 0.4 / 0.1, 1e-9);
+
+  // With a zero tolerance every excess is infinite; the distance still finds the worst.
+  const TubeResult exact = compare_in_tube(baseline, now, {});
+  EXPECT_TRUE(std::isinf(exact.worst_excess));
+  EXPECT_EQ(exact.worst_index, 12u);
+  EXPECT_NEAR(exact.worst_distance, 0.5, 1e-12);
+
+  // Nothing outside: no worst sample.
+  const TubeResult inside = compare_in_tube(baseline, baseline, tol);
+  EXPECT_EQ(inside.worst_index, baseline.times.size());
+  EXPECT_EQ(inside.worst_distance, 0.0);
+}
+
 }  // namespace
 }  // namespace clothcmp
