@@ -63,7 +63,7 @@ clothcmp_folder(stability
   DEPENDS comparison)
 clothcmp_folder(regress
   SOURCES baseline.cpp baseline_file.cpp regress.cpp image_diff.cpp work_tree_commit.cpp
-    directory_swap.cpp
+    directory_swap.cpp failure_report.cpp
   DEPENDS comparison
   LINKS OpenSSL::Crypto)
 # What a baseline's provenance records of the build: the flags that change results.

@@ -1,8 +1,8 @@
 // clothcmp regress in process: a rerun of the reduced canonical scene passes against
 // itself and against its stored baseline; mycloth's spring force changed by 1e-6 relative
 // (through the SolverFactory test seam, not in the product) is caught by the tight class
-// while the Bullet runs stay inside theirs; a Bullet run and a mycloth run are each held
-// to their own figures and to the distance between them.
+// while the Bullet runs stay inside theirs (and only mycloth is pictured); a Bullet run and a
+// mycloth run are each held to their own figures and to the distance between them.
 #include <gtest/gtest.h>
 
 #include <deque>
@@ -11,6 +11,7 @@
 #include <string>
 
 #include "compare/regress/baseline.h"
+#include "compare/regress/failure_report.h"
 #include "compare/regress/regress.h"
 #include "compare/run/solvers.h"
 
@@ -118,6 +119,10 @@ TEST_F(RegressTest, ASpringForceOneMillionthStifferIsCaughtByTheTightClass) {
   for (const FigureCheck* c : failed(check))
     pair_failed |= c->owner == "mycloth vs bullet-deformable";
   EXPECT_TRUE(pair_failed) << listed(check);
+  // Only mycloth's own figures moved: it alone is pictured, not the pair's second run.
+  const std::vector<PictureOfRun> pictured = runs_to_picture(check);
+  ASSERT_EQ(pictured.size(), 1u) << listed(check);
+  EXPECT_EQ(pictured[0].run, "mycloth");
 }
 
 TEST_F(RegressTest, ASpringForceChangeBelowTheTightToleranceOfItsFiguresPasses) {

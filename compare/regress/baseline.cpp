@@ -139,7 +139,9 @@ MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions&
   if (settings.every_frames == 0)
     settings.every_frames = static_cast<int>(std::max<std::int64_t>(1, (last + 99) / 100));
   if (settings.state_every_frames == 0) {
-    settings.state_every_frames = static_cast<int>(std::max<std::int64_t>(1, (last + 9) / 10));
+    // About 30 states: a failure picture is drawn at the last one at or before the first
+    // frame out of band, so at most a thirtieth of the run before it (docs/regress.md).
+    settings.state_every_frames = static_cast<int>(std::max<std::int64_t>(1, (last + 29) / 30));
   }
   if (settings.short_horizon == 0.0) settings.short_horizon = 0.5 * scene.simulation.duration;
   result.frame_interval = scene.frame_interval();

@@ -10,12 +10,14 @@
 #include "compare/draw/html.h"
 #include "compare/draw/render.h"
 #include "compare/regress/directory_swap.h"
+#include "compare/regress/failure_report.h"
 #include "compare/regress/image_diff.h"
 #include "compare/regress/work_tree_commit.h"
 #include "compare/run/resources.h"
 #include "compare/run/solvers.h"
 #include "core/metrics.h"
 #include "core/run_files.h"
+#include "core/text.h"
 #include "core/tube.h"
 
 namespace clothcmp {
@@ -68,8 +70,8 @@ FigureCheck tube_check(const RegressResult& baseline, const RegressResult& now,
     c.detail = "the figure is not measured now";
     return c;
   }
-  const TubeResult tube =
-      compare_in_tube(series_of(expected, baseline, horizon), series_of(*got, now, horizon), band);
+  const Series current = series_of(*got, now, horizon);
+  const TubeResult tube = compare_in_tube(series_of(expected, baseline, horizon), current, band);
   c.pass = tube.pass;
   if (tube.pass) {
     c.detail = "within " + with_unit(tube.value_tolerance, c.unit);
@@ -88,6 +90,15 @@ FigureCheck tube_check(const RegressResult& baseline, const RegressResult& now,
   c.upper = tube.upper;
   c.detail = tube.reason + "; " + std::to_string(tube.samples_outside) + " of " +
              std::to_string(got->values.size()) + " samples outside";
+  c.reason = tube.reason;
+  c.samples_outside = tube.samples_outside;
+  c.samples = current.times.size();
+  c.band_half_width = tube.value_tolerance;
+  c.worst_distance = tube.worst_distance;
+  if (tube.worst_index < reached) {
+    c.worst_frame = now.frames[tube.worst_index];
+    c.worst_time = now.time_of(c.worst_frame);
+  }
   return c;
 }
 
@@ -95,14 +106,13 @@ FigureCheck tube_check(const RegressResult& baseline, const RegressResult& now,
 // its mesh changed since.
 std::vector<std::string> baseline_notes(const RegressResult& baseline, const RegressResult& now) {
   std::vector<std::string> notes;
+  // First: it explains every failure after it.
+  if (baseline.scene_sha256 != now.scene_sha256) notes.push_back(kSceneChangedNote);
   if (build_id(baseline.provenance) != build_id(now.provenance)) {
     notes.push_back("the baseline was made by another build (" + build_id(baseline.provenance) +
                     "; this is " + build_id(now.provenance) +
                     "): exact and tight hold only within one build; --tolerance measured "
                     "checks what holds across builds");
-  }
-  if (baseline.scene_sha256 != now.scene_sha256) {
-    notes.push_back(now.scene + " differs from the scene the baseline was made with");
   }
   if (baseline.vertices != now.vertices) {
     notes.push_back("the baseline has " + std::to_string(baseline.vertices) +
@@ -251,6 +261,11 @@ FigureCheck picture_check(const RegressResult& baseline, const RegressResult& no
 
 }  // namespace
 
+double FigureCheck::deviation_in_bands() const {
+  // Positive / 0 is +inf: any excess over a zero band is infinitely many bands.
+  return worst_distance == 0.0 ? 0.0 : worst_distance / band_half_width;
+}
+
 std::size_t SceneCheck::failures() const {
   return static_cast<std::size_t>(
       std::count_if(checks.begin(), checks.end(), [](const FigureCheck& c) { return c.failed(); }));
@@ -301,77 +316,6 @@ SceneCheck check_against_baseline(const RegressResult& baseline, const RegressRe
   return out;
 }
 
-std::vector<fs::path> write_failure_pictures(const SceneCheck& check, const RegressResult& baseline,
-                                             const MeasuredScene& now, const fs::path& dir) {
-  std::vector<fs::path> written;
-  // Per run, the earliest frame at which any of its figures (or a pair's distance to it,
-  // drawn on the pair's second run) left its band, and which figure.
-  std::vector<std::pair<std::string, const FigureCheck*>> first;
-  for (const FigureCheck& c : check.checks) {
-    if (!c.failed() || c.frame < 0) continue;
-    const std::size_t vs = c.owner.find(" vs ");
-    const std::string label = vs == std::string::npos ? c.owner : c.owner.substr(vs + 4);
-    const auto it = std::find_if(first.begin(), first.end(),
-                                 [&label](const auto& entry) { return entry.first == label; });
-    if (it == first.end()) {
-      first.emplace_back(label, &c);
-    } else if (c.frame < it->second->frame) {
-      it->second = &c;
-    }
-  }
-  // Pictures of an earlier check of this scene would be mistaken for this one's.
-  std::error_code error;
-  if (!first.empty()) fs::create_directories(dir);
-  for (const auto& entry : fs::directory_iterator(dir, error)) {
-    const std::string name = entry.path().filename().string();
-    if (name.starts_with(check.scene + "-") && name.find("-frame") != std::string::npos &&
-        name.ends_with(".png")) {
-      fs::remove(entry.path(), error);
-    }
-  }
-  for (const auto& entry : first) {
-    const std::string& label = entry.first;
-    const FigureCheck& c = *entry.second;
-    const RunResult* expected = baseline.find_run(label);
-    const auto run = std::find_if(now.runs.begin(), now.runs.end(), [&label](const SampledRun& r) {
-      return r.record.label == label;
-    });
-    if (expected == nullptr || expected->states.empty() || run == now.runs.end()) continue;
-    if (expected->states.front().positions.size() != now.model->initial_positions.size()) continue;
-    // The first stored baseline state at or after the frame, else the last one.
-    const CompactFrame* state = &expected->states.back();
-    for (const CompactFrame& s : expected->states) {
-      if (s.frame >= c.frame) {
-        state = &s;
-        break;
-      }
-    }
-    const auto frame = static_cast<std::size_t>(
-        std::min<std::int64_t>(state->frame, static_cast<std::int64_t>(run->positions.size()) - 1));
-    const std::span<const Vec3> current = run->positions[frame];
-    const std::vector<double> heat = vertex_distances(state->positions, current);
-    char time[64];
-    std::snprintf(time, sizeof time, "frame %lld", static_cast<long long>(state->frame));
-    const std::string baseline_label = "baseline " + label + "  " + time;
-    std::snprintf(time, sizeof time, "frame %zu", frame);
-    const std::string now_label = "now  " + std::string(time) + "  (" + c.figure +
-                                  " out of band from frame " + std::to_string(c.frame) + ")";
-    render::RenderOptions options;
-    options.panel_width = now.result.settings.picture_width * 2;
-    options.panel_height = now.result.settings.picture_height * 2;
-    render::Renderer renderer(options);
-    const std::vector<render::Panel> panels = {{state->positions, baseline_label, {}},
-                                               {current, now_label, heat}};
-    const render::Image image = renderer.side_by_side(
-        *now.model, panels, render::camera_for_panels(*now.model, panels, renderer.options()));
-    const fs::path file = dir / (check.scene + "-" + file_name_of(label) + "-frame" +
-                                 std::to_string(state->frame) + ".png");
-    render::write_png(file, image);
-    written.push_back(file);
-  }
-  return written;
-}
-
 std::vector<std::string> failure_lines(const SceneCheck& check) {
   std::vector<std::string> lines;
   for (const FigureCheck& c : check.checks) {
@@ -394,6 +338,40 @@ std::vector<std::string> failure_lines(const SceneCheck& check) {
   return lines;
 }
 
+namespace {
+
+// How far a figure moved between two baselines: the largest difference of its values over
+// the common samples (+inf where one is not finite and the other differs), and at which.
+struct Movement {
+  double largest = 0.0;
+  std::size_t at = 0;  // the sample
+};
+Movement largest_movement(const FigureSeries& older, const FigureSeries& newer,
+                          std::size_t frames) {
+  Movement m;
+  const std::size_t n = std::min({newer.values.size(), older.values.size(), frames});
+  for (std::size_t k = 0; k < n; ++k) {
+    const double a = older.values[k], b = newer.values[k];
+    if (a == b || (std::isnan(a) && std::isnan(b))) continue;
+    const double d =
+        std::isfinite(a - b) ? std::abs(a - b) : std::numeric_limits<double>::infinity();
+    if (d > m.largest) {
+      m.largest = d;
+      m.at = k;
+    }
+  }
+  return m;
+}
+
+// Whether an update changes a run's exact final state (or the precision its hash is of).
+bool hash_changed(const RegressResult& older, const RegressResult& newer, const RunResult& old,
+                  const RunResult& run) {
+  return old.final_state_sha256 != run.final_state_sha256 ||
+         older.provenance.bullet_precision != newer.provenance.bullet_precision;
+}
+
+}  // namespace
+
 std::vector<std::string> update_changes(const RegressResult& older, const RegressResult& newer) {
   std::vector<std::string> lines;
   std::size_t unchanged = 0;
@@ -404,8 +382,7 @@ std::vector<std::string> update_changes(const RegressResult& older, const Regres
       lines.push_back(scene + run.label + ": new run");
     } else if (old->status != run.status) {
       lines.push_back(scene + run.label + ": status " + old->status + " -> " + run.status);
-    } else if (old->final_state_sha256 != run.final_state_sha256 ||
-               older.provenance.bullet_precision != newer.provenance.bullet_precision) {
+    } else if (hash_changed(older, newer, *old, run)) {
       lines.push_back(scene + run.label + ": final state hash " +
                       old->final_state_sha256.substr(0, 12) + " -> " +
                       run.final_state_sha256.substr(0, 12));
@@ -422,19 +399,7 @@ std::vector<std::string> update_changes(const RegressResult& older, const Regres
       lines.push_back(scene + s.name() + ": new figure");
       continue;
     }
-    double largest = 0.0;
-    std::size_t at = 0;
-    const std::size_t n = std::min(s.values.size(), old->values.size());
-    for (std::size_t k = 0; k < n && k < newer.frames.size(); ++k) {
-      const double a = old->values[k], b = s.values[k];
-      if (a == b || (std::isnan(a) && std::isnan(b))) continue;
-      const double d =
-          std::isfinite(a - b) ? std::abs(a - b) : std::numeric_limits<double>::infinity();
-      if (d > largest) {
-        largest = d;
-        at = k;
-      }
-    }
+    const auto [largest, at] = largest_movement(*old, s, newer.frames.size());
     const bool same_frames = older.frames == newer.frames && s.values.size() == old->values.size();
     if (largest == 0.0 && same_frames && s.spread == old->spread) {
       ++unchanged;
@@ -476,6 +441,65 @@ std::vector<std::string> update_changes(const RegressResult& older, const Regres
   }
   lines.push_back(scene + std::to_string(unchanged) + " figures unchanged");
   return lines;
+}
+
+std::string update_summary(const RegressResult& older, const RegressResult& newer,
+                           const std::vector<std::string>& changes) {
+  std::size_t moved = 0, added = 0;
+  double largest = -1.0;  // of the figure that moved the most against its scale
+  std::string largest_text;
+  for (const FigureSeries& s : newer.series) {
+    const FigureSeries* old = older.find(s.name());
+    if (old == nullptr) {
+      ++added;
+      continue;
+    }
+    const Movement m = largest_movement(*old, s, newer.frames.size());
+    if (m.largest == 0.0) continue;
+    ++moved;
+    const double scale = scale_of(old->values);
+    const double relative =
+        scale > 0.0 ? m.largest / scale : std::numeric_limits<double>::infinity();
+    if (relative > largest) {
+      largest = relative;
+      largest_text = s.name() + " " +
+                     (std::isfinite(relative) ? format_text("%.3g %% of its scale", 100 * relative)
+                                              : std::string("from a scale of 0")) +
+                     " at frame " + std::to_string(newer.frames[m.at]);
+    }
+  }
+  std::size_t hashes = 0, statuses = 0, runs_changed = 0;
+  for (const RunResult& run : newer.runs) {
+    const RunResult* old = older.find_run(run.label);
+    if (old == nullptr) {
+      ++runs_changed;
+    } else {
+      statuses += old->status != run.status ? 1 : 0;
+      hashes += hash_changed(older, newer, *old, run) ? 1 : 0;
+    }
+  }
+  for (const RunResult& run : older.runs) runs_changed += newer.find_run(run.label) ? 0 : 1;
+  const auto count = [](std::size_t n, const char* one, const char* many) {
+    return std::to_string(n) + " " + (n == 1 ? one : many);
+  };
+  std::vector<std::string> parts;
+  if (moved > 0) {
+    parts.push_back(count(moved, "figure moved", "figures moved") + ", largest " + largest_text);
+  }
+  if (added > 0) parts.push_back(count(added, "new figure", "new figures"));
+  if (runs_changed > 0)
+    parts.push_back(count(runs_changed, "run added or removed", "runs added or removed"));
+  if (statuses > 0) parts.push_back(count(statuses, "status changed", "statuses changed"));
+  if (hashes > 0) parts.push_back(count(hashes, "hash changed", "hashes changed"));
+  const std::string picture = newer.scene_name + ": picture";
+  if (std::any_of(changes.begin(), changes.end(),
+                  [&picture](const std::string& line) { return line.starts_with(picture); })) {
+    parts.push_back("picture changed");
+  }
+  std::string line = newer.scene_name + ": ";
+  if (parts.empty()) return line + "nothing moved";
+  for (std::size_t i = 0; i < parts.size(); ++i) line += (i > 0 ? "; " : "") + parts[i];
+  return line;
 }
 
 std::string junit_xml(const std::vector<SceneCheck>& scenes) {
@@ -593,10 +617,10 @@ StoredBaseline read_stored(const RegressRequest& request, const RegressScene& sc
 }
 
 // Writes the scene's new baseline, with the commit, its kept and measured spreads; returns
-// what changed.
+// what changed, and sets `summary` to it in one line.
 std::vector<std::string> update_baseline(const RegressRequest& request, const RegressScene& scene,
                                          const StoredBaseline& stored, const Provenance& commit,
-                                         RegressResult& result) {
+                                         RegressResult& result, std::string& summary) {
   result.provenance.commit = commit.commit;
   result.provenance.dirty = commit.dirty;
   result.provenance.date = utc_now();
@@ -605,20 +629,26 @@ std::vector<std::string> update_baseline(const RegressRequest& request, const Re
   std::vector<std::string> lines = stored.present
                                        ? update_changes(stored.result, result)
                                        : std::vector<std::string>{scene.name + ": new baseline"};
+  summary = stored.present ? update_summary(stored.result, result, lines) : lines.front();
   write_baseline(baseline_dir(request.baselines, scene.name), result);
   return lines;
 }
 
-// Checks the scene measured now against its baseline, counting into `outcome`; pictures
-// of the failures are written.
+// Checks the scene measured now against its baseline, counting into `outcome`; the
+// pictures and the page's section of its failures go to `files`, written at the end.
 SceneCheck check_scene(const RegressRequest& request, const StoredBaseline& stored,
-                       const MeasuredScene& now, RegressOutcome& outcome) {
+                       const MeasuredScene& now, RegressOutcome& outcome, FailureFiles& files) {
   SceneCheck check = check_against_baseline(stored.result, now.result, request.strictest);
   for (const FigureCheck& c : check.checks) (c.checked ? outcome.checked : outcome.unchecked) += 1;
+  files.scenes.push_back(check.scene);
   if (check.failures() > 0) {
     outcome.failures += check.failures();
     outcome.failed_scenes += 1;
-    check.pictures = write_failure_pictures(check, stored.result, now, request.output_dir);
+    std::vector<FailurePicture> pictures =
+        failure_pictures(check, stored.result, now, request.output_dir);
+    for (const FailurePicture& p : pictures) check.pictures.push_back(p.file);
+    files.sections.push_back(failures_section_html(check, stored.result, now.result, pictures));
+    for (FailurePicture& p : pictures) files.pictures.push_back(std::move(p));
   }
   return check;
 }
@@ -635,18 +665,23 @@ RegressOutcome run_regress(const RegressRequest& request) {
   MeasureOptions measure;
   measure.threads = request.threads;
   measure.progress = request.progress;
+  FailureFiles failure_files;
   for (std::size_t i = 0; i < request.scenes.size(); ++i) {
     const RegressScene& scene = request.scenes[i];
     MeasuredScene now = measure_scene(scene.file, measure);
     RegressSceneOutcome done;
     done.name = scene.name;
     if (request.update) {
-      done.changes = update_baseline(request, scene, stored[i], outcome.commit, now.result);
+      done.changes =
+          update_baseline(request, scene, stored[i], outcome.commit, now.result, done.summary);
     } else {
-      done.check = check_scene(request, stored[i], now, outcome);
+      done.check = check_scene(request, stored[i], now, outcome, failure_files);
     }
     if (request.on_scene) request.on_scene(done);
     outcome.scenes.push_back(std::move(done));
+  }
+  if (!request.update) {
+    outcome.failures_page = write_failure_files(request.output_dir, failure_files);
   }
   if (!request.update && !request.junit.empty()) {
     std::vector<SceneCheck> checks;

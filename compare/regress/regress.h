@@ -27,6 +27,19 @@ struct FigureCheck {
   double expected = 0.0, got = 0.0, lower = 0.0, upper = 0.0;
   std::string unit;
   std::string detail;  // why it failed, or what was compared
+  // A series out of band (core/tube.h): why ("outside the band", "not finite", "run ends
+  // at ..."), how many samples lie outside of how many compared, and the sample farthest
+  // outside: its frame and time, and how far beyond the band it lies (in `unit`; +inf when
+  // it is outside for another reason than its value). band_half_width is the band's value
+  // tolerance, so deviation_in_bands() = worst_distance / band_half_width: 0.5 is half a
+  // band's half-width beyond its edge (for tight: in tight levels, tight_relative x scale).
+  std::string reason;
+  std::size_t samples_outside = 0, samples = 0;
+  std::int64_t worst_frame = -1;
+  double worst_time = 0.0;
+  double worst_distance = 0.0;
+  double band_half_width = 0.0;
+  double deviation_in_bands() const;
   std::string name() const { return owner + "/" + figure; }
   bool failed() const { return checked && !pass; }
 };
@@ -55,21 +68,26 @@ SceneCheck check_against_baseline(const RegressResult& baseline, const RegressRe
 // time_tolerance_frames frames in time.
 double measured_band(const FigureSeries& baseline, const RegressDef& settings);
 
-// The side-by-side picture of each run whose check failed (its first failure in the
-// checks' order): baseline and now at the first frame out of band (the nearest stored
-// baseline state at or after it), the difference as a heatmap. Returns the files written.
-std::vector<std::filesystem::path> write_failure_pictures(const SceneCheck& check,
-                                                          const RegressResult& baseline,
-                                                          const MeasuredScene& now,
-                                                          const std::filesystem::path& dir);
+// The note that the scene file's bytes differ from those the baseline was made with
+// (baseline_notes); compare/regress/failure_report.h prints it first.
+inline constexpr const char* kSceneChangedNote =
+    "the scene file changed since the baseline: failures expected";
 
 // One line per failed check: scene, owner, figure, class, frame and time, expected, got,
-// the band. Empty when nothing failed.
+// the band (the JUnit file's message). Empty when nothing failed. For people the terminal
+// prints compare/regress/failure_report.h's failure_report: one line per figure.
 std::vector<std::string> failure_lines(const SceneCheck& check);
 
 // What an update changes, one line per figure that moved (by how much, where), one per
 // changed hash, status or picture, and a line counting the unchanged ones.
 std::vector<std::string> update_changes(const RegressResult& older, const RegressResult& newer);
+
+// The same in one line, what `--update -q` prints: "drape_sphere: 12 figures moved, largest
+// mycloth/elastic 3.1 % of its scale at frame 40; 2 hashes changed; picture changed", or
+// "drape_sphere: nothing moved". `changes` is update_changes(older, newer), whose picture
+// lines it counts (the picture is compared once, there).
+std::string update_summary(const RegressResult& older, const RegressResult& newer,
+                           const std::vector<std::string>& changes);
 
 // JUnit XML: one testsuite per scene, one testcase per figure and class.
 std::string junit_xml(const std::vector<SceneCheck>& scenes);
@@ -87,6 +105,7 @@ std::vector<RegressScene> regress_scenes(const std::vector<std::string>& files);
 struct RegressSceneOutcome {
   std::string name;
   std::vector<std::string> changes;  // update: update_changes, or "NAME: new baseline"
+  std::string summary;               // update: update_summary, or "NAME: new baseline"
   SceneCheck check;                  // check: every figure, the notes, pictures of failures
 };
 
@@ -99,7 +118,7 @@ struct RegressRequest {
   std::vector<std::filesystem::path> spread_from;
   ToleranceClass strictest = ToleranceClass::exact;  // stricter classes are not checked
   std::filesystem::path junit;                       // check: JUnit XML here ("" none)
-  std::filesystem::path output_dir;                  // check: pictures of failures
+  std::filesystem::path output_dir;  // check: pictures of failures and failures.html
   int threads = 1;
   bool progress = false;
   ResourceLimits limits;
@@ -115,13 +134,14 @@ struct RegressOutcome {
   // Check: failed checks, checks made, checks not made (report-only or stricter than
   // `strictest`), scenes with a failed check.
   std::size_t failures = 0, checked = 0, unchecked = 0, failed_scenes = 0;
+  std::filesystem::path failures_page;  // check: the page written of the failures ("" none)
 };
 
-// Checks every scene against its baseline (writing the pictures of failures and the
-// JUnit file), or updates the baselines. Everything that can be refused is refused before
-// anything is simulated: BadInput for a scene that cannot be run or is too large for the
-// limits, a baseline that cannot be read (on update: one of --spread-from), or, on update,
-// baselines outside a git work tree with a commit.
+// Checks every scene against its baseline (writing the pictures of failures with
+// failures.html, compare/regress/failure_report.h, and the JUnit file), or updates the baselines.
+// Everything that can be refused is refused before anything is simulated: BadInput for a scene that
+// cannot be run or is too large for the limits, a baseline that cannot be read (on update: one of
+// --spread-from), or, on update, baselines outside a git work tree with a commit.
 RegressOutcome run_regress(const RegressRequest& request);
 
 }  // namespace clothcmp
