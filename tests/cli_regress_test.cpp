@@ -1,9 +1,10 @@
 // `clothcmp regress` through the command line, on the reduced canonical scenes and their
 // stored baselines (tests/regression, tests/baselines): an unchanged tree passes with one
 // line; ks 5 % higher in a copy of a scene fails on the figures that moved, naming each,
-// with a picture and a JUnit file; the single-precision Bullet build passes the measured
-// class and fails the exact one; --update refuses without a commit, and in a repository of
-// its own records one and says what changed; bad input is refused before anything runs.
+// one line per figure, with a picture, a page and a JUnit file; the single-precision Bullet build
+// passes the measured class and fails the exact one; --update refuses without a commit, and in a
+// repository of its own records one and says what changed (-q: in one line); bad input is refused
+// before anything runs.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -72,32 +73,42 @@ TEST_F(RegressCli, KsFivePercentHigherFailsOnTheFiguresThatMovedAndSaysWhere) {
   const Result r = clothcmp(
       {"regress", scene, "--baselines", kBaselines, "-o", out.string(), "--junit", junit.string()});
   ASSERT_EQ(r.exit_code, 1) << r.out << r.err;
-  EXPECT_TRUE(has_line(r.out, "note:", "differs from the scene the baseline was made with"))
+  EXPECT_EQ(lines_of(r.out).front(),
+            "drape_sphere_small: the scene file changed since the baseline: failures expected")
       << r.out;
   // Every run's exact final state moved, and mycloth's figures left their measured bands
   // (mycloth does not depend on Bullet's precision: its band is the tight level).
   for (const char* run : {"mycloth", "bullet-classic", "bullet-deformable"}) {
     EXPECT_TRUE(has_line(r.out, std::string(run) + ": final_state [exact]", "SHA-256")) << r.out;
   }
+  // One line per figure, its classes merged, with its deviation in band widths.
   for (const char* figure : {"elastic", "com_y", "kinetic", "max_strain"}) {
-    EXPECT_TRUE(has_line(
-        r.out, std::string("drape_sphere_small: mycloth: ") + figure + " [measured] at frame",
-        "expected "))
-        << figure << "\n"
-        << r.out;
+    const std::string start = std::string("drape_sphere_small: mycloth: ") + figure + " [";
+    EXPECT_TRUE(has_line(r.out, start, "measured] out of band from frame")) << figure << r.out;
+    EXPECT_TRUE(has_line(r.out, start, " band widths (")) << figure << r.out;
+    int lines = 0;
+    for (const std::string& line : lines_of(r.out)) lines += line.starts_with(start) ? 1 : 0;
+    EXPECT_EQ(lines, 1) << figure << "\n" << r.out;
   }
   // The sag of a stiffer cloth is a real change for the Bullet paths too: their height
   // leaves the band measured across float and double builds.
-  EXPECT_TRUE(has_line(r.out, "bullet-deformable: com_y [measured]", "band [")) << r.out;
-  // The figure line names expected, got and the band; a picture of the first frame out of
-  // band is written for each run.
+  EXPECT_TRUE(has_line(r.out, "bullet-deformable: com_y [", "measured] out of band")) << r.out;
+  // A picture of the first frame out of band for each run whose own figures moved, beside
+  // the page of the failed curves.
   EXPECT_TRUE(has_line(r.out, "picture of the first frame out of band:", "mycloth")) << r.out;
+  EXPECT_TRUE(fs::is_regular_file(out / "failures.html"));
   int pictures = 0;
   for (const auto& entry : fs::directory_iterator(out)) {
+    const std::string name = entry.path().filename().string();
+    if (name == "failures.html") continue;
     EXPECT_EQ(entry.path().extension(), ".png");
+    const std::string run = name.substr(0, name.find("-frame")).substr(name.find('-') + 1);
+    EXPECT_TRUE(has_line(r.out, "drape_sphere_small: " + run + ": ", "out of band from frame"))
+        << name << " pictures a run none of whose own figures moved\n"
+        << r.out;
     ++pictures;
   }
-  EXPECT_EQ(pictures, 3);
+  EXPECT_GE(pictures, 1);
   const std::string xml = read_text(junit);
   EXPECT_NE(xml.find("<testcase classname=\"drape_sphere_small.mycloth\" name=\"elastic "
                      "[measured]\"><failure"),
@@ -127,7 +138,8 @@ TEST_F(RegressCli, TheFloatBuildPassesTheMeasuredClassAndFailsTheExactOne) {
   // Nothing of the measured class fails: what the float build changes is inside the bands
   // measured from it.
   for (const std::string& line : lines_of(fail.out)) {
-    EXPECT_EQ(line.find("[measured]"), std::string::npos) << line;
+    EXPECT_EQ(line.find("measured]"), std::string::npos)
+        << line;  // [measured] or [tight, measured]
   }
 #endif
 }
@@ -178,6 +190,16 @@ TEST_F(RegressCli, UpdateInARepositoryRecordsTheCommitAndSaysWhatChanged) {
   EXPECT_TRUE(has_line(updated.out, "figures unchanged")) << updated.out;
   EXPECT_EQ(clothcmp({"regress", stiffer, "--baselines", baselines, "-q"}).exit_code, 0);
   EXPECT_EQ(clothcmp({"regress", scene, "--baselines", baselines, "-q"}).exit_code, 1);
+
+  // -q shortens what an update prints to a line per scene; it still says what moved.
+  const Result quiet = clothcmp({"regress", scene, "--baselines", baselines, "--update", "-q"});
+  ASSERT_EQ(quiet.exit_code, 0) << quiet.out << quiet.err;
+  const std::vector<std::string> lines = lines_of(quiet.out);
+  ASSERT_EQ(lines.size(), 1u) << quiet.out;
+  EXPECT_TRUE(lines[0].starts_with("drape_sphere_small: ")) << lines[0];
+  EXPECT_TRUE(has_line(lines[0], "figures moved, largest mycloth/", "% of its scale at frame"))
+      << lines[0];
+  EXPECT_TRUE(has_line(lines[0], "; 1 hash changed")) << lines[0];
 }
 
 TEST_F(RegressCli, BadInputIsRefusedBeforeAnythingRuns) {

@@ -1,11 +1,13 @@
 // `clothcmp regress [SCENES...]`: reruns each scene's RunSpecs and checks every figure
 // against its baseline (tests/baselines/<scene>/), each by its tolerance class; exits 1
-// naming what moved, with a picture of it. `--update` rewrites the baselines and says what
-// changed; `--junit FILE` writes one testcase per scene and figure (docs/regress.md).
+// naming what moved, with a picture of it and a page of plots. `--update` rewrites the
+// baselines and says what changed (-q: in one line per scene); `--junit FILE` writes one testcase
+// per scene and figure (docs/regress.md).
 #include <cstdio>
 #include <memory>
 
 #include "compare/cli/command.h"
+#include "compare/regress/failure_report.h"
 #include "compare/regress/regress.h"
 #include "compare/run/parallel.h"
 
@@ -72,23 +74,36 @@ RegressRequest regress_request(const RegressArguments& args, const GlobalFlags& 
   return request;
 }
 
-// A scene as soon as it is done: what its update changed (unless quiet), or its failures
-// with their notes and pictures.
+// A scene as soon as it is done: what its update changed (with -q in one line), or its
+// failures, one line per figure, with the notes first.
 void print_scene(const RegressSceneOutcome& scene, bool update, bool quiet) {
   if (update) {
-    if (!quiet) {
+    if (quiet) {
+      std::printf("%s\n", scene.summary.c_str());
+    } else {
       for (const std::string& line : scene.changes) std::printf("%s\n", line.c_str());
     }
     return;
   }
-  if (scene.check.failures() == 0) return;
-  for (const std::string& note : scene.check.notes) {
-    std::printf("%s: note: %s\n", scene.name.c_str(), note.c_str());
+  for (const std::string& line : failure_report(scene.check)) std::printf("%s\n", line.c_str());
+}
+
+// After every scene: the pictures and the page written of the failures, and what failed
+// in each scene in one line.
+void print_failure_files(const RegressOutcome& outcome) {
+  for (const RegressSceneOutcome& scene : outcome.scenes) {
+    for (const fs::path& picture : scene.check.pictures) {
+      std::printf("%s: picture of the first frame out of band: %s\n", scene.name.c_str(),
+                  picture.string().c_str());
+    }
   }
-  for (const std::string& line : failure_lines(scene.check)) std::printf("%s\n", line.c_str());
-  for (const fs::path& picture : scene.check.pictures) {
-    std::printf("%s: picture of the first frame out of band: %s\n", scene.name.c_str(),
-                picture.string().c_str());
+  if (!outcome.failures_page.empty()) {
+    std::printf("regress: each failed figure against its band: %s\n",
+                outcome.failures_page.string().c_str());
+  }
+  for (const RegressSceneOutcome& scene : outcome.scenes) {
+    const std::string summary = failure_summary(scene.check);
+    if (!summary.empty()) std::printf("%s\n", summary.c_str());
   }
 }
 
@@ -118,6 +133,7 @@ int regress(const RegressArguments& args, const GlobalFlags& flags) {
                                         args.tolerance + ")"
                                   : "";
   if (outcome.failures > 0) {
+    print_failure_files(outcome);
     std::printf("regress: %zu of %zu checks failed in %zu of %zu scenes%s\n", outcome.failures,
                 outcome.checked, outcome.failed_scenes, scenes, skipped.c_str());
     return kFailed;
@@ -154,7 +170,8 @@ Command add_regress(CLI::App& app, GlobalFlags& flags) {
                   "Also write JUnit XML: one testcase per scene and figure");
   add_output_flag(cmd, args->output_dir, "Where pictures of failures go (default out/regress)");
   add_threads_flag(cmd, args->threads);
-  add_quiet_flag(cmd, flags, "No progress bar; print only failures");
+  add_quiet_flag(cmd, flags,
+                 "No progress bar; print only failures; with --update one line per scene");
   add_resource_flags(cmd, flags);
   return {cmd, [args, &flags] { return regress(*args, flags); }};
 }
