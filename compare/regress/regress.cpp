@@ -8,14 +8,12 @@
 #include <set>
 
 #include "compare/draw/html.h"
-#include "compare/draw/render.h"
 #include "compare/regress/directory_swap.h"
 #include "compare/regress/failure_report.h"
 #include "compare/regress/image_diff.h"
 #include "compare/regress/work_tree_commit.h"
 #include "compare/run/resources.h"
 #include "compare/run/solvers.h"
-#include "core/metrics.h"
 #include "core/run_files.h"
 #include "core/text.h"
 #include "core/tube.h"
