@@ -319,7 +319,7 @@ TEST(RegressPictureFrames, AFrameChosenTwiceIsPicturedOnceWithBothReasons) {
   for (int f = 0; f <= 10; ++f)
     positions.push_back(std::vector<Vec3>{Vec3(0.0, 1.0 - 0.1 * f, 0.0)});
   // The gap is 1 m, then 0.6 m at frame 4, 0.2 m at 8: mid-fall is frame 4.
-  const FigureSeries rms{"a vs b", "rms", "m", {0.0, 0.1, 0.5, 0.9, 0.2, 0.1}, 0.0, {}};
+  const FigureSeries rms{"a vs b", "rms", "m", {0.0, 0.1, 0.5, 0.9, 0.2, 0.1}, {}};
   const std::vector<PictureFrame> chosen =
       choose_picture_frames(model, positions, {0, 4, 8, 10}, {0, 2, 4, 6, 8, 10}, {&rms}, 10);
   ASSERT_EQ(chosen.size(), 2u);
@@ -347,20 +347,23 @@ TEST_F(RegressPictures, EachPictureHasItsOwnSpreadEvenWhereTheOtherBuildPictured
   add_spread(result, other);
   const std::string other_build = build_id(other.provenance);
   const StoredPicture& measured = *result.find_picture(mid.frame);
-  EXPECT_GT(measured.spread, 0.001);
-  EXPECT_LT(measured.spread, 0.5);
-  EXPECT_EQ(measured.spread_builds, std::vector<std::string>{other_build});
+  ASSERT_TRUE(measured.spreads.contains("double"));  // the class of a double Clang build
+  EXPECT_GT(measured.spreads.at("double").spread, 0.001);
+  EXPECT_LT(measured.spreads.at("double").spread, 0.5);
+  EXPECT_EQ(measured.spreads.at("double").builds, std::vector<std::string>{other_build});
   // The last frame, pictured by both and the same: no spread, but measured.
   const StoredPicture& last = result.pictures.back();
-  EXPECT_EQ(last.spread, 0.0);
-  EXPECT_EQ(last.spread_builds, std::vector<std::string>{other_build});
+  ASSERT_TRUE(last.spreads.contains("double"));
+  EXPECT_EQ(last.spreads.at("double").spread, 0.0);
+  EXPECT_EQ(last.spreads.at("double").builds, std::vector<std::string>{other_build});
 
   // An update where the frame of a picture moved keeps the spread of its reason.
   RegressResult updated = now();
   RegressResult older = result;
   older.pictures.front().frame += 1;
   keep_spread(updated, older);
-  EXPECT_EQ(updated.pictures.front().spread, measured.spread);
+  EXPECT_EQ(updated.pictures.front().spreads.at("double").spread,
+            measured.spreads.at("double").spread);
 }
 
 // ---- (c) a baseline of the older format ----
@@ -373,10 +376,9 @@ void make_old_format(const fs::path& dir) {
   j.erase("pictures");
   j["provenance"].erase("gl_renderer");
   j["provenance"].erase("gl_version");
-  j["picture"] = {{"file", "last_frame.png"},
-                  {"frame", last.at("frame")},
-                  {"spread", 0.01},
-                  {"spread_builds", json::array()}};
+  json spreads = json::object();  // built by key: Clang reads a one-element {x} as a copy of x
+  spreads["double"] = {{"spread", 0.01}, {"builds", json::array()}};
+  j["picture"] = {{"file", "last_frame.png"}, {"frame", last.at("frame")}, {"spreads", spreads}};
   cli_process::write_text(dir / "baseline.json", j.dump(1));
 }
 
@@ -393,7 +395,7 @@ TEST_F(RegressPictures, AnOldBaselineWithOneLastFramePictureIsReadAsAWeakerOne) 
   ASSERT_EQ(old.pictures.size(), 1u);
   EXPECT_EQ(old.pictures[0].frame, last.frame);
   EXPECT_EQ(old.pictures[0].file, "last_frame.png");
-  EXPECT_EQ(old.pictures[0].spread, 0.01);
+  EXPECT_EQ(old.pictures[0].spreads.at("double").spread, 0.01);
   EXPECT_TRUE(old.provenance.gl_renderer.empty());
 
   const SceneCheck check = check_against_baseline(old, now());
@@ -416,7 +418,7 @@ TEST_F(RegressPictures, AnOldBaselineWithOneLastFramePictureIsReadAsAWeakerOne) 
   // An update keeps the old picture's spread for the new picture of the same frame.
   RegressResult updated = now();
   keep_spread(updated, old);
-  EXPECT_EQ(updated.find_picture(last.frame)->spread, 0.01);
+  EXPECT_EQ(updated.find_picture(last.frame)->spreads.at("double").spread, 0.01);
   const std::vector<std::string> lines = update_changes(old, updated);
   std::size_t new_pictures = 0;
   for (const std::string& line : lines) new_pictures += line.ends_with(": new picture");

@@ -286,6 +286,19 @@ std::optional<render::Image> picture_of_runs(const RegressResult& result, std::i
                               result.frame_interval);
 }
 
+std::string build_class(const Provenance& p) { return p.bullet_precision; }
+
+double spread_for_class(const ClassSpreads& spreads, const std::string& build_class,
+                        const std::string& baseline_class, bool* measured) {
+  const auto own = spreads.find(build_class);
+  if (measured != nullptr) *measured = own != spreads.end() || build_class == baseline_class;
+  if (own != spreads.end()) return own->second.spread;
+  if (build_class == baseline_class) return 0.0;
+  double widest = 0.0;
+  for (const auto& entry : spreads) widest = std::max(widest, entry.second.spread);
+  return widest;
+}
+
 std::string build_id(const Provenance& p) {
   return p.compiler + "; " + p.build + "; Bullet " + std::to_string(p.bullet_version) + " " +
          p.bullet_precision;
@@ -315,7 +328,9 @@ MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions&
   if (settings.every_frames == 0)
     settings.every_frames = static_cast<int>(std::max<std::int64_t>(1, (last + 99) / 100));
   if (settings.state_every_frames == 0) {
-    settings.state_every_frames = static_cast<int>(std::max<std::int64_t>(1, (last + 9) / 10));
+    // About 30 states: a failure picture is drawn at the last one at or before the first
+    // frame out of band, so at most a thirtieth of the run before it (docs/regress.md).
+    settings.state_every_frames = static_cast<int>(std::max<std::int64_t>(1, (last + 29) / 30));
   }
   if (settings.short_horizon == 0.0) settings.short_horizon = 0.5 * scene.simulation.duration;
   result.frame_interval = scene.frame_interval();
@@ -341,7 +356,7 @@ MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions&
     const Model& run_model = run.model ? *run.model : model;
     for (const FigureId id : kRegressRunFigures) {
       FigureSeries s{
-          r.label, std::string(figure(id).name), std::string(figure(id).unit.si), {}, 0.0, {}};
+          r.label, std::string(figure(id).name), std::string(figure(id).unit.si), {}, {}};
       for (std::int64_t f : result.frames) {
         if (f > r.last_frame) break;
         s.values.push_back(run_figure_value(id, run, run_model, static_cast<std::size_t>(f)));
@@ -356,7 +371,6 @@ MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions&
                      std::string(figure(id).name),
                      std::string(figure(id).unit.si),
                      {},
-                     0.0,
                      {}};
       std::size_t k = 0;
       for (std::int64_t f : result.frames) {
@@ -387,6 +401,7 @@ void add_spread(RegressResult& result, const RegressResult& other) {
   }
   const std::string other_build = build_id(other.provenance);
   if (other_build == build_id(result.provenance)) return;  // no spread between a build and itself
+  const std::string other_class = build_class(other.provenance);
   for (FigureSeries& s : result.series) {
     const FigureSeries* o = other.find(s.name());
     if (o == nullptr) continue;
@@ -395,6 +410,7 @@ void add_spread(RegressResult& result, const RegressResult& other) {
     // contact that comes a frame earlier there is the tube's to absorb, not the band's.
     const double window = result.settings.time_tolerance_frames * result.frame_interval;
     const std::size_t n = std::min(s.values.size(), o->values.size());
+    ClassSpread& spread = s.spreads[other_class];
     for (std::size_t k = 0; k < n; ++k) {
       const double b = o->values[k];
       const double t = result.time_of(result.frames[k]);
@@ -423,9 +439,9 @@ void add_spread(RegressResult& result, const RegressResult& other) {
       if (std::isnan(b) && nan_here) continue;
       const double d = std::max({0.0, b - hi, lo - b});
       // A figure one build cannot compute is no spread to widen a band by.
-      if (std::isfinite(d)) s.spread = std::max(s.spread, d);
+      if (std::isfinite(d)) spread.spread = std::max(spread.spread, d);
     }
-    add_build(s.spread_builds, other_build);
+    add_build(spread.builds, other_build);
   }
   for (StoredPicture& picture : result.pictures) {
     // Other's picture of this frame, else other's states there drawn as this build draws
@@ -441,20 +457,31 @@ void add_spread(RegressResult& result, const RegressResult& other) {
     }
     const ImageDiff diff =
         diff_images(*theirs, picture.image, result.settings.picture_channel_tolerance);
+    ClassSpread& spread = picture.spreads[other_class];
     if (diff.pixels > 0) {
-      picture.spread = std::max(picture.spread, static_cast<double>(diff.pixels_outside) /
-                                                    static_cast<double>(diff.pixels));
+      spread.spread = std::max(spread.spread, static_cast<double>(diff.pixels_outside) /
+                                                  static_cast<double>(diff.pixels));
     }
-    add_build(picture.spread_builds, other_build);
+    add_build(spread.builds, other_build);
   }
 }
+
+namespace {
+
+void keep_spreads(ClassSpreads& spreads, const ClassSpreads& older) {
+  for (const auto& [name, old] : older) {
+    ClassSpread& spread = spreads[name];
+    spread.spread = std::max(spread.spread, old.spread);
+    for (const std::string& b : old.builds) add_build(spread.builds, b);
+  }
+}
+
+}  // namespace
 
 void keep_spread(RegressResult& result, const RegressResult& older) {
   for (FigureSeries& s : result.series) {
     const FigureSeries* o = older.find(s.name());
-    if (o == nullptr) continue;
-    s.spread = std::max(s.spread, o->spread);
-    for (const std::string& b : o->spread_builds) add_build(s.spread_builds, b);
+    if (o != nullptr) keep_spreads(s.spreads, o->spreads);
   }
   // A picture keeps the spread of the older one of its frame, else of its reason (the
   // frame of the largest difference may move with a change).
@@ -464,8 +491,7 @@ void keep_spread(RegressResult& result, const RegressResult& older) {
       if (o == nullptr && candidate.reason == picture.reason) o = &candidate;
     }
     if (o == nullptr) continue;
-    picture.spread = std::max(picture.spread, o->spread);
-    for (const std::string& b : o->spread_builds) add_build(picture.spread_builds, b);
+    keep_spreads(picture.spreads, o->spreads);
   }
 }
 
