@@ -71,7 +71,7 @@ RegressResult hand_made() {
   for (int k = 0; k <= 10; ++k) ramp.push_back(k);
   r.series = {
       flat("mycloth", "com_y", "m", 0.5, 0.01),
-      {"mycloth", "elastic", "J", ramp, 0.5, {}},
+      {"mycloth", "elastic", "J", ramp, {{"double", {0.5, {}}}}},
       flat("mycloth", "max_strain", "1", 0.1, 0.005),
       flat("bullet-classic", "com_y", "m", 0.4, 0.01),
       flat("mycloth vs bullet-classic", "rms", "m", 0.02, 0.001),
