@@ -113,10 +113,14 @@ Model build_model(const SceneDef& scene) {
   add_vertices(scene, model);
   add_springs(model);
   add_triangles(model);
+  // After the springs: their rest lengths are the grid's, the pins hold off it.
+  for (const int i : model.pinned_indices) model.initial_positions[i] += scene.cloth.pin_offset;
 
   model.kind_enabled = {scene.cloth.enable_structural, scene.cloth.enable_shearing,
                         scene.cloth.enable_bending};
-  model.kind_stiffness = {scene.cloth.ks, scene.cloth.ks,
+  // Every solver reads these (bullet_ref's mapping too), so a scale changes all of them.
+  model.kind_stiffness = {scene.mycloth.structural_scale * scene.cloth.ks,
+                          scene.mycloth.shearing_scale * scene.cloth.ks,
                           scene.mycloth.bending_scale * scene.cloth.ks};
   model.spheres = scene.spheres;
   model.planes = scene.planes;

@@ -36,6 +36,9 @@ struct ClothDef {
   bool enable_bending = true;
   std::vector<std::array<int, 2>> pinned;  // grid coordinates [x, y]
   Vec3 initial_velocity = Vec3::Zero();    // m/s of every free vertex at t = 0 (a throw)
+  // m: where the pins hold their vertices, from their grid places (the springs keep the
+  // grid's rest lengths, so a cloth can hang stretched or slack between its pins).
+  Vec3 pin_offset = Vec3::Zero();
 };
 
 struct SphereDef {
@@ -76,6 +79,8 @@ struct MyClothDef {
   bool deformation_cap = true;
   double deformation_cap_ratio = 1.1;  // a spring may stretch to ratio * rest length
   double bending_scale = 0.2;          // bending ks = bending_scale * ks
+  double structural_scale = 1.0;       // structural ks = structural_scale * ks
+  double shearing_scale = 1.0;         // shearing ks = shearing_scale * ks
   bool self_collision = true;          // CS184 runs it on every scene
 };
 
@@ -131,6 +136,9 @@ struct RegressDef {
   // Figure name ("elastic") or "LABEL/figure" -> class; absent: the figure's default. An old
   // figure name (kOldFigureNames) is read as the figure's name now.
   std::vector<std::pair<std::string, ToleranceClass>> classes;
+  // The runs regress guards, the same form as compare.runs; empty = compare's runs. Lets a
+  // scene put every integrator under regression without slowing its comparison.
+  std::vector<RunSpec> runs;
 };
 
 // Settings of `clothcmp compare`.

@@ -40,15 +40,17 @@ constexpr std::string_view kClothKeys[] = {"width",
                                            "enable_shearing",
                                            "enable_bending",
                                            "pinned",
-                                           "initial_velocity"};
+                                           "initial_velocity",
+                                           "pin_offset"};
 constexpr std::string_view kSphereKeys[] = {"origin", "radius", "friction"};
 constexpr std::string_view kPlaneKeys[] = {"point", "normal", "friction"};
 constexpr std::string_view kSimulationKeys[] = {
     "frames_per_second", "steps_per_frame", "dt",
     "duration",          "gravity",         "allow_initial_penetration"};
 constexpr std::string_view kMyClothKeys[] = {
-    "integrator",    "damping_model", "friction_model", "deformation_cap", "deformation_cap_ratio",
-    "bending_scale", "self_collision"};
+    "integrator",       "damping_model",         "friction_model",
+    "deformation_cap",  "deformation_cap_ratio", "bending_scale",
+    "structural_scale", "shearing_scale",        "self_collision"};
 constexpr std::string_view kIntegrators[] = {"verlet", "symplectic_euler", "implicit_euler",
                                              "xpbd"};
 constexpr std::string_view kStepLaws[] = {"per_step", "per_second"};
@@ -58,11 +60,17 @@ constexpr std::string_view kBulletKeys[] = {
 constexpr std::string_view kDeformableModes[] = {"explicit", "implicit"};
 constexpr std::string_view kKlstCalibrations[] = {"fit", "formula"};
 constexpr std::string_view kCompareKeys[] = {"frames", "runs", "refine", "tolerance", "regress"};
-constexpr std::string_view kRegressKeys[] = {"every_frames",          "state_every_frames",
-                                             "short_horizon",         "tight_relative",
-                                             "time_tolerance_frames", "picture_channel_tolerance",
-                                             "picture_max_outside",   "picture_width",
-                                             "picture_height",        "classes"};
+constexpr std::string_view kRegressKeys[] = {"every_frames",
+                                             "state_every_frames",
+                                             "short_horizon",
+                                             "tight_relative",
+                                             "time_tolerance_frames",
+                                             "picture_channel_tolerance",
+                                             "picture_max_outside",
+                                             "picture_width",
+                                             "picture_height",
+                                             "classes",
+                                             "runs"};
 constexpr std::string_view kToleranceClasses[] = {"exact", "tight", "measured", "report-only"};
 constexpr std::string_view kStabilityKeys[] = {
     "energy_growth", "max_strain",         "overstretch_strain", "max_penetration",
@@ -119,6 +127,7 @@ ClothDef read_cloth(const JsonObject& cloth) {
   cloth.read("enable_bending", out.enable_bending);
   read_pins(cloth, out);
   cloth.read("initial_velocity", out.initial_velocity);
+  cloth.read("pin_offset", out.pin_offset);
 
   // Each range may be fine and the product still overflow or underflow.
   const double point_mass = out.width * out.height * out.density / static_cast<double>(points);
@@ -252,6 +261,8 @@ MyClothDef read_mycloth(const JsonObject& mycloth) {
   mycloth.read("deformation_cap", out.deformation_cap);
   mycloth.read("deformation_cap_ratio", out.deformation_cap_ratio, NumberRange::above(1.0));
   mycloth.read("bending_scale", out.bending_scale, NumberRange::at_least(0.0));
+  mycloth.read("structural_scale", out.structural_scale, NumberRange::at_least(0.0));
+  mycloth.read("shearing_scale", out.shearing_scale, NumberRange::at_least(0.0));
   mycloth.read("self_collision", out.self_collision);
   return out;
 }
@@ -280,24 +291,26 @@ BulletDef read_bullet(const JsonObject& bullet, double frame_interval) {
   return out;
 }
 
-// The runs compared, each a RunSpec (core/run_spec.h). Solver names and options are
-// checked when the runs are resolved against the solver registry.
-void read_runs(const JsonObject& compare, CompareDef& out) {
-  const json* runs = compare.find("runs");
-  if (runs == nullptr) return;
-  const std::string path = compare.path_of("runs");
+// The runs of a section's "runs" (compare's, regress's), each a RunSpec (core/run_spec.h).
+// Solver names and options are checked when the runs are resolved against the solver
+// registry.
+std::vector<RunSpec> read_runs(const JsonObject& section) {
+  std::vector<RunSpec> out;
+  const json* runs = section.find("runs");
+  if (runs == nullptr) return out;
+  const std::string path = section.path_of("runs");
   if (!runs->is_array() || runs->empty()) {
-    compare.input().fail(path, "a non-empty array of runs", describe_json(*runs));
+    section.input().fail(path, "a non-empty array of runs", describe_json(*runs));
   }
   for (std::size_t i = 0; i < runs->size(); ++i) {
     const std::string run_path = path + "/" + std::to_string(i);
     try {
-      out.runs.push_back(
-          run_spec_from_json((*runs)[i], compare.input().source() + ": " + run_path));
+      out.push_back(run_spec_from_json((*runs)[i], section.input().source() + ": " + run_path));
     } catch (const BadInput& error) {
       throw SceneError(one_line(error.what()));
     }
   }
+  return out;
 }
 
 // A key of a scene's regress classes as regress names it now: FIGURE or LABEL/FIGURE with
@@ -335,6 +348,7 @@ RegressDef read_regress(const JsonObject& regress) {
   regress.read("picture_max_outside", out.picture_max_outside, NumberRange::closed(0.0, 1.0));
   regress.read("picture_width", out.picture_width, 16, 4096);
   regress.read("picture_height", out.picture_height, 16, 4096);
+  out.runs = read_runs(regress);
   if (const json* classes = regress.find("classes")) {
     const std::string path = regress.path_of("classes");
     if (!classes->is_object()) regress.input().fail(path, "an object", describe_json(*classes));
@@ -355,7 +369,7 @@ RegressDef read_regress(const JsonObject& regress) {
 // The comparison's settings: the frames pictured, the runs compared, regress's settings.
 CompareDef read_compare(const JsonObject& compare) {
   CompareDef out;
-  read_runs(compare, out);
+  out.runs = read_runs(compare);
   compare.read("refine", out.refine, 0, kMaxRefineLevels);
   if (compare.has("tolerance")) {
     const JsonObject tolerance = compare.object("tolerance");

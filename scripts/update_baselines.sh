@@ -7,7 +7,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scenes=(scenes/drape_sphere.json scenes/drape_plane.json
-        tests/regression/drape_sphere_small.json tests/regression/drape_plane_small.json)
+        tests/regression/drape_sphere_small.json tests/regression/drape_plane_small.json
+        tests/regression/fold_plane_small.json tests/regression/pinned_plane_small.json)
 
 cmake --build build --target clothcmp clothcmp-float
 rm -rf out/baselines-float

@@ -120,3 +120,18 @@ if(TARGET clothcmp-float)
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(regression.reduced_float PROPERTIES LABELS regression)
 endif()
+
+# ctest -L regression: each model term scaled by 1 % alone fails the reduced set with a
+# check that names it (one test per term, run side by side), and the tool that measures the
+# coverage table of docs/regress.md (scripts/regress_sensitivity.sh).
+foreach(tool regress_coverage regress_sensitivity)
+  add_executable(${tool} ${tool}.cpp)
+  target_compile_options(${tool} PRIVATE ${test_cxx_flags})
+  target_compile_definitions(${tool} PRIVATE CLOTHCMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             CLOTHCMP_BINARY="$<TARGET_FILE:clothcmp>")
+  add_dependencies(${tool} clothcmp)
+  target_link_libraries(${tool} PRIVATE clothcmp_core)
+endforeach()
+target_link_libraries(regress_coverage PRIVATE GTest::gtest_main)
+gtest_discover_tests(regress_coverage WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+  TEST_PREFIX regression.coverage. DISCOVERY_TIMEOUT 30 PROPERTIES LABELS regression)

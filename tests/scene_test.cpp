@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "core/model.h"
 #include "tests/bad_scenes.h"
 #include "tests/test_files.h"
 
@@ -266,6 +267,62 @@ TEST(SceneExtensions, CompareRunsAreReadInOrder) {
   EXPECT_EQ(second.options[0].second, 8);
   EXPECT_EQ(second.scene_patch, nlohmann::json::parse(R"({"cloth": {"damping": 0.5}})"));
   EXPECT_EQ(second.origin, "runs.json: /compare/runs/1");
+}
+
+// compare.regress.runs: the runs regress guards, read like compare.runs and named by their
+// own path; absent, regress falls back to compare.runs (compare/regress/baseline.h).
+TEST(SceneExtensions, RegressRunsAreReadBesideCompareRuns) {
+  const SceneDef scene = parse_scene(R"({"cloth": {}, "compare": {"runs": ["mycloth"],
+    "regress": {"runs": ["mycloth:integrator=xpbd:label=xpbd", "bullet-classic"]}}})",
+                                     "regress_runs.json");
+  ASSERT_EQ(scene.compare.runs.size(), 1u);
+  ASSERT_EQ(scene.compare.regress.runs.size(), 2u);
+  EXPECT_EQ(scene.compare.regress.runs[0].label, "xpbd");
+  EXPECT_EQ(scene.compare.regress.runs[0].origin, "regress_runs.json: /compare/regress/runs/0");
+  EXPECT_EQ(scene.compare.regress.runs[1].solver, "bullet-classic");
+  EXPECT_TRUE(parse_scene(R"({"cloth": {}})", "none.json").compare.regress.runs.empty());
+
+  EXPECT_EQ(parse_error(R"({"cloth": {}, "compare": {"regress": {"runs": []}}})", "r.json"),
+            "r.json: /compare/regress/runs: expected a non-empty array of runs, got []");
+  const std::string bad_entry =
+      parse_error(R"({"cloth": {}, "compare": {"regress": {"runs": [3]}}})", "r.json");
+  EXPECT_EQ(bad_entry.rfind("r.json: /compare/regress/runs/0: ", 0), 0u) << bad_entry;
+  EXPECT_EQ(bad_entry.find('\n'), std::string::npos) << bad_entry;
+}
+
+// structural_scale and shearing_scale scale their kind's stiffness as bending_scale does,
+// in the model every solver builds from (Bullet's mapping reads the same kind_stiffness).
+TEST(SceneExtensions, SpringScalesScaleTheirKindsStiffness) {
+  const SceneDef plain = parse_scene(R"({"cloth": {"ks": 1000}})", "plain.json");
+  EXPECT_EQ(plain.mycloth.structural_scale, 1.0);
+  EXPECT_EQ(plain.mycloth.shearing_scale, 1.0);
+  const SceneDef scaled = parse_scene(R"({"cloth": {"ks": 1000}, "mycloth":
+    {"structural_scale": 1.5, "shearing_scale": 0.25, "bending_scale": 0.5}})",
+                                      "scaled.json");
+  const Model model = build_model(scaled);
+  EXPECT_EQ(model.kind_stiffness[static_cast<int>(SpringKind::structural)], 1500.0);
+  EXPECT_EQ(model.kind_stiffness[static_cast<int>(SpringKind::shearing)], 250.0);
+  EXPECT_EQ(model.kind_stiffness[static_cast<int>(SpringKind::bending)], 500.0);
+  EXPECT_EQ(build_model(plain).kind_stiffness[static_cast<int>(SpringKind::shearing)], 1000.0);
+  EXPECT_EQ(parse_error(R"({"cloth": {}, "mycloth": {"shearing_scale": -1}})", "s.json"),
+            "s.json: /mycloth/shearing_scale: expected a number >= 0, got -1");
+}
+
+// pin_offset: the pins hold their vertices off the grid, the springs keep the grid's rest
+// lengths (so the cloth starts stretched between them).
+TEST(SceneExtensions, PinOffsetMovesOnlyThePinnedVertices) {
+  const std::string grid = R"("num_width_points": 3, "num_height_points": 3, "pinned": [[0, 0]])";
+  const Model plain = build_model(parse_scene("{\"cloth\": {" + grid + "}}", "plain.json"));
+  const Model moved = build_model(
+      parse_scene("{\"cloth\": {" + grid + R"(, "pin_offset": [0.01, 0, -0.02]}})", "pin.json"));
+  EXPECT_EQ(moved.initial_positions[0], plain.initial_positions[0] + Vec3(0.01, 0.0, -0.02));
+  for (std::size_t i = 1; i < moved.initial_positions.size(); ++i) {
+    EXPECT_EQ(moved.initial_positions[i], plain.initial_positions[i]) << i;
+  }
+  ASSERT_EQ(moved.springs.size(), plain.springs.size());
+  for (std::size_t s = 0; s < moved.springs.size(); ++s) {
+    EXPECT_EQ(moved.springs[s].rest_length, plain.springs[s].rest_length) << s;
+  }
 }
 
 TEST(SceneExtensions, BulletDtAndSubstepsFillEachOther) {

@@ -115,11 +115,15 @@ std::string build_id(const Provenance& p) {
          p.bullet_precision;
 }
 
+std::vector<RunSpec> regress_specs(const SceneDef& scene) {
+  if (!scene.compare.regress.runs.empty()) return scene.compare.regress.runs;
+  if (!scene.compare.runs.empty()) return scene.compare.runs;
+  return default_runs("regress's default runs");
+}
+
 MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions& options) {
   const SceneDef scene = load_scene(scene_path);
-  std::vector<RunSpec> specs = scene.compare.runs;
-  if (specs.empty()) specs = default_runs("regress's default runs");
-  const std::vector<PreparedRun> prepared = prepare_runs(specs, scene);
+  const std::vector<PreparedRun> prepared = prepare_runs(regress_specs(scene), scene);
   check_comparable(prepared);
 
   MeasuredScene measured;

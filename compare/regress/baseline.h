@@ -93,9 +93,12 @@ struct MeasureOptions {
   SolverFactory factory;  // empty: make_solver (a test seam, compare/comparison/compare.h)
 };
 
-// Runs every RunSpec of the scene's compare section (the default solvers when it has
-// none) and measures the figures. Throws BadInput for a scene that cannot be run.
+// Runs every RunSpec regress guards on the scene (regress_specs) and measures the figures. Throws
+// BadInput for a scene that cannot be run.
 MeasuredScene measure_scene(const std::string& scene_path, const MeasureOptions& options);
+// The runs regress guards on a scene: compare.regress.runs, else compare.runs, else the
+// default solvers.
+std::vector<RunSpec> regress_specs(const SceneDef& scene);
 
 // ---- the baseline on disk (baseline_file.cpp) ----
 

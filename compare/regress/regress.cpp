@@ -564,8 +564,7 @@ void tell_note(const RegressRequest& request, const std::string& note) {
 // On update an unreadable baseline is noted and replaced; a check needs a readable one.
 StoredBaseline read_stored(const RegressRequest& request, const RegressScene& scene) {
   const SceneDef def = load_scene(scene.file);
-  std::vector<RunSpec> specs = def.compare.runs;
-  if (specs.empty()) specs = default_runs("regress's default runs");
+  const std::vector<RunSpec> specs = regress_specs(def);
   check_resources(runs_need(footprints(def, specs), request.threads, true, true, 0, 64ull << 20),
                   request.limits, scene.file + ": checking it");
   const fs::path dir = baseline_dir(request.baselines, scene.name);
