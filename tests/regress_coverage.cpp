@@ -36,7 +36,7 @@ TEST_P(TermScaledByOnePercent, FailsACheckThatNamesIt) {
   const Term& term = terms().at(GetParam());
   // One thread each: ctest runs the terms side by side.
   const std::vector<FailedCheck> failed =
-      regress_terms::regress_scaled(CLOTHCMP_BINARY, kSource, term, 1.01, dir_, "1");
+      regress_terms::regress_scaled(CLOTHCMP_BINARY, kSource, term, 1.01, dir_, true);
   for (const regress_terms::Row& row : term.rows) {
     bool named = false;
     for (const FailedCheck& check : failed) named = named || regress_terms::names(check, row);

@@ -125,7 +125,7 @@ inline std::vector<Term> coverage_terms(const fs::path& regression_dir) {
   const std::vector<std::string> springs = {"elastic", "max_strain"};
   const std::vector<std::string> motion = {"com_x", "com_y", "com_z", "kinetic"};
   const std::vector<std::string> height = {"com_y", "gravitational", "max_penetration"};
-  for (const std::string scene : kScenes) {
+  for (const std::string& scene : kScenes) {
     add(scene, "/mycloth/structural_scale on run mycloth",
         scale_on_runs({"mycloth"}, "/mycloth/structural_scale", 1.0), "structural springs",
         {"mycloth"}, springs);
@@ -158,7 +158,7 @@ inline std::vector<Term> coverage_terms(const fs::path& regression_dir) {
   add("pinned_plane_small", "pins moved by (factor - 1) x the spacing along x (/cloth/pin_offset)",
       move_pins, "pins", {}, {"elastic", "max_strain", "com_x"});
   // Every run's own ks at once: a run's own figures depend on its own spec only.
-  for (const std::string scene : kScenes) {
+  for (const std::string& scene : kScenes) {
     const std::vector<std::string> labels = run_labels(read_scene(scene));
     Term term{scene, "/cloth/ks on each run", scale_on_runs(labels, "/cloth/ks", 5000.0), {}};
     for (const std::string& label : labels) term.rows.push_back({"ks of " + label, {label}, {}});
@@ -206,11 +206,12 @@ inline bool names(const FailedCheck& check, const Row& row) {
 
 // Runs `clothcmp regress` on a copy of the term's scene scaled by `factor` (in `work`,
 // under the scene's own name so it is checked against its stored baseline); returns the
-// failed checks of its JUnit file. Throws unless regress passed or failed checks.
+// failed checks of its JUnit file (every class, or only those of `tolerance`). Throws unless
+// regress passed or failed checks.
 inline std::vector<FailedCheck> regress_scaled(const std::string& clothcmp,
                                                const fs::path& source_dir, const Term& term,
-                                               double factor, const fs::path& work,
-                                               const std::string& threads) {
+                                               double factor, const fs::path& work, bool one_thread,
+                                               const std::string& tolerance = "") {
   std::ifstream in(source_dir / "tests/regression" / (term.scene + ".json"));
   json scene = json::parse(in);
   term.apply(scene, factor);
@@ -219,14 +220,23 @@ inline std::vector<FailedCheck> regress_scaled(const std::string& clothcmp,
   cli_process::write_text(copy, scene.dump(2));
   const fs::path junit = work / "regress.xml";
   fs::remove(junit);
-  const cli_process::Result r = cli_process::run(
-      clothcmp,
-      {"regress", copy.string(), "--baselines", (source_dir / "tests/baselines").string(), "-q",
-       "--threads", threads, "-o", (work / "out").string(), "--junit", junit.string()},
-      work);
+  std::vector<std::string> args = {"regress",
+                                   copy.string(),
+                                   "--baselines",
+                                   (source_dir / "tests/baselines").string(),
+                                   "-q",
+                                   "-o",
+                                   (work / "out").string(),
+                                   "--junit",
+                                   junit.string()};
+  if (one_thread) args.insert(args.end(), {"--threads", "1"});
+  if (!tolerance.empty()) args.insert(args.end(), {"--tolerance", tolerance});
+  const cli_process::Result r = cli_process::run(clothcmp, args, work);
   if (r.exit_code != 0 && r.exit_code != 1) {
-    throw std::runtime_error(term.change + " x " + std::to_string(factor) + ": regress exited " +
-                             std::to_string(r.exit_code) + ": " + r.err);
+    std::ostringstream what;
+    what << term.scene << ": " << term.change << " x " << factor << ": regress exited "
+         << r.exit_code << ": " << r.err;
+    throw std::runtime_error(what.str());
   }
   return failed_checks(cli_process::read_text(junit), term.scene);
 }
