@@ -6,6 +6,6 @@
 #   scripts/regress_sensitivity.sh        # prints a Markdown table
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cmake --build build --target clothcmp regress_sensitivity
+cmake --build build --target clothcmp regress_sensitivity >&2
 echo "<!-- scripts/regress_sensitivity.sh, $(date -u +%Y-%m-%d), $(git rev-parse --short HEAD) -->"
 ./build/tests/regress_sensitivity ./build/clothcmp

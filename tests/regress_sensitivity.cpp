@@ -1,7 +1,7 @@
 // The coverage table of docs/regress.md: for each model term of the reduced set
 // (tests/regress_terms.h), the smallest relative change, in decades up to 1e-1, that fails
 // `clothcmp regress` against the stored baselines (every class from 1e-12; the measured
-// class, what holds across builds, from 1e-6), the check that fails first there (the
+// class, what holds across builds, from 1e-10), the check that fails first there (the
 // earliest frame), and the smallest change that fails a check naming the term. Run by
 // scripts/regress_sensitivity.sh; prints a Markdown table.
 //   regress_sensitivity [CLOTHCMP_BINARY]
@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
     for (const Term& term : regress_terms::coverage_terms(source / "tests/regression")) {
       const std::vector<Found> all = search(clothcmp, source, term, work.path(), 1e-12, "");
       const std::vector<Found> measured =
-          search(clothcmp, source, term, work.path(), 1e-6, "measured");
+          search(clothcmp, source, term, work.path(), 1e-10, "measured");
       for (std::size_t i = 0; i < term.rows.size(); ++i) {
         std::printf("| %s | %s | %s | %s | %s | %s | %s | %s |\n", term.rows[i].name.c_str(),
                     term.scene.c_str(), term.change.c_str(), decade(all[i].caught).c_str(),
