@@ -97,7 +97,8 @@ TEST_F(RegressCli, KsFivePercentHigherFailsOnTheFiguresThatMovedAndSaysWhere) {
     EXPECT_EQ(entry.path().extension(), ".png");
     ++pictures;
   }
-  EXPECT_EQ(pictures, 3);
+  const json sphere = json::parse(read_text(kSphere));
+  EXPECT_EQ(pictures, static_cast<int>(sphere["compare"]["regress"]["runs"].size()));
   const std::string xml = read_text(junit);
   EXPECT_NE(xml.find("<testcase classname=\"drape_sphere_small.mycloth\" name=\"elastic "
                      "[measured]\"><failure"),

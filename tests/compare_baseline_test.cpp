@@ -1191,6 +1191,26 @@ TEST(StateHash, KnownValueAndOneUlpChanges) {
 
 // ---- a measured scene, through its files ----
 
+// compare.regress.runs, when given, are the runs measured, not compare.runs.
+TEST(MeasuredScene, RegressRunsTakeThePlaceOfCompareRuns) {
+  TempDir tmp;
+  json scene = json::parse(read_text(fs::path(CLOTHCMP_SOURCE_DIR) / "tests" / "regression" /
+                                     "drape_sphere_small.json"));
+  scene["cloth"]["num_width_points"] = 6;
+  scene["cloth"]["num_height_points"] = 6;
+  scene["simulation"]["duration"] = 0.05;
+  scene["compare"]["runs"] = json::array({"mycloth"});
+  scene["compare"]["regress"]["runs"] =
+      json::array({"mycloth:label=verlet", "mycloth:integrator=xpbd:label=xpbd"});
+  const fs::path scene_path = tmp.path() / "drape_tiny.json";
+  write_text(scene_path, scene.dump(2));
+  const RegressResult r = measure_scene(scene_path.string(), MeasureOptions{}).result;
+  ASSERT_EQ(r.runs.size(), 2u);
+  EXPECT_EQ(r.runs[0].label, "verlet");
+  EXPECT_EQ(r.runs[1].label, "xpbd");
+  EXPECT_NE(r.find("verlet vs xpbd/rms"), nullptr);
+}
+
 TEST(MeasuredScene, RoundTripOfATinyScene) {
   TempDir tmp;
   json scene = json::parse(read_text(fs::path(CLOTHCMP_SOURCE_DIR) / "tests" / "regression" /
@@ -1199,6 +1219,7 @@ TEST(MeasuredScene, RoundTripOfATinyScene) {
   scene["cloth"]["num_height_points"] = 6;
   scene["simulation"]["duration"] = 0.1;
   scene["compare"]["runs"] = {"mycloth"};
+  scene["compare"]["regress"].erase("runs");
   const fs::path scene_path = tmp.path() / "drape_tiny.json";
   write_text(scene_path, scene.dump(2));
 

@@ -123,17 +123,25 @@ TEST_F(RegressTest, ASpringForceOneMillionthStifferIsCaughtByTheTightClass) {
 TEST_F(RegressTest, ASpringForceChangeBelowTheTightToleranceOfItsFiguresPasses) {
   // 1e-13 relative moves the states by rounding only: far below 1e-9 of any figure's scale,
   // though the hash of the exact final state sees it.
+  // The distance between two mycloth runs (two integrators, 2 mm apart) moves by the
+  // rounding of both, which can exceed the tight level of so small a figure: not checked.
+  const auto between_mycloth_runs = [](const FigureCheck& c) {
+    return c.owner.starts_with("mycloth") && c.owner.find(" vs mycloth") != std::string::npos;
+  };
   const MeasuredScene changed = measure(StifferMycloth{1e-13});
   const SceneCheck check = check_against_baseline(reference(), changed.result);
   bool hash_moved = false;
   for (const FigureCheck* c : failed(check)) {
+    if (between_mycloth_runs(*c)) continue;
     EXPECT_EQ(c->tolerance, ToleranceClass::exact) << c->name() << ": " << c->detail;
     hash_moved |= c->name() == "mycloth/final_state";
   }
   EXPECT_TRUE(hash_moved) << "the change reached the state";
   const SceneCheck measured_only =
       check_against_baseline(reference(), changed.result, ToleranceClass::tight);
-  EXPECT_EQ(measured_only.failures(), 0u) << listed(measured_only);
+  for (const FigureCheck& c : measured_only.checks) {
+    EXPECT_TRUE(!c.failed() || between_mycloth_runs(c)) << c.name() << ": " << c.detail;
+  }
 }
 
 TEST_F(RegressTest, EachRunAndTheDistanceBetweenThemHaveTheirOwnFigures) {
