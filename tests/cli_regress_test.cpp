@@ -108,7 +108,8 @@ TEST_F(RegressCli, KsFivePercentHigherFailsOnTheFiguresThatMovedAndSaysWhere) {
         << r.out;
     ++pictures;
   }
-  EXPECT_GE(pictures, 1);
+  const json sphere = json::parse(read_text(kSphere));
+  EXPECT_EQ(pictures, static_cast<int>(sphere["compare"]["regress"]["runs"].size()));
   const std::string xml = read_text(junit);
   EXPECT_NE(xml.find("<testcase classname=\"drape_sphere_small.mycloth\" name=\"elastic "
                      "[measured]\"><failure"),
