@@ -170,6 +170,7 @@ TEST_F(RegressCli, UpdateInARepositoryRecordsTheCommitAndSaysWhatChanged) {
     j["cloth"]["num_height_points"] = 8;
     j["simulation"]["duration"] = 0.8;  // the cloth meets the sphere at about 0.5 s
     j["compare"]["runs"] = json::array({"mycloth"});
+    j["compare"]["regress"].erase("runs");  // regress guards compare's one run
   });
   const Result made = clothcmp({"regress", scene, "--baselines", baselines, "--update"});
   ASSERT_EQ(made.exit_code, 0) << made.out << made.err;

@@ -181,8 +181,9 @@ TEST(FigureTable, ABaselineWrittenWithOldNamesLoadsAndComparesEqual) {
   const std::string old_json =
       replaced(replaced(now_json, R"("figure":"rms")", R"("figure":"vertex_rms")", rms_count),
                R"("figure":"max")", R"("figure":"vertex_max")", max_count);
-  ASSERT_EQ(rms_count, 2) << "one per pair of runs";
-  ASSERT_EQ(max_count, 2);
+  const int pairs = static_cast<int>(stored.runs.size()) - 1;  // the first run against each other
+  ASSERT_EQ(rms_count, pairs) << "one per pair of runs";
+  ASSERT_EQ(max_count, pairs);
   test_files::write_text(old_dir / "baseline.json", old_json);
 
   const RegressResult now = read_baseline(now_dir);

@@ -470,10 +470,12 @@ TEST_F(RegressPictures, TheCommandPassesAnIntactBaselineAndRefusesADamagedPictur
 
   const fs::path picture = baselines / "drape_sphere_small" / stored().pictures.front().file;
   const std::string png = cli_process::read_text(picture);
+  const render::Image& image = stored().pictures.front().image;
+  const std::size_t raw = (3 * static_cast<std::size_t>(image.width) + 1) * image.height;
   const std::vector<std::string> damaged = {
-      png.substr(0, png.size() / 2),                           // truncated
-      "not a picture at all",                                  // not a PNG
-      png + std::string(2 * 3 * 1000 * 240 + (64 << 10), 'x')  // larger than its pixels allow
+      png.substr(0, png.size() / 2),                // truncated
+      "not a picture at all",                       // not a PNG
+      png + std::string(2 * raw + (64 << 10), 'x')  // larger than its pixels allow
   };
   for (const std::string& bytes : damaged) {
     SCOPED_TRACE(bytes.size());

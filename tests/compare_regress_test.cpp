@@ -119,10 +119,12 @@ TEST_F(RegressTest, ASpringForceOneMillionthStifferIsCaughtByTheTightClass) {
   for (const FigureCheck* c : failed(check))
     pair_failed |= c->owner == "mycloth vs bullet-deformable";
   EXPECT_TRUE(pair_failed) << listed(check);
-  // Only mycloth's own figures moved: it alone is pictured, not the pair's second run.
+  // Only the mycloth runs' own figures moved: they alone are pictured, not a pair's second
+  // run (a Bullet path).
   const std::vector<PictureOfRun> pictured = runs_to_picture(check);
-  ASSERT_EQ(pictured.size(), 1u) << listed(check);
+  ASSERT_FALSE(pictured.empty()) << listed(check);
   EXPECT_EQ(pictured[0].run, "mycloth");
+  for (const PictureOfRun& p : pictured) EXPECT_TRUE(p.run.starts_with("mycloth")) << p.run;
 }
 
 TEST_F(RegressTest, ASpringForceChangeBelowTheTightToleranceOfItsFiguresPasses) {
