@@ -289,7 +289,6 @@ TEST(BaselineRoundTrip, EveryFieldComesBack) {
   ASSERT_TRUE(b.pictures[0].spreads.contains("double"));
   EXPECT_EQ(b.pictures[0].spreads.at("double").spread, 0.01);
   EXPECT_EQ(b.pictures[0].spreads.at("double").builds, std::vector<std::string>{kOtherBuild});
-  EXPECT_TRUE(b.pictures_from_states);
 
   // What was read back checks clean against what was written.
   const SceneCheck check = check_against_baseline(b, r);

@@ -335,5 +335,28 @@ TEST_F(FailurePicturesOfAScene, ThePageHasAPlotPerFailedFigureAndIsWrittenWhole)
   EXPECT_TRUE(fs::exists(other_scene));
 }
 
+// A stored picture redrawn differently is one line with what differs, not a series' count
+// of samples, and the summary names the renderer.
+TEST(FailureReport, ARenderFailureSaysWhichPixelsDiffer) {
+  SceneCheck check;
+  check.scene = "tiny";
+  FigureCheck render;
+  render.scene = "tiny";
+  render.owner = "all runs";
+  render.figure = "render";
+  render.tolerance = ToleranceClass::exact;
+  render.pass = false;
+  render.frame = 27;
+  render.time = 0.3;
+  render.detail = "picture_27.png redrawn from the baseline's states: 3 of 100 pixels differ";
+  check.checks.push_back(render);
+  const std::vector<std::string> lines = failure_report(check);
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_TRUE(contains(lines[0], "tiny: all runs: render [exact] at frame 27")) << lines[0];
+  EXPECT_TRUE(contains(lines[0], "3 of 100 pixels differ")) << lines[0];
+  EXPECT_EQ(failure_summary(check), "tiny: the renderer (a stored picture redrawn differs)");
+  EXPECT_TRUE(runs_to_picture(check).empty());
+}
+
 }  // namespace
 }  // namespace clothcmp

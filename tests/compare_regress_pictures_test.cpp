@@ -2,8 +2,8 @@
 // frames pictured show the scene's parts (mid-fall with the collider in view, the largest
 // difference between the runs, the last frame); in the same build the baseline's own stored
 // states are redrawn and must give its pictures pixel for pixel, so one pixel's worth of
-// change in the renderer fails; a baseline of the older format (one last_frame.png) is still
-// read, as a weaker baseline; a damaged or oversized picture is bad input (exit 2).
+// change in the renderer fails; a picture's file is the one its frame names; a damaged or
+// oversized picture is bad input (exit 2).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -366,73 +366,25 @@ TEST_F(RegressPictures, EachPictureHasItsOwnSpreadEvenWhereTheOtherBuildPictured
             measured.spreads.at("double").spread);
 }
 
-// ---- (c) a baseline of the older format ----
+// ---- (c) a picture's file is the one its frame names ----
 
-// `dir`'s baseline rewritten as the older format: one last_frame.png of the last frame.
-void make_old_format(const fs::path& dir) {
-  json j = json::parse(cli_process::read_text(dir / "baseline.json"));
-  const json last = j.at("pictures").back();
-  for (const json& p : j.at("pictures")) fs::remove(dir / p.at("file").get<std::string>());
-  j.erase("pictures");
-  j["provenance"].erase("gl_renderer");
-  j["provenance"].erase("gl_version");
-  json spreads = json::object();  // built by key: Clang reads a one-element {x} as a copy of x
-  spreads["double"] = {{"spread", 0.01}, {"builds", json::array()}};
-  j["picture"] = {{"file", "last_frame.png"}, {"frame", last.at("frame")}, {"spreads", spreads}};
-  cli_process::write_text(dir / "baseline.json", j.dump(1));
-}
-
-TEST_F(RegressPictures, AnOldBaselineWithOneLastFramePictureIsReadAsAWeakerOne) {
-  const ScratchDir scratch("RegressPictures_old");
+TEST_F(RegressPictures, APictureFileOtherThanItsFramesIsRefused) {
+  const ScratchDir scratch("RegressPictures_name");
   const fs::path dir = scratch.path() / "drape_sphere_small";
   fs::copy(stored_dir(), dir, fs::copy_options::recursive);
-  const StoredPicture last = stored().pictures.back();
-  fs::copy_file(stored_dir() / last.file, dir / "last_frame.png");
-  make_old_format(dir);
-
-  const RegressResult old = read_baseline(dir);
-  EXPECT_FALSE(old.pictures_from_states);
-  ASSERT_EQ(old.pictures.size(), 1u);
-  EXPECT_EQ(old.pictures[0].frame, last.frame);
-  EXPECT_EQ(old.pictures[0].file, "last_frame.png");
-  EXPECT_EQ(old.pictures[0].spreads.at("double").spread, 0.01);
-  EXPECT_TRUE(old.provenance.gl_renderer.empty());
-
-  const SceneCheck check = check_against_baseline(old, now());
-  EXPECT_EQ(check.failures(), 0u) << listed(check);
-  const std::vector<const FigureCheck*> pictures = checks_of(check, "picture");
-  ASSERT_EQ(pictures.size(), 1u);
-  EXPECT_TRUE(pictures[0]->checked);
-  const std::vector<const FigureCheck*> renders = checks_of(check, "render");
-  ASSERT_EQ(renders.size(), 1u);
-  EXPECT_FALSE(renders[0]->checked) << renders[0]->detail;
-
-  // Its picture is still held to the measured check (a quarter of it changed, 2 % allowed).
-  RegressResult moved = old;
-  render::Image& image = moved.pictures[0].image;
-  for (int x = 0; x < image.width; ++x) {
-    for (int y = 0; y < image.height / 4; ++y) image.pixel(x, y)[0] ^= 0x80;
-  }
-  EXPECT_EQ(check_against_baseline(moved, now()).failures(), 1u);
-
-  // An update keeps the old picture's spread for the new picture of the same frame.
-  RegressResult updated = now();
-  keep_spread(updated, old);
-  EXPECT_EQ(updated.find_picture(last.frame)->spreads.at("double").spread, 0.01);
-  const std::vector<std::string> lines = update_changes(old, updated);
-  std::size_t new_pictures = 0;
-  for (const std::string& line : lines) new_pictures += line.ends_with(": new picture");
-  EXPECT_EQ(new_pictures, now().pictures.size() - 1) << ::testing::PrintToString(lines);
-
-  // The old file's name is its own: any other is refused.
-  json j = json::parse(cli_process::read_text(dir / "baseline.json"));
-  j["picture"]["file"] = "../last_frame.png";
-  cli_process::write_text(dir / "baseline.json", j.dump(1));
-  try {
-    read_baseline(dir);
-    ADD_FAILURE() << "read";
-  } catch (const BadInput& error) {
-    EXPECT_NE(std::string(error.what()).find("/picture/file"), std::string::npos) << error.what();
+  for (const std::string& name : {std::string("../picture_90.png"), std::string("last_frame.png"),
+                                  picture_file_name(stored().pictures.front().frame + 1)}) {
+    SCOPED_TRACE(name);
+    json j = json::parse(cli_process::read_text(stored_dir() / "baseline.json"));
+    j["pictures"][0]["file"] = name;
+    cli_process::write_text(dir / "baseline.json", j.dump(1));
+    try {
+      read_baseline(dir);
+      ADD_FAILURE() << "read";
+    } catch (const BadInput& error) {
+      EXPECT_NE(std::string(error.what()).find("/pictures/0/file"), std::string::npos)
+          << error.what();
+    }
   }
 }
 

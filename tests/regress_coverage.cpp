@@ -4,6 +4,7 @@
 // term, so that ctest runs them in parallel.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,34 @@ TEST_P(TermScaledByOnePercent, FailsACheckThatNamesIt) {
                        << " x 1.01) failed no check that names it; failed:" << failed_list(failed);
   }
 }
+
+// What holds across builds still sees a Bullet mapping's change on the double build: its
+// measured band is its own class's (0 spread between GCC and Clang), not the float twin's
+// millimetres. Every Bullet run's ks 2 % lower (their kLST and spring stiffness with it).
+class BulletKsTwoPercentLower : public ScratchDirTest,
+                                public testing::WithParamInterface<std::string> {};
+
+TEST_P(BulletKsTwoPercentLower, FailsTheMeasuredClassOnTheDoubleBuild) {
+  const std::string& scene = GetParam();
+  const auto term = std::find_if(terms().begin(), terms().end(), [&scene](const Term& t) {
+    return t.scene == scene && t.rows.size() > 1;  // the ks of each run
+  });
+  ASSERT_NE(term, terms().end()) << scene;
+  const std::vector<FailedCheck> failed =
+      regress_terms::regress_scaled(CLOTHCMP_BINARY, kSource, *term, 0.98, dir_, true, "measured");
+  for (const std::string bullet : {"bullet-classic", "bullet-deformable"}) {
+    bool own = false;
+    for (const FailedCheck& c : failed) own = own || c.owner == bullet;
+    EXPECT_TRUE(own) << scene << ": no figure of " << bullet
+                     << " failed --tolerance measured; failed:" << failed_list(failed);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Reduced, BulletKsTwoPercentLower,
+                         testing::Values("drape_sphere_small", "pinned_plane_small"),
+                         [](const testing::TestParamInfo<std::string>& info) {
+                           return info.param;
+                         });
 
 std::string term_name(const testing::TestParamInfo<std::size_t>& info) {
   const Term& term = terms().at(info.param);

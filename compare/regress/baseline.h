@@ -114,9 +114,6 @@ struct RegressResult {
   std::vector<RunResult> runs;
   std::vector<FigureSeries> series;
   std::vector<StoredPicture> pictures;  // in increasing frame order
-  // false for a baseline of the older format, whose one picture (last_frame.png) was drawn
-  // from the exact states: no state it stores redraws it.
-  bool pictures_from_states = true;
   std::shared_ptr<const PictureSource> drawing;
 
   const FigureSeries* find(const std::string& name) const;

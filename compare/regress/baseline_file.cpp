@@ -384,15 +384,15 @@ render::Image read_picture_file(const JsonObject& top, const fs::path& dir, cons
   return image;
 }
 
-// One entry of /pictures (or the older /picture): its frame, reason, spread and file.
+// One entry of /pictures: its frame, reason, spread and file.
 StoredPicture read_picture_entry(const JsonObject& top, const JsonObject& entry,
-                                 const fs::path& dir, const RegressResult& r, bool old_format) {
+                                 const fs::path& dir, const RegressResult& r) {
   StoredPicture p;
   p.frame = entry.integer("frame", 0, r.frames.back());
-  p.reason = old_format ? "last frame" : printable(entry.text("reason"));
+  p.reason = printable(entry.text("reason"));
   p.spreads = spreads_from(entry, "spreads", NumberRange::closed(0.0, 1.0));
   // The name is the frame's, never a path the file chooses.
-  const std::string expected = old_format ? "last_frame.png" : picture_file_name(p.frame);
+  const std::string expected = picture_file_name(p.frame);
   p.file = entry.text("file");
   if (p.file != expected) {
     entry.input().fail(entry.path_of("file"), "\"" + expected + "\"",
@@ -404,21 +404,15 @@ StoredPicture read_picture_entry(const JsonObject& top, const JsonObject& entry,
 
 constexpr std::size_t kMaxPictures = 64;
 
-// /pictures, the pictures in increasing frame order, or an older baseline's /picture: its
-// one last_frame.png, read as a picture at its frame that was drawn from the exact states.
+// /pictures, the pictures in increasing frame order.
 void read_pictures(const JsonObject& top, const fs::path& dir, RegressResult& r) {
   const JsonInput& input = top.input();
-  if (top.has("picture") && !top.has("pictures")) {
-    r.pictures_from_states = false;
-    r.pictures.push_back(read_picture_entry(top, top.object("picture"), dir, r, true));
-    return;
-  }
   const json& list = top.array("pictures", kMaxPictures);
   if (list.empty())
     input.fail(top.path_of("pictures"), "at least one picture", describe_json(list));
   for (std::size_t i = 0; i < list.size(); ++i) {
     const JsonObject entry(input, list[i], top.path_of("pictures") + "/" + std::to_string(i));
-    StoredPicture p = read_picture_entry(top, entry, dir, r, false);
+    StoredPicture p = read_picture_entry(top, entry, dir, r);
     if (!r.pictures.empty() && p.frame <= r.pictures.back().frame) {
       input.fail(entry.path_of("frame"), "frames in increasing order",
                  describe_json(*entry.find("frame")));
@@ -515,8 +509,7 @@ void write_baseline(const fs::path& dir, const RegressResult& result) {
                        {"values", values_json(s.values)}};
     text += "    " + line.dump() + (i + 1 < result.series.size() ? ",\n" : "\n");
   }
-  // Each picture's file is named by its frame: an older baseline's last_frame.png read back
-  // and written again is picture_FRAME.png (its renderer unrecorded, it is never redrawn).
+  // Each picture's file is named by its frame.
   text += "  ],\n  \"pictures\": [\n";
   for (std::size_t i = 0; i < result.pictures.size(); ++i) {
     const StoredPicture& p = result.pictures[i];

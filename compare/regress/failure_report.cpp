@@ -23,7 +23,8 @@ namespace {
 constexpr const char* kPage = "failures.html";
 
 bool is_series(const FigureCheck& c) {
-  return c.figure != "status" && c.figure != "final_state" && c.figure != "picture";
+  return c.figure != "status" && c.figure != "final_state" && c.figure != "picture" &&
+         c.figure != "render";
 }
 
 // The unit people are shown a figure in (core/figure_table.h): mm for lengths, % for
@@ -143,7 +144,7 @@ std::string failure_summary(const SceneCheck& check) {
   if (check.failures() == 0) return "";
   std::vector<std::string> parts;
   std::size_t hashes = 0;
-  bool picture = false;
+  bool picture = false, render = false;
   for (const OwnerFailures& owner : grouped(check)) {
     if (!owner.figures.empty()) {
       std::int64_t from = -1;
@@ -159,10 +160,12 @@ std::string failure_summary(const SceneCheck& check) {
       if (c->figure == "status") parts.push_back("the status of " + owner.owner);
       hashes += c->figure == "final_state" ? 1 : 0;
       picture |= c->figure == "picture";
+      render |= c->figure == "render";
     }
   }
   if (hashes > 0) parts.push_back(count_of(hashes, "final-state hash", "final-state hashes"));
   if (picture) parts.push_back("the picture");
+  if (render) parts.push_back("the renderer (a stored picture redrawn differs)");
   std::string line = check.scene + ": ";
   for (std::size_t i = 0; i < parts.size(); ++i) line += (i > 0 ? "; " : "") + parts[i];
   return line;

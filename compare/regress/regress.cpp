@@ -306,12 +306,9 @@ FigureCheck render_check(const RegressResult& baseline, const StoredPicture& exp
                     "): pixel for pixel holds within one build; the picture check holds across";
     return render;
   }
-  if (!baseline.pictures_from_states || !now.drawing) {
+  if (!now.drawing) {
     render.checked = false;
-    render.detail = picture_name(expected) +
-                    (now.drawing ? ": not checked: an older baseline's picture, drawn from the "
-                                   "exact states (update the baseline to check it)"
-                                 : ": not checked: no model to redraw it with");
+    render.detail = picture_name(expected) + ": not checked: no model to redraw it with";
     return render;
   }
   const std::optional<render::Image> redrawn =
