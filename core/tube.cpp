@@ -211,4 +211,11 @@ TubeResult compare_in_tube(const Series& baseline, const Series& current,
   return result;
 }
 
+std::optional<TubeRange> tube_range(const Series& baseline, double t, double time) {
+  if (baseline.times.empty()) return std::nullopt;
+  const Window w = window_at(baseline, t, time);
+  if (!w.exists || !w.has_finite()) return std::nullopt;
+  return TubeRange{w.min, w.max};
+}
+
 }  // namespace clothcmp

@@ -5,6 +5,7 @@
 // release) shifted by less than the time tolerance fails only near the shift, not at
 // every later sample. A pure function of the two series.
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -66,5 +67,13 @@ struct TubeResult {
 // times are not finite and strictly increasing, or a tolerance is negative or NaN.
 // O(n * samples per window).
 TubeResult compare_in_tube(const Series& baseline, const Series& current, const TubeTolerance& tol);
+
+// The lowest and highest finite values of the baseline's curve in compare_in_tube's window
+// around t (half-width `time`, s), before value_tolerance widens them: what a plot of the
+// band draws. nullopt where no baseline lies within the window or nothing there is finite.
+struct TubeRange {
+  double min = 0.0, max = 0.0;
+};
+std::optional<TubeRange> tube_range(const Series& baseline, double t, double time);
 
 }  // namespace clothcmp

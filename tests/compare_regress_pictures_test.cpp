@@ -388,6 +388,24 @@ TEST_F(RegressPictures, APictureFileOtherThanItsFramesIsRefused) {
   }
 }
 
+// A picture is decoded at the full size its panels allow, so a baseline lists at most one
+// per reason a frame is pictured: more is refused before any is read.
+TEST_F(RegressPictures, MoreThanThreePicturesAreRefused) {
+  const ScratchDir scratch("RegressPictures_count");
+  const fs::path dir = scratch.path() / "drape_sphere_small";
+  fs::copy(stored_dir(), dir, fs::copy_options::recursive);
+  json j = json::parse(cli_process::read_text(stored_dir() / "baseline.json"));
+  while (j["pictures"].size() < 4) j["pictures"].push_back(j["pictures"].back());
+  cli_process::write_text(dir / "baseline.json", j.dump(1));
+  try {
+    read_baseline(dir);
+    ADD_FAILURE() << "read";
+  } catch (const BadInput& error) {
+    EXPECT_NE(std::string(error.what()).find("/pictures"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("at most 3"), std::string::npos) << error.what();
+  }
+}
+
 // ---- update_changes names each picture that moved ----
 
 TEST_F(RegressPictures, AnUpdateNamesEachPictureThatMoved) {

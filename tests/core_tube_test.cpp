@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "core/tube.h"
@@ -367,6 +368,19 @@ TEST(Tube, TheWorstSampleIsTheFarthestOutsideNotTheFirst) {
   const TubeResult inside = compare_in_tube(baseline, baseline, tol);
   EXPECT_EQ(inside.worst_index, baseline.times.size());
   EXPECT_EQ(inside.worst_distance, 0.0);
+}
+
+// The range a plot of the band draws is the window the comparison reads: the curve at the
+// window's ends and the samples inside, finite points only.
+TEST(TubeRange, IsTheWindowsFiniteMinAndMax) {
+  const Series baseline{{0.0, 1.0, 2.0, 3.0}, {0.0, 5.0, 1.0, std::nan("")}};
+  const std::optional<TubeRange> around_one = tube_range(baseline, 1.0, 0.5);
+  ASSERT_TRUE(around_one.has_value());
+  EXPECT_DOUBLE_EQ(around_one->min, 2.5);                     // the curve at t = 0.5
+  EXPECT_DOUBLE_EQ(around_one->max, 5.0);                     // the sample at t = 1
+  EXPECT_FALSE(tube_range(baseline, 3.0, 0.0).has_value());   // only a NaN there
+  EXPECT_FALSE(tube_range(baseline, 10.0, 1.0).has_value());  // no baseline within the window
+  EXPECT_FALSE(tube_range(Series{}, 0.0, 1.0).has_value());
 }
 
 }  // namespace

@@ -402,7 +402,9 @@ StoredPicture read_picture_entry(const JsonObject& top, const JsonObject& entry,
   return p;
 }
 
-constexpr std::size_t kMaxPictures = 64;
+// One per reason a frame is pictured (mid-fall or mid-run, largest difference, last frame):
+// each picture may be as large as its panels allow, so their count bounds what is decoded.
+constexpr std::size_t kMaxPictures = 3;
 
 // /pictures, the pictures in increasing frame order.
 void read_pictures(const JsonObject& top, const fs::path& dir, RegressResult& r) {

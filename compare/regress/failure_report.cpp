@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 
 #include "compare/draw/html.h"
 #include "compare/draw/palette.h"
@@ -13,6 +14,7 @@
 #include "core/file_set.h"
 #include "core/metrics.h"
 #include "core/text.h"
+#include "core/tube.h"
 
 namespace clothcmp {
 
@@ -115,10 +117,6 @@ std::string whole_line(const std::string& scene, const FigureCheck& c) {
       scene + ": " + c.owner + ": " + c.figure + " [" + tolerance_class_name(c.tolerance) + "]";
   if (c.frame >= 0) line += " at " + at_frame(c.frame, c.time);
   return line + ": " + c.detail;
-}
-
-std::string count_of(std::size_t n, const char* one, const char* many) {
-  return std::to_string(n) + " " + (n == 1 ? one : many);
 }
 
 }  // namespace
@@ -250,33 +248,15 @@ std::vector<FailurePicture> failure_pictures(const SceneCheck& check, const Regr
 
 namespace {
 
-// The band the check held a series to, at each of the baseline's samples: the lowest and
-// highest baseline value within the check's time window (the tube's, core/tube.h, read at
-// the samples and the window's ends), widened by its half-width.
-void band_points(PlotSeries& trace, const std::vector<double>& times,
-                 const std::vector<double>& values, double window, double half_width,
+// The band the check held a series to, at each of the baseline's samples: the tube's range
+// there (core/tube.h) widened by its half-width.
+void band_points(PlotSeries& trace, const Series& baseline, double window, double half_width,
                  double scale) {
-  const auto curve_at = [&](double s) {
-    const auto it = std::lower_bound(times.begin(), times.end(), s);
-    if (it == times.end()) return values.back();
-    const std::size_t k = static_cast<std::size_t>(it - times.begin());
-    if (k == 0 || *it == s) return values[k];
-    const double w = (s - times[k - 1]) / (times[k] - times[k - 1]);
-    return values[k - 1] + w * (values[k] - values[k - 1]);
-  };
-  for (std::size_t k = 0; k < trace.points.size() && k < times.size(); ++k) {
-    const double from = std::max(times.front(), times[k] - window);
-    const double to = std::min(times.back(), times[k] + window);
-    double lo = std::min(curve_at(from), curve_at(to)), hi = std::max(curve_at(from), curve_at(to));
-    for (std::size_t j = 0; j < times.size(); ++j) {
-      if (times[j] > from && times[j] < to && std::isfinite(values[j])) {
-        lo = std::min(lo, values[j]);
-        hi = std::max(hi, values[j]);
-      }
-    }
-    if (!std::isfinite(lo) || !std::isfinite(hi)) continue;
-    trace.points[k].lower = scale * (lo - half_width);
-    trace.points[k].upper = scale * (hi + half_width);
+  for (std::size_t k = 0; k < trace.points.size() && k < baseline.times.size(); ++k) {
+    const std::optional<TubeRange> range = tube_range(baseline, baseline.times[k], window);
+    if (!range) continue;
+    trace.points[k].lower = scale * (range->min - half_width);
+    trace.points[k].upper = scale * (range->max + half_width);
   }
 }
 
@@ -324,10 +304,11 @@ std::string figure_plot(const FailedFigure& f, const RegressResult& baseline,
                             ? now.settings.time_tolerance_frames * now.frame_interval
                             : 0.0;
   if (base_times.size() >= expected->values.size() && !expected->values.empty()) {
-    const std::vector<double> reached(
-        base_times.begin(),
-        base_times.begin() + static_cast<std::ptrdiff_t>(expected->values.size()));
-    band_points(base, reached, expected->values, window, widest->band_half_width, unit.scale);
+    const Series reached{
+        std::vector<double>(base_times.begin(), base_times.begin() + static_cast<std::ptrdiff_t>(
+                                                                         expected->values.size())),
+        expected->values};
+    band_points(base, reached, window, widest->band_half_width, unit.scale);
   }
   plot.series.push_back(std::move(base));
   if (got != nullptr) {
@@ -400,6 +381,10 @@ fs::path write_failure_files(const fs::path& dir, const FailureFiles& files) {
   set.add(page, html_page("clothcmp regress: failures", body));
   set.commit();
   return page;
+}
+
+std::string count_of(std::size_t n, const char* one, const char* many) {
+  return std::to_string(n) + " " + (n == 1 ? one : many);
 }
 
 }  // namespace clothcmp

@@ -78,4 +78,7 @@ struct FailureFiles {
 std::filesystem::path write_failure_files(const std::filesystem::path& dir,
                                           const FailureFiles& files);
 
+// "1 figure", "3 figures": a count with the word for it, for the report's lines.
+std::string count_of(std::size_t n, const char* one, const char* many);
+
 }  // namespace clothcmp

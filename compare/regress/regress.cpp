@@ -96,7 +96,6 @@ FigureCheck tube_check(const RegressResult& baseline, const RegressResult& now,
   c.worst_distance = tube.worst_distance;
   if (tube.worst_index < reached) {
     c.worst_frame = now.frames[tube.worst_index];
-    c.worst_time = now.time_of(c.worst_frame);
   }
   return c;
 }
@@ -420,6 +419,13 @@ std::vector<std::string> failure_lines(const SceneCheck& check) {
 
 namespace {
 
+// Whether two baselines measured the same spreads, class by class (the builds named aside).
+bool same_spreads(const ClassSpreads& a, const ClassSpreads& b) {
+  return std::equal(a.begin(), a.end(), b.begin(), b.end(), [](const auto& x, const auto& y) {
+    return x.first == y.first && x.second.spread == y.second.spread;
+  });
+}
+
 // "double 0 m, float 0.0021 m", or "none" when no class was measured.
 std::string spread_text(const ClassSpreads& spreads, const std::string& unit) {
   std::string text;
@@ -490,8 +496,8 @@ std::vector<std::string> update_changes(const RegressResult& older, const Regres
     }
     const auto [largest, at] = largest_movement(*old, s, newer.frames.size());
     const bool same_frames = older.frames == newer.frames && s.values.size() == old->values.size();
-    const bool same_spreads = spread_text(s.spreads, s.unit) == spread_text(old->spreads, s.unit);
-    if (largest == 0.0 && same_frames && same_spreads) {
+    const bool spreads_kept = same_spreads(s.spreads, old->spreads);
+    if (largest == 0.0 && same_frames && spreads_kept) {
       ++unchanged;
       continue;
     }
@@ -510,7 +516,7 @@ std::vector<std::string> update_changes(const RegressResult& older, const Regres
       line += "; " + std::to_string(old->values.size()) + " -> " + std::to_string(s.values.size()) +
               " samples";
     }
-    if (!same_spreads) {
+    if (!spreads_kept) {
       line += "; measured spread " + spread_text(old->spreads, s.unit) + " -> " +
               spread_text(s.spreads, s.unit);
     }
@@ -533,7 +539,7 @@ std::vector<std::string> update_changes(const RegressResult& older, const Regres
       lines.push_back(name + std::to_string(diff.pixels_outside) + " pixels changed, " +
                       std::to_string(outside.pixels_outside) + " by more than " +
                       std::to_string(newer.settings.picture_channel_tolerance));
-    } else if (spread_text(picture.spreads, "") != spread_text(old->spreads, "")) {
+    } else if (!same_spreads(picture.spreads, old->spreads)) {
       lines.push_back(name + "pixels unchanged; measured spread " + spread_text(old->spreads, "") +
                       " -> " + spread_text(picture.spreads, ""));
     } else {
@@ -585,18 +591,15 @@ std::string update_summary(const RegressResult& older, const RegressResult& newe
     }
   }
   for (const RunResult& run : older.runs) runs_changed += newer.find_run(run.label) ? 0 : 1;
-  const auto count = [](std::size_t n, const char* one, const char* many) {
-    return std::to_string(n) + " " + (n == 1 ? one : many);
-  };
   std::vector<std::string> parts;
   if (moved > 0) {
-    parts.push_back(count(moved, "figure moved", "figures moved") + ", largest " + largest_text);
+    parts.push_back(count_of(moved, "figure moved", "figures moved") + ", largest " + largest_text);
   }
-  if (added > 0) parts.push_back(count(added, "new figure", "new figures"));
+  if (added > 0) parts.push_back(count_of(added, "new figure", "new figures"));
   if (runs_changed > 0)
-    parts.push_back(count(runs_changed, "run added or removed", "runs added or removed"));
-  if (statuses > 0) parts.push_back(count(statuses, "status changed", "statuses changed"));
-  if (hashes > 0) parts.push_back(count(hashes, "hash changed", "hashes changed"));
+    parts.push_back(count_of(runs_changed, "run added or removed", "runs added or removed"));
+  if (statuses > 0) parts.push_back(count_of(statuses, "status changed", "statuses changed"));
+  if (hashes > 0) parts.push_back(count_of(hashes, "hash changed", "hashes changed"));
   const std::string picture = newer.scene_name + ": picture";
   if (std::any_of(changes.begin(), changes.end(),
                   [&picture](const std::string& line) { return line.starts_with(picture); })) {

@@ -29,14 +29,13 @@ struct FigureCheck {
   std::string detail;  // why it failed, or what was compared
   // A series out of band (core/tube.h): why ("outside the band", "not finite", "run ends
   // at ..."), how many samples lie outside of how many compared, and the sample farthest
-  // outside: its frame and time, and how far beyond the band it lies (in `unit`; +inf when
+  // outside: its frame, and how far beyond the band it lies (in `unit`; +inf when
   // it is outside for another reason than its value). band_half_width is the band's value
   // tolerance, so deviation_in_bands() = worst_distance / band_half_width: 0.5 is half a
   // band's half-width beyond its edge (for tight: in tight levels, tight_relative x scale).
   std::string reason;
   std::size_t samples_outside = 0, samples = 0;
   std::int64_t worst_frame = -1;
-  double worst_time = 0.0;
   double worst_distance = 0.0;
   double band_half_width = 0.0;
   double deviation_in_bands() const;
